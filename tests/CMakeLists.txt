@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# Real captures shared by developers and CI; tests skip with a message where they are absent.
+set(COSEEK_REAL_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/datasets/real")
+
+# One gtest executable per folder: tests/<suite>/*_test.cpp -> coseek_<suite>_tests.
+file(GLOB suites LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(suite ${suites})
+  if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${suite})
+    continue()
+  endif()
+  file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*_test.cpp)
+  if(NOT test_srcs)
+    continue()
+  endif()
+  set(exe coseek_${suite}_tests)
+  add_executable(${exe} ${test_srcs})
+  target_compile_options(${exe} PRIVATE -Wall -Wextra -Wpedantic)
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${exe} PRIVATE coseek::sim coseek::datasets coseek::reasoning
+    coseek::perception coseek::mapping coseek::geometry GTest::gtest GTest::gmock GTest::gtest_main
+    nlohmann_json::nlohmann_json yaml-cpp)
+  target_compile_definitions(${exe} PRIVATE
+    COSEEK_BIN="$<TARGET_FILE:coseek>"
+    COSEEK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    COSEEK_REAL_DATA_DEFAULT="${COSEEK_REAL_DATA_DEFAULT}")
+  add_dependencies(${exe} coseek)
+  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120
+    PROPERTIES ENVIRONMENT "COSEEK_TEST_TMP=${CMAKE_BINARY_DIR}/test_tmp")
+endforeach()
