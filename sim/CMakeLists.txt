@@ -1,4 +1,7 @@
 coseek_add_module(sim
   PUBLIC_DEPS coseek::geometry coseek::mapping coseek::perception coseek::datasets coseek::reasoning
   PRIVATE_DEPS embree yaml-cpp nlohmann_json::nlohmann_json opencv_core opencv_imgproc
-               opencv_imgcodecs TBB::tbb)
+               opencv_imgcodecs TBB::tbb
+  # scenes_dir(): the source tree's scenes, else the installed ones.
+  DEFINITIONS COSEEK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/datasets/scenes"
+              COSEEK_INSTALL_SCENES_DIR="${CMAKE_INSTALL_PREFIX}/share/coseek/scenes")
