@@ -8,6 +8,8 @@
 #include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 
+#include <optional>
+
 namespace coseek::sim {
 
 // ---------------------------------------------------------------------------------------------
@@ -91,6 +93,415 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
     if (!viewable) report.unreachable_desks.push_back(d.id);
   }
   return report;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Generator
+
+namespace {
+
+using geometry::Rng;
+using geometry::uniform01;
+
+struct Rect {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  [[nodiscard]] double w() const { return x1 - x0; }
+  [[nodiscard]] double h() const { return y1 - y0; }
+  [[nodiscard]] double area() const { return w() * h(); }
+};
+
+// A door opening in a wall: its centre and whether the wall runs along y (x = const).
+struct Door {
+  Eigen::Vector2d center;
+  bool vertical_wall = false;
+};
+
+// A desk position: the desk's centre, yaw and the outward direction of its front (chair side).
+struct Slot {
+  Eigen::Vector2d center;
+  double yaw_deg = 0;
+  Eigen::Vector2d front;
+  int group = 0;
+};
+
+double round_to(double v, double step) { return std::round(v / step) * step; }
+double r2(double v) { return round_to(v, 0.01); }
+double uniform(Rng& rng, double lo, double hi) { return lo + (hi - lo) * uniform01(rng); }
+int uniform_int(Rng& rng, int lo, int hi) {  // inclusive
+  return lo + std::min(hi - lo, static_cast<int>(uniform01(rng) * (hi - lo + 1)));
+}
+
+// Doors lying on the boundary of `r`, projected on the axis along the boundary line.
+bool near_door_on_boundary(const Rect& r, const std::vector<Door>& doors, bool split_vertical,
+                           double at, double clearance) {
+  for (const Door& d : doors) {
+    if (split_vertical) {
+      // A vertical split wall at x = at ends on the room's bottom and top walls (horizontal).
+      const bool on_side = !d.vertical_wall && (std::abs(d.center.y() - r.y0) < 1e-6 ||
+                                                std::abs(d.center.y() - r.y1) < 1e-6);
+      if (on_side && std::abs(d.center.x() - at) < clearance) return true;
+    } else {
+      const bool on_side = d.vertical_wall && (std::abs(d.center.x() - r.x0) < 1e-6 ||
+                                               std::abs(d.center.x() - r.x1) < 1e-6);
+      if (on_side && std::abs(d.center.y() - at) < clearance) return true;
+    }
+  }
+  return false;
+}
+
+// Desk slots in one room: back-to-back pairs of rows along the room's long axis, in groups of
+// `run` desks separated by cross aisles.
+std::vector<Slot> room_slots(const Rect& room, double wall_margin, Rng& rng, int& next_group) {
+  const Rect in{room.x0 + wall_margin, room.y0 + wall_margin, room.x1 - wall_margin,
+                room.y1 - wall_margin};
+  std::vector<Slot> slots;
+  if (in.w() <= 0 || in.h() <= 0) return slots;
+  const bool along_x = in.w() >= in.h();
+  const double iu = along_x ? in.w() : in.h(), iv = along_x ? in.h() : in.w();
+  const double width = (uniform_int(rng, 0, 2) == 0) ? 1.4 : 1.2;
+  const double depth = (uniform_int(rng, 0, 3) == 0) ? 0.8 : 0.7;
+  const int run = uniform_int(rng, 2, 4);
+  const double gap = 0.02;  // between neighbouring desks of a group
+  const double cross_aisle = round_to(uniform(rng, 1.1, 1.5), 0.05);
+  const double aisle = round_to(uniform(rng, 1.4, 1.8), 0.05);
+
+  // Along u: groups of up to `run` desks.
+  std::vector<std::vector<double>> groups_u;  // desk centres along u, per group
+  {
+    double u = 0;
+    while (u + width <= iu + 1e-9) {
+      std::vector<double> g;
+      for (int k = 0; k < run && u + width <= iu + 1e-9; ++k) {
+        g.push_back(u + width / 2);
+        u += width + gap;
+      }
+      groups_u.push_back(g);
+      u += cross_aisle - gap;
+    }
+  }
+  // Along v: pairs of rows (pitch 2 depth + aisle), then a single row if it still fits.
+  struct Row {
+    double v;
+    double front;  // -1 or +1 along v
+    int pair;
+  };
+  std::vector<Row> rows;
+  {
+    double v = 0;
+    int pair = 0;
+    while (v + 2 * depth + gap <= iv + 1e-9) {
+      rows.push_back({v + depth / 2, -1, pair});
+      rows.push_back({v + depth + gap + depth / 2, +1, pair});
+      v += 2 * depth + gap + aisle;
+      ++pair;
+    }
+    if (v + depth <= iv + 1e-9) rows.push_back({v + depth / 2, -1, pair});
+  }
+  if (groups_u.empty() || rows.empty()) return slots;
+  // Centre the pattern in the room.
+  const double used_u = groups_u.back().back() + width / 2;
+  const double used_v = rows.back().v + depth / 2;
+  const double off_u = (iu - used_u) / 2, off_v = (iv - used_v) / 2;
+  const int pairs = rows.back().pair + 1;
+  for (std::size_t gi = 0; gi < groups_u.size(); ++gi) {
+    for (int p = 0; p < pairs; ++p) {
+      const int group = next_group++;
+      for (const Row& row : rows) {
+        if (row.pair != p) continue;
+        for (double u : groups_u[gi]) {
+          Slot s;
+          const double cu = off_u + u, cv = off_v + row.v;
+          s.center = along_x ? Eigen::Vector2d(in.x0 + cu, in.y0 + cv)
+                             : Eigen::Vector2d(in.x0 + cv, in.y0 + cu);
+          s.center = Eigen::Vector2d(r2(s.center.x()), r2(s.center.y()));
+          s.yaw_deg = along_x ? 0 : 90;
+          s.front = along_x ? Eigen::Vector2d(0, row.front) : Eigen::Vector2d(row.front, 0);
+          s.group = group;
+          slots.push_back(s);
+        }
+      }
+    }
+  }
+  return slots;
+}
+
+std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double scale) {
+  const double t = opt.wall_thickness_m, dw = opt.door_width_m;
+  const double area = std::max(opt.desks * opt.floor_area_per_desk_m2, opt.rooms * 18.0) * scale;
+  const double aspect = uniform(rng, 1.2, 1.6);
+  const double W = std::max(4.0, round_to(std::sqrt(area * aspect), 0.1));
+  const double H = std::max(4.0, round_to(area / W, 0.1));
+
+  Scene scene;
+  const Rgb wall_color{200, 200, 195};
+  auto add_wall = [&](Eigen::Vector2d a, Eigen::Vector2d b) {
+    Wall w;
+    w.from = a;
+    w.to = b;
+    w.thickness_m = t;
+    w.height_m = 2.6;
+    w.color = wall_color;
+    scene.walls.push_back(w);
+  };
+  add_wall({0, 0}, {W, 0});
+  add_wall({W, 0}, {W, H});
+  add_wall({W, H}, {0, H});
+  add_wall({0, H}, {0, 0});
+
+  // Rooms: split the largest room across its longer side, with a door in the new wall.
+  std::vector<Rect> rooms{{0, 0, W, H}};
+  std::vector<Door> doors;
+  const double min_room = 3.2;
+  for (int k = 1; k < opt.rooms; ++k) {
+    std::size_t big = 0;
+    for (std::size_t i = 1; i < rooms.size(); ++i) {
+      if (rooms[i].area() > rooms[big].area() + 1e-9) big = i;
+    }
+    const Rect r = rooms[big];
+    const bool vertical = r.w() >= r.h();  // a vertical wall splits a wide room
+    const double lo = vertical ? r.x0 : r.y0, hi = vertical ? r.x1 : r.y1;
+    if (hi - lo < 2 * min_room) return std::nullopt;
+    std::optional<double> at;
+    for (int tries = 0; tries < 12 && !at; ++tries) {
+      const double f = uniform(rng, 0.4, 0.6);
+      const double s = round_to(lo + f * (hi - lo), 0.1);
+      if (s - lo < min_room || hi - s < min_room) continue;
+      if (near_door_on_boundary(r, doors, vertical, s, dw / 2 + t + 0.3)) continue;
+      at = s;
+    }
+    if (!at) return std::nullopt;
+    const double s = *at;
+    // The door: somewhere along the new wall, clear of its ends.
+    const double a0 = vertical ? r.y0 : r.x0, a1 = vertical ? r.y1 : r.x1;
+    const double margin = 0.5 + dw / 2 + t;
+    if (a1 - a0 < 2 * margin) return std::nullopt;
+    const double c = round_to(uniform(rng, a0 + margin, a1 - margin), 0.1);
+    // Wall pieces end half a thickness short of the opening (walls are extended at their ends).
+    const double e0 = c - dw / 2 - t / 2, e1 = c + dw / 2 + t / 2;
+    if (vertical) {
+      add_wall({s, a0}, {s, e0});
+      add_wall({s, e1}, {s, a1});
+      doors.push_back({{s, c}, true});
+      rooms[big] = {r.x0, r.y0, s, r.y1};
+      rooms.push_back({s, r.y0, r.x1, r.y1});
+    } else {
+      add_wall({a0, s}, {e0, s});
+      add_wall({e1, s}, {a1, s});
+      doors.push_back({{c, s}, false});
+      rooms[big] = {r.x0, r.y0, r.x1, s};
+      rooms.push_back({r.x0, s, r.x1, r.y1});
+    }
+  }
+  // Rooms in reading order (south to north, west to east) for stable desk numbering.
+  std::sort(rooms.begin(), rooms.end(), [](const Rect& a, const Rect& b) {
+    if (a.y0 != b.y0) return a.y0 < b.y0;
+    return a.x0 < b.x0;
+  });
+
+  // Shelves and cabinets against the walls, clear of doors and of each other.
+  std::vector<Rect> furniture;
+  for (std::size_t ri = 0; ri < rooms.size(); ++ri) {
+    const Rect& r = rooms[ri];
+    const int count = uniform_int(rng, 1, 2);
+    for (int n = 0; n < count; ++n) {
+      const bool shelf = uniform01(rng) < 0.6;
+      const double len = shelf ? round_to(uniform(rng, 1.2, 2.0), 0.1) : 0.9;
+      const double dep = shelf ? 0.4 : 0.5;
+      const double hgt = shelf ? 1.8 : 1.1;
+      const int side = uniform_int(rng, 0, 3);  // 0 south, 1 east, 2 north, 3 west
+      const bool horizontal = side == 0 || side == 2;
+      const double a0 = (horizontal ? r.x0 : r.y0) + t / 2 + 0.05;
+      const double a1 = (horizontal ? r.x1 : r.y1) - t / 2 - 0.05;
+      if (a1 - a0 < len) continue;
+      const double along = r2(uniform(rng, a0 + len / 2, a1 - len / 2));
+      const double off = t / 2 + dep / 2 + 0.01;
+      Eigen::Vector2d center = Eigen::Vector2d::Zero();
+      if (side == 0) center = {along, r.y0 + off};
+      if (side == 2) center = {along, r.y1 - off};
+      if (side == 1) center = {r.x1 - off, along};
+      if (side == 3) center = {r.x0 + off, along};
+      center = Eigen::Vector2d(r2(center.x()), r2(center.y()));
+      // Clear of doors on this side's line.
+      bool blocked = false;
+      for (const Door& d : doors) {
+        const bool same_line =
+            horizontal
+                ? (!d.vertical_wall && std::abs(d.center.y() - (side == 0 ? r.y0 : r.y1)) < 1e-6)
+                : (d.vertical_wall && std::abs(d.center.x() - (side == 3 ? r.x0 : r.x1)) < 1e-6);
+        const double d_along = horizontal ? d.center.x() : d.center.y();
+        if (same_line && std::abs(d_along - along) < len / 2 + dw / 2 + 0.6) blocked = true;
+      }
+      const double hx = (horizontal ? len : dep) / 2, hy = (horizontal ? dep : len) / 2;
+      const Rect fr{center.x() - hx, center.y() - hy, center.x() + hx, center.y() + hy};
+      for (const Rect& o : furniture) {
+        if (fr.x0 < o.x1 + 0.3 && o.x0 < fr.x1 + 0.3 && fr.y0 < o.y1 + 0.3 && o.y0 < fr.y1 + 0.3) {
+          blocked = true;
+        }
+      }
+      if (blocked) continue;
+      furniture.push_back(fr);
+      Box b;
+      b.kind = shelf ? "shelf" : "cabinet";
+      b.name = b.kind + "_" + std::to_string(scene.boxes.size() + 1);
+      b.center = center;
+      b.size_m = Eigen::Vector3d(len, dep, hgt);
+      b.yaw_rad = horizontal ? 0.0 : geometry::deg_to_rad(90);
+      b.color = shelf ? Rgb{140, 105, 60} : Rgb{110, 115, 125};
+      scene.boxes.push_back(b);
+    }
+  }
+
+  // Desk slots per room, then the requested number of desks spread by capacity.
+  const double wall_margin = t / 2 + 1.3;
+  int next_group = 0;
+  std::vector<std::vector<Slot>> slots(rooms.size());
+  std::size_t capacity = 0;
+  for (std::size_t i = 0; i < rooms.size(); ++i) {
+    slots[i] = room_slots(rooms[i], wall_margin, rng, next_group);
+    capacity += slots[i].size();
+  }
+  const std::size_t wanted = static_cast<std::size_t>(opt.desks);
+  if (capacity < wanted) return std::nullopt;
+  std::vector<std::size_t> per_room(rooms.size(), 0);
+  {
+    std::size_t given = 0;
+    std::vector<std::pair<double, std::size_t>> frac;
+    for (std::size_t i = 0; i < rooms.size(); ++i) {
+      const double share = static_cast<double>(wanted) * static_cast<double>(slots[i].size()) /
+                           static_cast<double>(capacity);
+      per_room[i] = static_cast<std::size_t>(std::floor(share));
+      given += per_room[i];
+      frac.emplace_back(-(share - std::floor(share)), i);
+    }
+    std::sort(frac.begin(), frac.end());
+    for (std::size_t k = 0; given < wanted; k = (k + 1) % frac.size()) {
+      const std::size_t i = frac[k].second;
+      if (per_room[i] < slots[i].size()) {
+        ++per_room[i];
+        ++given;
+      }
+    }
+  }
+  const Rgb desk_colors[3] = {{150, 110, 70}, {165, 125, 85}, {135, 100, 65}};
+  for (std::size_t i = 0; i < rooms.size(); ++i) {
+    // Fill whole groups in a random group order, so desks stay in clusters.
+    std::vector<int> groups;
+    for (const Slot& s : slots[i]) {
+      if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
+    }
+    for (std::size_t g = 0; g + 1 < groups.size(); ++g) {
+      const std::size_t j = g + static_cast<std::size_t>(
+                                    uniform_int(rng, 0, static_cast<int>(groups.size() - g - 1)));
+      std::swap(groups[g], groups[j]);
+    }
+    std::vector<Slot> chosen;
+    for (int g : groups) {
+      for (const Slot& s : slots[i]) {
+        if (s.group == g && chosen.size() < per_room[i]) chosen.push_back(s);
+      }
+    }
+    std::stable_sort(chosen.begin(), chosen.end(),
+                     [](const Slot& a, const Slot& b) { return a.group < b.group; });
+    const Rgb color = desk_colors[uniform_int(rng, 0, 2)];
+    for (const Slot& s : chosen) {
+      Desk d;
+      d.id = static_cast<int>(scene.desks.size()) + 1;
+      d.center = s.center;
+      d.yaw_rad = geometry::deg_to_rad(s.yaw_deg);
+      d.color = color;
+      scene.desks.push_back(d);
+      if (uniform01(rng) < opt.chair_probability) {
+        const double half_depth = d.size_m.y() / 2;
+        Chair c;
+        c.center = s.center + s.front * (half_depth + 0.15);
+        c.center = Eigen::Vector2d(r2(c.center.x()), r2(c.center.y()));
+        // The sitter faces the desk.
+        c.yaw_rad = geometry::deg_to_rad(
+            std::round(geometry::rad_to_deg(std::atan2(-s.front.y(), -s.front.x()))));
+        scene.chairs.push_back(c);
+      }
+    }
+  }
+
+  // Start poses: random free spots (clear of everything by 0.45 m), the person near the robot.
+  {
+    const ScenePrimitives prims = build_primitives(scene, {});
+    const geometry::Grid2 grid = geometry::Grid2::covering({0, 0}, {W, H}, 0.1);
+    const std::vector<std::uint8_t> blocked = rasterize_obstacles(prims, grid, 0.02, 1.9, 0.45);
+    std::vector<std::size_t> free_cells;
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      const Eigen::Vector2d p = grid.center_of(grid.cell_at(i));
+      if (!blocked[i] && p.x() > 0.5 && p.y() > 0.5 && p.x() < W - 0.5 && p.y() < H - 0.5) {
+        free_cells.push_back(i);
+      }
+    }
+    if (free_cells.empty()) return std::nullopt;
+    auto pick = [&](const std::vector<std::size_t>& cells) {
+      const std::size_t k =
+          std::min(cells.size() - 1,
+                   static_cast<std::size_t>(uniform01(rng) * static_cast<double>(cells.size())));
+      const Eigen::Vector2d p = grid.center_of(grid.cell_at(cells[k]));
+      return Eigen::Vector2d(r2(p.x()), r2(p.y()));
+    };
+    const Eigen::Vector2d robot = pick(free_cells);
+    std::vector<std::size_t> near;
+    for (std::size_t i : free_cells) {
+      const double dist = (grid.center_of(grid.cell_at(i)) - robot).norm();
+      if (dist >= 0.8 && dist <= 2.5) near.push_back(i);
+    }
+    if (near.empty()) return std::nullopt;
+    const Eigen::Vector2d person = pick(near);
+    scene.robot_start = {robot.x(), robot.y(),
+                         geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
+    scene.person_start = {person.x(), person.y(),
+                          geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
+  }
+  scene.targets.count = std::min(3, opt.desks);
+  return scene;
+}
+
+}  // namespace
+
+Scene generate_scene(const GeneratorOptions& options) {
+  if (options.desks < 1) throw Error("scene generator: --desks must be at least 1");
+  if (options.rooms < 1) throw Error("scene generator: --rooms must be at least 1");
+  if (options.door_width_m < 2 * options.reachability.robot_radius_m + 0.1) {
+    throw Error("scene generator: door_width_m is too narrow for the robot");
+  }
+  const std::string name = options.name.empty() ? "generated_s" + std::to_string(options.seed) +
+                                                      "_d" + std::to_string(options.desks) + "_r" +
+                                                      std::to_string(options.rooms)
+                                                : options.name;
+  std::string last_problem = "no layout had room for the desks";
+  for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
+    Rng rng(geometry::derive_seed(options.seed, "scene-generator",
+                                  static_cast<std::uint64_t>(attempt)));
+    // Every few failed attempts the floor grows by 10 %.
+    const double scale = std::pow(1.1, attempt / 3);
+    std::optional<Scene> scene = try_layout(options, rng, scale);
+    if (!scene) continue;
+    scene->name = name;
+    scene->description = "Generated layout: seed " + std::to_string(options.seed) + ", " +
+                         std::to_string(options.desks) + " desks in " +
+                         std::to_string(options.rooms) + (options.rooms == 1 ? " room" : " rooms");
+    // Checked, not assumed: the scene must read back valid and pass the reachability check.
+    try {
+      (void)parse_scene(scene_to_yaml(*scene), name);
+    } catch (const Error& e) {
+      last_problem = e.what();
+      continue;
+    }
+    const ReachabilityReport report = check_desk_reachability(*scene, options.reachability);
+    if (!report.ok()) {
+      last_problem = report.message();
+      continue;
+    }
+    return *scene;
+  }
+  throw Error("scene generator: no valid layout for " + std::to_string(options.desks) +
+              " desks in " + std::to_string(options.rooms) + " rooms after " +
+              std::to_string(options.max_attempts) + " attempts (last problem: " + last_problem +
+              ")");
 }
 
 }  // namespace coseek::sim

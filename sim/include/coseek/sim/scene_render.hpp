@@ -1,0 +1,31 @@
+#pragma once
+// A top-down picture of a scene: floor, walls, boxes in their colours, desks with their ids,
+// chairs, targets, the robot's and the person's start poses with heading arrows, a scale bar and
+// the scene's name. +x points right and +y up in the picture.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "coseek/sim/scene.hpp"
+
+namespace coseek::sim {
+
+struct TopDownOptions {
+  double pixels_per_m = 50.0;
+  int margin_px = 40;        // around the scene's bounds
+  int title_height_px = 34;  // band above the scene for the name
+  bool draw_desk_ids = true;
+};
+
+// The picture encoded as PNG.
+[[nodiscard]] std::string render_top_down_png(const Scene& scene,
+                                              const std::vector<Target>& targets = {},
+                                              const TopDownOptions& options = {});
+
+// Writes the PNG atomically (no half-written file on failure).
+void write_top_down_png(const std::filesystem::path& path, const Scene& scene,
+                        const std::vector<Target>& targets = {},
+                        const TopDownOptions& options = {});
+
+}  // namespace coseek::sim
