@@ -13,6 +13,11 @@ namespace coseek::sim {
 namespace {
 
 cv::Scalar bgr(const Rgb& c) { return cv::Scalar(c[2], c[1], c[0]); }
+// Black or white, whichever reads better on `c`.
+cv::Scalar text_on(const Rgb& c) {
+  const double luma = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+  return luma > 150 ? cv::Scalar(30, 30, 30) : cv::Scalar(255, 255, 255);
+}
 cv::Scalar darker(const Rgb& c, double f = 0.6) { return cv::Scalar(c[2] * f, c[1] * f, c[0] * f); }
 
 // World (m) to pixel coordinates; y flipped so that +y is up.
@@ -114,7 +119,7 @@ std::string render_top_down_png(const Scene& scene, const std::vector<Target>& t
     const cv::Size text =
         cv::getTextSize(b.kind, cv::FONT_HERSHEY_SIMPLEX, 0.8 * text_scale, 1, &baseline);
     if (text.width + 4 <= bounds.width && text.height + 4 <= bounds.height) {
-      centered_text(img, b.kind, v.px(b.center), 0.8 * text_scale, cv::Scalar(255, 255, 255));
+      centered_text(img, b.kind, v.px(b.center), 0.8 * text_scale, text_on(b.color));
     }
   }
   // Chairs: seat and backrest (same shapes as the primitives).
@@ -128,8 +133,8 @@ std::string render_top_down_png(const Scene& scene, const std::vector<Target>& t
     fill_rect(img, v, d.center, d.size_m.x(), d.size_m.y(), d.yaw_rad, bgr(d.color),
               darker(d.color, 0.5));
     if (options.draw_desk_ids) {
-      centered_text(img, std::to_string(d.id), v.px(d.center), text_scale * 1.2,
-                    cv::Scalar(255, 255, 255), 1);
+      centered_text(img, std::to_string(d.id), v.px(d.center), text_scale * 1.2, text_on(d.color),
+                    1);
     }
   }
   for (const Target& t : targets) {
