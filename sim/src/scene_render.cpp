@@ -76,8 +76,23 @@ void agent(cv::Mat& img, const View& v, const geometry::Pose2& pose, double radi
 
 }  // namespace
 
-std::string render_top_down_png(const Scene& scene, const std::vector<Target>& targets,
-                                const TopDownOptions& options) {
+Eigen::Vector2i TopDownImage::pixel_of(const Eigen::Vector2d& p) const {
+  return {
+      static_cast<int>(std::lround(margin_px + (p.x() - world_min.x()) * pixels_per_m)),
+      static_cast<int>(std::lround(height - margin_px - (p.y() - world_min.y()) * pixels_per_m))};
+}
+
+Rgb TopDownImage::at(int column, int row) const {
+  if (column < 0 || row < 0 || column >= width || row >= height) {
+    throw Error("top-down picture: pixel outside the image");
+  }
+  const std::size_t i = 3 * (static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
+                             static_cast<std::size_t>(column));
+  return {rgb[i], rgb[i + 1], rgb[i + 2]};
+}
+
+TopDownImage render_top_down(const Scene& scene, const std::vector<Target>& targets,
+                             const TopDownOptions& options) {
   if (options.pixels_per_m <= 0 || options.pixels_per_m > 1000) {
     throw Error("top-down picture: pixels_per_m must be in (0, 1000]");
   }
@@ -160,9 +175,36 @@ std::string render_top_down_png(const Scene& scene, const std::vector<Target>& t
   cv::putText(img, label, b1 + cv::Point(8, 5), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0),
               1, cv::LINE_AA);
 
+  TopDownImage out;
+  out.width = w;
+  out.height = h;
+  out.world_min = v.lo;
+  out.pixels_per_m = v.ppm;
+  out.margin_px = v.margin;
+  cv::Mat rgb_img;
+  cv::cvtColor(img, rgb_img, cv::COLOR_BGR2RGB);
+  out.rgb.assign(rgb_img.data, rgb_img.data + rgb_img.total() * 3);
+  return out;
+}
+
+std::string encode_png(const TopDownImage& image) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.rgb.size() !=
+          3 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height)) {
+    throw Error("top-down picture: image size does not match its pixels");
+  }
+  const cv::Mat rgb(image.height, image.width, CV_8UC3,
+                    const_cast<std::uint8_t*>(image.rgb.data()));
+  cv::Mat bgr_img;
+  cv::cvtColor(rgb, bgr_img, cv::COLOR_RGB2BGR);
   std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", img, bytes)) throw std::runtime_error("PNG encoding failed");
+  if (!cv::imencode(".png", bgr_img, bytes)) throw std::runtime_error("PNG encoding failed");
   return std::string(bytes.begin(), bytes.end());
+}
+
+std::string render_top_down_png(const Scene& scene, const std::vector<Target>& targets,
+                                const TopDownOptions& options) {
+  return encode_png(render_top_down(scene, targets, options));
 }
 
 void write_top_down_png(const std::filesystem::path& path, const Scene& scene,
