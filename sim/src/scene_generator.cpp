@@ -64,6 +64,19 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
   }
   report.reachable_area_m2 =
       static_cast<double>(report.reachable_cells) * options.resolution_m * options.resolution_m;
+  // Obstacles that hide a desk top from a camera at about the robot's head height.
+  const std::vector<std::uint8_t> view_blocked =
+      rasterize_obstacles(prims, grid, options.view_blocker_height_m, options.z_max_m + 1e3, 0.0);
+  // True when the segment from a to b (stopping one cell short of b) crosses no view blocker.
+  auto clear_view = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const double len = (b - a).norm();
+    const double step = 0.5 * options.resolution_m;
+    for (double t = 0; t < len - options.resolution_m; t += step) {
+      const auto cell = grid.cell_in_grid(a + (b - a) * (t / len));
+      if (!cell || view_blocked[grid.index(*cell)]) return false;
+    }
+    return true;
+  };
   const auto person = grid.cell_in_grid(scene.person_start.position());
   report.person_reachable = person && reached[grid.index(*person)];
 
@@ -81,10 +94,17 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
       for (int x = std::max(0, lo.x); x <= std::min(grid.width - 1, hi.x); ++x) {
         const geometry::Cell cell{x, y};
         if (!reached[grid.index(cell)]) continue;
-        const Eigen::Vector2d p = grid.center_of(cell) - d.center;
-        const double ox = std::max(std::abs(c * p.x() + s * p.y()) - hx, 0.0);
-        const double oy = std::max(std::abs(-s * p.x() + c * p.y()) - hy, 0.0);
-        if (ox * ox + oy * oy <= reach * reach) {
+        const Eigen::Vector2d at = grid.center_of(cell);
+        const Eigen::Vector2d p = at - d.center;
+        const double lx = c * p.x() + s * p.y(), ly = -s * p.x() + c * p.y();
+        const double ox = std::max(std::abs(lx) - hx, 0.0);
+        const double oy = std::max(std::abs(ly) - hy, 0.0);
+        if (ox * ox + oy * oy > reach * reach) continue;
+        // The top's point nearest to the cell, back in world coordinates.
+        const double nx = std::clamp(lx, -hx, hx), ny = std::clamp(ly, -hy, hy);
+        const Eigen::Vector2d nearest =
+            d.center + Eigen::Vector2d(c * nx - s * ny, s * nx + c * ny);
+        if (clear_view(at, nearest) || clear_view(at, d.center)) {
           viewable = true;
           break;
         }

@@ -17,8 +17,11 @@ struct ReachabilityOptions {
   // Every primitive reaching into this height band blocks the robot's body.
   double z_min_m = 0.02;
   double z_max_m = 1.9;
-  // A viewing spot for a desk is a reachable cell within this distance of the desk top's edge.
+  // A viewing spot for a desk is a reachable cell within this distance of the desk top's edge,
+  // with a clear line of sight to the top: no obstacle reaching above view_blocker_height_m
+  // (walls, shelves, partitions; about the robot's camera height) in between.
   double view_distance_m = 1.2;
+  double view_blocker_height_m = 1.2;
 };
 
 struct ReachabilityReport {
@@ -36,7 +39,9 @@ struct ReachabilityReport {
 };
 
 // Rasterises the scene's obstacles (inflated by the robot radius), flood-fills the free cells
-// 4-connected from robot_start and looks for a viewing spot next to every desk.
+// 4-connected from robot_start and looks for a viewing spot next to every desk: a reachable cell
+// near the top from which the segment to the top's nearest point or to its centre crosses no
+// tall obstacle.
 [[nodiscard]] ReachabilityReport check_desk_reachability(const Scene& scene,
                                                          const ReachabilityOptions& options = {});
 
