@@ -26,8 +26,8 @@ ScenePrimitives build_primitives(const Scene& scene, const std::vector<Target>& 
     const Eigen::Vector2d lo = scene.min_corner(), hi = scene.max_corner();
     const Eigen::Vector2d c = 0.5 * (lo + hi);
     const Eigen::Vector2d s = (hi - lo) + Eigen::Vector2d::Constant(2.0);
-    out.boxes.push_back(
-        make_box(c, s.x(), s.y(), -0.05, 0.0, 0.0, scene.floor_color, make_label(ElementKind::kFloor, 0)));
+    out.boxes.push_back(make_box(c, s.x(), s.y(), -0.05, 0.0, 0.0, scene.floor_color,
+                                 make_label(ElementKind::kFloor, 0)));
   }
   for (std::size_t i = 0; i < scene.walls.size(); ++i) {
     const Wall& w = scene.walls[i];
@@ -71,7 +71,8 @@ ScenePrimitives build_primitives(const Scene& scene, const std::vector<Target>& 
       return Eigen::Vector2d(ch.center.x() + c * lx - s * ly, ch.center.y() + s * lx + c * ly);
     };
     out.boxes.push_back(make_box(ch.center, 0.45, 0.45, 0.42, 0.47, ch.yaw_rad, ch.color, label));
-    out.boxes.push_back(make_box(at(-0.21, 0.0), 0.04, 0.45, 0.47, 0.90, ch.yaw_rad, ch.color, label));
+    out.boxes.push_back(
+        make_box(at(-0.21, 0.0), 0.04, 0.45, 0.47, 0.90, ch.yaw_rad, ch.color, label));
     out.boxes.push_back(make_box(ch.center, 0.06, 0.06, 0.0, 0.42, ch.yaw_rad, ch.color, label));
   }
   for (std::size_t i = 0; i < targets.size(); ++i) {
@@ -85,7 +86,8 @@ ScenePrimitives build_primitives(const Scene& scene, const std::vector<Target>& 
   return out;
 }
 
-void append_person(ScenePrimitives& out, const Eigen::Vector2d& position, const PersonShape& shape) {
+void append_person(ScenePrimitives& out, const Eigen::Vector2d& position,
+                   const PersonShape& shape) {
   CylinderPrimitive body;
   body.center = position;
   body.radius_m = shape.body_radius_m;
@@ -95,7 +97,8 @@ void append_person(ScenePrimitives& out, const Eigen::Vector2d& position, const 
   body.label = make_label(ElementKind::kPerson, 0);
   out.cylinders.push_back(body);
   SpherePrimitive head;
-  head.center = Eigen::Vector3d(position.x(), position.y(), shape.body_height_m + shape.head_radius_m);
+  head.center =
+      Eigen::Vector3d(position.x(), position.y(), shape.body_height_m + shape.head_radius_m);
   head.radius_m = shape.head_radius_m;
   head.color = shape.skin;
   head.label = make_label(ElementKind::kPerson, 0);

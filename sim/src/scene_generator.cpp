@@ -144,7 +144,12 @@ struct Slot {
   int group = 0;
 };
 
-double round_to(double v, double step) { return std::round(v / step) * step; }
+// Rounds to a multiple of step (1/step an integer); the result is the double nearest to that
+// decimal, so the scene file shows it briefly (7.4, not 7.4000000000000004).
+double round_to(double v, double step) {
+  const double inv = std::round(1.0 / step);
+  return std::round(v * inv) / inv;
+}
 double r2(double v) { return round_to(v, 0.01); }
 double uniform(Rng& rng, double lo, double hi) { return lo + (hi - lo) * uniform01(rng); }
 int uniform_int(Rng& rng, int lo, int hi) {  // inclusive
@@ -297,7 +302,7 @@ std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double sc
     if (a1 - a0 < 2 * margin) return std::nullopt;
     const double c = round_to(uniform(rng, a0 + margin, a1 - margin), 0.1);
     // Wall pieces end half a thickness short of the opening (walls are extended at their ends).
-    const double e0 = c - dw / 2 - t / 2, e1 = c + dw / 2 + t / 2;
+    const double e0 = r2(c - dw / 2 - t / 2), e1 = r2(c + dw / 2 + t / 2);
     if (vertical) {
       add_wall({s, a0}, {s, e0});
       add_wall({s, e1}, {s, a1});

@@ -619,10 +619,18 @@ Scene parse_root(const YAML::Node& root, const Reader& reader) {
 // Writing: the shortest decimal that reads back as the same double.
 
 std::string num(double v) {
-  char buf[40];
-  for (int precision = 1; precision <= 17; ++precision) {
+  char buf[64];
+  bool done = false;
+  if (std::abs(v) >= 1e-4 && std::abs(v) < 1e15) {
+    // Plain decimals for the usual magnitudes (90, not 9e+01).
+    for (int decimals = 0; decimals <= 20 && !done; ++decimals) {
+      std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+      done = std::strtod(buf, nullptr) == v;
+    }
+  }
+  for (int precision = 1; precision <= 17 && !done; ++precision) {
     std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-    if (std::strtod(buf, nullptr) == v) break;
+    done = std::strtod(buf, nullptr) == v;
   }
   std::string s = buf;
   if (s == "-0") s = "0";

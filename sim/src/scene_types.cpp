@@ -6,8 +6,8 @@
 
 namespace coseek::sim {
 namespace {
-std::array<Eigen::Vector2d, 4> rectangle_corners(const Eigen::Vector2d& center, double sx, double sy,
-                                                 double yaw) {
+std::array<Eigen::Vector2d, 4> rectangle_corners(const Eigen::Vector2d& center, double sx,
+                                                 double sy, double yaw) {
   const double c = std::cos(yaw), s = std::sin(yaw);
   const Eigen::Vector2d ax(c * sx / 2, s * sx / 2), ay(-s * sy / 2, c * sy / 2);
   return {center - ax - ay, center + ax - ay, center + ax + ay, center - ax + ay};

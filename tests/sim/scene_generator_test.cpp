@@ -149,6 +149,10 @@ TEST(Generator, SameSeedSameYamlOtherSeedOther) {
   o.rooms = 3;
   const std::string a = scene_to_yaml(generate_scene(o));
   EXPECT_EQ(scene_to_yaml(generate_scene(o)), a);
+  // Hand-readable numbers: no exponents, no float noise such as 4.1400000000000006.
+  EXPECT_EQ(a.find("e+"), std::string::npos) << a;
+  EXPECT_EQ(a.find("00000"), std::string::npos) << a;
+  EXPECT_EQ(a.find("99999"), std::string::npos) << a;
   o.seed = 43;
   EXPECT_NE(scene_to_yaml(generate_scene(o)), a);
 }
