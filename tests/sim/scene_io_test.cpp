@@ -435,3 +435,33 @@ TEST(PlaceTargets, CountLimitedByDesks) {
 
 }  // namespace
 }  // namespace coseek::sim
+
+namespace coseek::sim {
+namespace {
+
+// The annotated example in docs/scenes.md is a valid scene.
+TEST(SceneDocs, ExampleValidates) {
+  std::ifstream in(std::string(COSEEK_SOURCE_DIR) + "/docs/scenes.md");
+  ASSERT_TRUE(in) << "docs/scenes.md not found";
+  std::string line, yaml;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (!inside && line == "```yaml") {
+      inside = true;
+    } else if (inside && line == "```") {
+      break;
+    } else if (inside) {
+      yaml += line + "\n";
+    }
+  }
+  ASSERT_FALSE(yaml.empty());
+  const Scene s = parse_scene(yaml, "docs/scenes.md");
+  EXPECT_EQ(s.name, "small_office");
+  EXPECT_EQ(s.targets.fixed.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.walls[0].thickness_m, 0.12);  // from defaults
+  EXPECT_DOUBLE_EQ(s.walls[1].thickness_m, 0.2);
+  EXPECT_TRUE(check_desk_reachability(s).ok());
+}
+
+}  // namespace
+}  // namespace coseek::sim
