@@ -4,7 +4,7 @@ include(GoogleTest)
 set(COSEEK_REAL_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/datasets/real")
 
 # One gtest executable per folder: tests/<suite>/*_test.cpp -> coseek_<suite>_tests.
-file(GLOB suites LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+file(GLOB suites LIST_DIRECTORIES true CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(suite ${suites})
   if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${suite})
     continue()
