@@ -1,0 +1,141 @@
+#pragma once
+// A 2D occupancy grid built from laser scans with known poses (the simulator's, or a dataset's
+// ground truth; coseek does no SLAM). Log-odds cells with OctoMap's sensor model: a hit adds
+// logit(prob_hit), a miss adds logit(prob_miss), the result is clamped to [logit(clamp_min),
+// logit(clamp_max)]; a never-updated cell is unknown, an updated one is occupied when its
+// probability is >= occupied_prob and free otherwise.
+//
+// One scan updates each cell at most once, hits taking precedence over misses (as OctoMap's
+// computeUpdate): the cell containing a return gets a hit, every other cell a beam passes through
+// (exact Amanatides-Woo traversal, the end cell excluded) gets a miss. A beam without a return
+// (+inf, or a finite range above range_max) clears free space up to range_max and marks nothing
+// occupied; NaN and ranges below range_min are ignored.
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coseek/geometry/grid2.hpp"
+#include "coseek/mapping/cell_state.hpp"
+#include "coseek/mapping/laser_scan.hpp"
+#include "coseek/mapping/map_io.hpp"
+
+namespace coseek::mapping {
+
+struct OccupancyGridOptions {
+  double resolution_m = 0.05;
+  double prob_hit = 0.7;
+  double prob_miss = 0.4;
+  double clamp_min = 0.12;
+  double clamp_max = 0.97;
+  double occupied_prob = 0.5;  // OctoMap's default occupancy threshold
+  // Grow the grid when a scan reaches beyond it (by at least grow_margin_m on the growing side).
+  bool grow_on_demand = true;
+  double grow_margin_m = 5.0;
+};
+
+// An inclusive box of cells; empty when min > max.
+struct CellBox {
+  int min_x = std::numeric_limits<int>::max();
+  int min_y = std::numeric_limits<int>::max();
+  int max_x = std::numeric_limits<int>::min();
+  int max_y = std::numeric_limits<int>::min();
+
+  [[nodiscard]] bool empty() const { return min_x > max_x || min_y > max_y; }
+  void add(const geometry::Cell& c) {
+    if (c.x < min_x) min_x = c.x;
+    if (c.y < min_y) min_y = c.y;
+    if (c.x > max_x) max_x = c.x;
+    if (c.y > max_y) max_y = c.y;
+  }
+  void add(const CellBox& b) {
+    if (b.empty()) return;
+    add(geometry::Cell{b.min_x, b.min_y});
+    add(geometry::Cell{b.max_x, b.max_y});
+  }
+  [[nodiscard]] bool contains(const geometry::Cell& c) const {
+    return c.x >= min_x && c.x <= max_x && c.y >= min_y && c.y <= max_y;
+  }
+  [[nodiscard]] long long cell_count() const {
+    return empty() ? 0 : static_cast<long long>(max_x - min_x + 1) * (max_y - min_y + 1);
+  }
+  friend bool operator==(const CellBox& a, const CellBox& b) {
+    return (a.empty() && b.empty()) ||
+           (a.min_x == b.min_x && a.min_y == b.min_y && a.max_x == b.max_x && a.max_y == b.max_y);
+  }
+};
+
+// What one integrate() call did.
+struct ScanUpdate {
+  CellBox changed;        // cells whose state (unknown / free / occupied) changed
+  bool grew = false;      // the grid was enlarged first (cell indices shifted)
+  int beams_used = 0;     // returns and no-return beams
+  int beams_ignored = 0;  // NaN or below range_min
+  std::size_t cells_updated = 0;
+};
+
+class OccupancyGrid {
+ public:
+  // An empty grid that takes its bounds from the first scan (grow_on_demand must be set).
+  explicit OccupancyGrid(const OccupancyGridOptions& options = {});
+  // A grid over fixed bounds (e.g. a scene's: Grid2::covering(scene min, scene max, res)).
+  explicit OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOptions& options = {});
+
+  OccupancyGrid(const OccupancyGrid&) = default;
+  OccupancyGrid& operator=(const OccupancyGrid&) = default;
+  OccupancyGrid(OccupancyGrid&&) = default;
+  OccupancyGrid& operator=(OccupancyGrid&&) = default;
+
+  // Integrates one scan (the pose is scan.world_T_laser). Beams are clipped to the grid when it
+  // cannot grow.
+  ScanUpdate integrate(const LaserScan& scan);
+
+  // Enlarges the grid (keeping cell alignment and contents) to cover [min, max] plus margin_m.
+  // Returns true when it grew.
+  bool grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vector2d& max, double margin_m);
+
+  [[nodiscard]] const geometry::Grid2& grid() const { return grid_; }
+  [[nodiscard]] const OccupancyGridOptions& options() const { return options_; }
+  [[nodiscard]] CellState state(const geometry::Cell& c) const {
+    return static_cast<CellState>(states_[grid_.index(c)]);
+  }
+  [[nodiscard]] CellState state(std::size_t index) const {
+    return static_cast<CellState>(states_[index]);
+  }
+  // Per cell CellState values as bytes (grid order).
+  [[nodiscard]] const std::vector<std::uint8_t>& states() const { return states_; }
+  [[nodiscard]] float log_odds(const geometry::Cell& c) const { return log_odds_[grid_.index(c)]; }
+  // Occupancy probability; 0.5 for unknown cells.
+  [[nodiscard]] double probability(const geometry::Cell& c) const;
+  // Indices of the cells whose state changed in the last integrate(), in update order.
+  [[nodiscard]] const std::vector<std::uint32_t>& changed_cells() const { return changed_; }
+  // Sets a cell's state directly (log-odds at the clamp bound of that state; unknown resets).
+  void set_state(const geometry::Cell& c, CellState s);
+
+  // The map as a map_server file (states and probabilities).
+  [[nodiscard]] MapFile to_map_file(const MapFileOptions& options = {}) const;
+
+ private:
+  void update_cell(std::uint32_t index, float delta);
+  void ensure_direction_table(const LaserScan& scan);
+
+  OccupancyGridOptions options_;
+  geometry::Grid2 grid_;
+  std::vector<float> log_odds_;
+  std::vector<std::uint8_t> states_;
+  std::vector<std::uint32_t> stamp_;  // scan counter of the last update per cell
+  std::uint32_t scan_counter_ = 0;
+  std::vector<std::uint32_t> changed_;
+  CellBox changed_box_;
+  float hit_ = 0.f, miss_ = 0.f, min_ = 0.f, max_ = 0.f, occupied_ = 0.f;
+  // Beam directions in the sensor frame, cached for the last scan geometry.
+  std::vector<double> cos_, sin_;
+  double table_angle_min_ = std::numeric_limits<double>::quiet_NaN();
+  double table_increment_ = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Eigen::Vector2d> end_scratch_;
+  std::vector<std::uint8_t> kind_scratch_;
+};
+
+}  // namespace coseek::mapping

@@ -1,0 +1,272 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "coseek/geometry/pose.hpp"
+#include "coseek/geometry/random.hpp"
+#include "coseek/mapping/occupancy_grid.hpp"
+#include "coseek/mapping/ray_traversal.hpp"
+
+namespace coseek::mapping {
+namespace {
+
+using geometry::Cell;
+using geometry::Grid2;
+using CellSet = std::set<std::pair<int, int>>;
+
+// Length of the part of segment a-b inside the cell (Liang-Barsky clipping), in metres.
+double length_in_cell(const Grid2& g, const Cell& c, const Eigen::Vector2d& a,
+                      const Eigen::Vector2d& b) {
+  const double x0 = g.origin_x + c.x * g.resolution, x1 = x0 + g.resolution;
+  const double y0 = g.origin_y + c.y * g.resolution, y1 = y0 + g.resolution;
+  double t0 = 0.0, t1 = 1.0;
+  const Eigen::Vector2d d = b - a;
+  const double p[4] = {-d.x(), d.x(), -d.y(), d.y()};
+  const double q[4] = {a.x() - x0, x1 - a.x(), a.y() - y0, y1 - a.y()};
+  for (int k = 0; k < 4; ++k) {
+    if (p[k] == 0.0) {
+      if (q[k] < 0.0) return 0.0;
+    } else {
+      const double t = q[k] / p[k];
+      if (p[k] < 0.0) {
+        t0 = std::max(t0, t);
+      } else {
+        t1 = std::min(t1, t);
+      }
+    }
+  }
+  return t1 > t0 ? (t1 - t0) * d.norm() : 0.0;
+}
+
+// Cells the segment passes through with positive length, by checking every cell of its box.
+CellSet cells_crossed(const Grid2& g, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  CellSet out;
+  const Cell ca = g.cell_of(a.cwiseMin(b)), cb = g.cell_of(a.cwiseMax(b));
+  for (int y = ca.y - 1; y <= cb.y + 1; ++y) {
+    for (int x = ca.x - 1; x <= cb.x + 1; ++x) {
+      if (length_in_cell(g, {x, y}, a, b) > 1e-9) out.insert({x, y});
+    }
+  }
+  return out;
+}
+
+Grid2 test_grid() {
+  Grid2 g;
+  g.origin_x = -5.0;
+  g.origin_y = -5.0;
+  g.resolution = 0.05;
+  g.width = 200;
+  g.height = 200;
+  return g;
+}
+
+TEST(RayTraversal, VisitsExactlyTheCellsTheSegmentCrosses) {
+  const Grid2 g = test_grid();
+  geometry::Rng rng(geometry::derive_seed(1, "ray-traversal"));
+  for (int k = 0; k < 500; ++k) {
+    const Eigen::Vector2d a(-4.0 + 8.0 * geometry::uniform01(rng),
+                            -4.0 + 8.0 * geometry::uniform01(rng));
+    const Eigen::Vector2d b(-4.0 + 8.0 * geometry::uniform01(rng),
+                            -4.0 + 8.0 * geometry::uniform01(rng));
+    std::vector<Cell> visited;
+    traverse_ray(g, a, b, [&](const Cell& c) {
+      visited.push_back(c);
+      return true;
+    });
+    ASSERT_FALSE(visited.empty());
+    EXPECT_EQ(visited.front(), g.cell_of(a));
+    EXPECT_EQ(visited.back(), g.cell_of(b));
+    for (std::size_t i = 1; i < visited.size(); ++i) {
+      EXPECT_EQ(
+          std::abs(visited[i].x - visited[i - 1].x) + std::abs(visited[i].y - visited[i - 1].y), 1);
+    }
+    CellSet got;
+    for (const Cell& c : visited) got.insert({c.x, c.y});
+    EXPECT_EQ(got.size(), visited.size()) << "a cell visited twice";
+    EXPECT_EQ(got, cells_crossed(g, a, b)) << "segment " << k;
+  }
+}
+
+TEST(RayTraversal, GridLinesAndCornersAreDeterministic) {
+  const Grid2 g = test_grid();
+  // Along the horizontal grid line y = 0 (a cell boundary): stays in the row above it.
+  std::vector<Cell> v;
+  traverse_ray(g, {0.012, 0.0}, {0.51, 0.0}, [&](const Cell& c) {
+    v.push_back(c);
+    return true;
+  });
+  ASSERT_EQ(v.size(), 11u);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    EXPECT_EQ(v[i], (Cell{100 + static_cast<int>(i), 100}));
+  // Leftwards along the vertical line x = 0: the column to the right of it.
+  v.clear();
+  traverse_ray(g, {0.0, 0.26}, {0.0, 0.01}, [&](const Cell& c) {
+    v.push_back(c);
+    return true;
+  });
+  ASSERT_EQ(v.size(), 6u);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    EXPECT_EQ(v[i], (Cell{100, 105 - static_cast<int>(i)}));
+  // Exactly through corners on the diagonal, starting on a corner: x steps first.
+  v.clear();
+  traverse_ray(g, {0.0, 0.0}, {0.125, 0.125}, [&](const Cell& c) {
+    v.push_back(c);
+    return true;
+  });
+  const std::vector<Cell> want{{100, 100}, {101, 100}, {101, 101}, {102, 101}, {102, 102}};
+  EXPECT_EQ(v, want);
+}
+
+// A scan of a straight wall at x = wall_x from a known pose.
+LaserScan wall_scan(const geometry::Pose2& pose, double wall_x, int beams) {
+  LaserScan s;
+  s.world_T_laser = pose;
+  s.angle_min_rad = -1.0;
+  s.angle_increment_rad = 2.0 / (beams - 1);
+  s.range_max_m = 20.0;
+  for (int i = 0; i < beams; ++i) {
+    const double bearing = pose.yaw + s.bearing(static_cast<std::size_t>(i));
+    s.ranges_m.push_back(static_cast<float>((wall_x - pose.x) / std::cos(bearing)));
+  }
+  return s;
+}
+
+TEST(OccupancyGrid, WallScanMarksWallCellsOccupiedAndRayCellsFree) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  const geometry::Pose2 pose{-1.013, 0.271, 0.05};
+  const double wall_x = 1.5 + 0.0237;  // inside a cell column, away from its boundaries
+  const LaserScan scan = wall_scan(pose, wall_x, 361);
+  const ScanUpdate u = grid.integrate(scan);
+  EXPECT_EQ(u.beams_used, 361);
+  // Expected, computed independently: endpoints' cells are occupied; every other cell a beam
+  // segment crosses is free.
+  CellSet occupied, free;
+  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    const double b = pose.yaw + scan.bearing(i);
+    const Eigen::Vector2d end = pose.position() + static_cast<double>(scan.ranges_m[i]) *
+                                                      Eigen::Vector2d(std::cos(b), std::sin(b));
+    const Cell c = g.cell_of(end);
+    occupied.insert({c.x, c.y});
+    for (const auto& cell : cells_crossed(g, pose.position(), end)) free.insert(cell);
+  }
+  for (const auto& c : occupied) free.erase(c);
+  const int wall_col = g.cell_of({wall_x, 0.0}).x;
+  for (const auto& c : occupied) EXPECT_EQ(c.first, wall_col);
+  CellBox box;
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      const CellState s = grid.state(Cell{x, y});
+      const bool want_occ = occupied.count({x, y}) > 0;
+      const bool want_free = free.count({x, y}) > 0;
+      ASSERT_EQ(s == CellState::kOccupied, want_occ) << x << "," << y;
+      ASSERT_EQ(s == CellState::kFree, want_free) << x << "," << y;
+      if (want_occ || want_free) box.add(Cell{x, y});
+    }
+  }
+  EXPECT_EQ(u.changed, box);
+  EXPECT_EQ(grid.changed_cells().size(), occupied.size() + free.size());
+  // The log-odds of one update: logit(0.7) and logit(0.4).
+  const Cell any_occ{occupied.begin()->first, occupied.begin()->second};
+  EXPECT_NEAR(grid.probability(any_occ), 0.7, 1e-6);
+  const Cell any_free{free.begin()->first, free.begin()->second};
+  EXPECT_NEAR(grid.probability(any_free), 0.4, 1e-6);
+}
+
+TEST(OccupancyGrid, RepeatedScansClampAndMissesCanFlipOccupied) {
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(test_grid(), o);
+  const geometry::Pose2 pose{0.013, 0.021, 0.0};
+  const LaserScan scan = wall_scan(pose, 2.0237, 101);
+  for (int k = 0; k < 30; ++k) (void)grid.integrate(scan);
+  const Cell wall = grid.grid().cell_of({2.0237, 0.021});
+  const Cell ray = grid.grid().cell_of({1.0, 0.021});
+  EXPECT_NEAR(grid.probability(wall), 0.97, 1e-5);
+  EXPECT_NEAR(grid.probability(ray), 0.12, 1e-5);
+  // The wall removed: beams without return clear the former wall cells (0.97 -> free needs
+  // ceil((logit 0.97 - 0) / -logit 0.4) + ... misses; simulate until flipped and count).
+  LaserScan open = scan;
+  std::fill(open.ranges_m.begin(), open.ranges_m.end(), LaserScan::no_return());
+  int scans = 0;
+  double l = std::log(0.97 / 0.03);
+  while (l >= 0.0) {
+    l = std::max(l + std::log(0.4 / 0.6), std::log(0.12 / 0.88));
+    ++scans;
+  }
+  for (int k = 0; k < scans - 1; ++k) (void)grid.integrate(open);
+  EXPECT_EQ(grid.state(wall), CellState::kOccupied);
+  const ScanUpdate u = grid.integrate(open);
+  EXPECT_EQ(grid.state(wall), CellState::kFree);
+  EXPECT_TRUE(u.changed.contains(wall));
+}
+
+TEST(OccupancyGrid, NoReturnBeamsClearToMaxRangeOnlyAndNanIsIgnored) {
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(test_grid(), o);
+  LaserScan s;
+  s.world_T_laser = {0.0123, 0.0311, 0.0};
+  s.angle_min_rad = 0.3;
+  s.angle_increment_rad = 0.5;
+  s.range_max_m = 2.0;
+  s.ranges_m = {LaserScan::no_return(), std::numeric_limits<float>::quiet_NaN(), 0.01f, 25.0f};
+  const ScanUpdate u = grid.integrate(s);
+  EXPECT_EQ(u.beams_used, 2);
+  EXPECT_EQ(u.beams_ignored, 2);
+  CellSet free;
+  for (std::size_t i : {std::size_t{0}, std::size_t{3}}) {
+    const double b = s.bearing(i);
+    const Eigen::Vector2d end =
+        s.world_T_laser.position() + 2.0 * Eigen::Vector2d(std::cos(b), std::sin(b));
+    for (const auto& c : cells_crossed(grid.grid(), s.world_T_laser.position(), end))
+      free.insert(c);
+    const Cell e = grid.grid().cell_of(end);
+    free.erase({e.x, e.y});  // the cell at range_max itself is not cleared
+  }
+  for (int y = 0; y < grid.grid().height; ++y) {
+    for (int x = 0; x < grid.grid().width; ++x) {
+      const CellState st = grid.state(Cell{x, y});
+      ASSERT_NE(st, CellState::kOccupied);
+      ASSERT_EQ(st == CellState::kFree, free.count({x, y}) > 0) << x << "," << y;
+    }
+  }
+}
+
+TEST(OccupancyGrid, GrowsOnDemandKeepingContentsAligned) {
+  OccupancyGridOptions o;
+  o.grow_margin_m = 1.0;
+  OccupancyGrid grid(o);
+  const geometry::Pose2 p1{0.013, 0.021, 0.0};
+  (void)grid.integrate(wall_scan(p1, 2.0237, 101));
+  const Grid2 g1 = grid.grid();
+  EXPECT_GE(g1.max_corner().x(), 2.0237 + 1.0 - 1e-9);
+  const std::vector<std::uint8_t> before = grid.states();
+  // A scan far away to the lower left forces growth on two sides.
+  const geometry::Pose2 p2{-8.013, -6.021, 3.0};
+  const ScanUpdate u = grid.integrate(wall_scan(p2, -12.0237, 51));
+  EXPECT_TRUE(u.grew);
+  const Grid2& g2 = grid.grid();
+  const double dx = (g1.origin_x - g2.origin_x) / g2.resolution;
+  const double dy = (g1.origin_y - g2.origin_y) / g2.resolution;
+  EXPECT_NEAR(dx, std::round(dx), 1e-9);
+  EXPECT_NEAR(dy, std::round(dy), 1e-9);
+  const int ox = static_cast<int>(std::lround(dx)), oy = static_cast<int>(std::lround(dy));
+  for (int y = 0; y < g1.height; ++y) {
+    for (int x = 0; x < g1.width; ++x) {
+      const auto old = static_cast<CellState>(before[g1.index({x, y})]);
+      const Eigen::Vector2d c = g1.center_of({x, y});
+      if (c.x() < -3.0) continue;  // the second scan may reach here
+      ASSERT_EQ(grid.state(Cell{x + ox, y + oy}), old);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace coseek::mapping
