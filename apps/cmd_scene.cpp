@@ -16,15 +16,18 @@ namespace {
 using coseek::Error;
 namespace sim = coseek::sim;
 
+std::string count(std::size_t n, const std::string& noun, const std::string& plural = "s") {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : plural);
+}
+
 std::string summary(const sim::Scene& scene) {
-  std::string s = std::to_string(scene.desks.size()) + " desks, " +
-                  std::to_string(scene.walls.size()) + " walls, " +
-                  std::to_string(scene.boxes.size()) + " boxes, " +
-                  std::to_string(scene.chairs.size()) + " chairs, ";
+  std::string s = count(scene.desks.size(), "desk") + ", " + count(scene.walls.size(), "wall") +
+                  ", " + count(scene.boxes.size(), "box", "es") + ", " +
+                  count(scene.chairs.size(), "chair") + ", ";
   if (!scene.targets.fixed.empty()) {
-    s += std::to_string(scene.targets.fixed.size()) + " fixed targets";
+    s += count(scene.targets.fixed.size(), "fixed target");
   } else {
-    s += std::to_string(scene.targets.count) + " random targets";
+    s += count(static_cast<std::size_t>(scene.targets.count), "random target");
   }
   return s;
 }
