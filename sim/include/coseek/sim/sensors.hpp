@@ -67,6 +67,10 @@ class Renderer {
   // and the ground-truth label image. Noise (when enabled) is drawn from `rng`.
   [[nodiscard]] perception::RgbdFrame render_rgbd(const Eigen::Isometry3d& world_T_camera,
                                                   double timestamp_s, geometry::Rng& rng) const;
+  // The same into `frame`, reusing its buffers (no allocation once it has the right size: a
+  // simulation loop rendering every tick should keep one frame and call this).
+  void render_rgbd(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
+                   perception::RgbdFrame& frame) const;
   // One planar scan from a laser at `world_T_laser` (height from LaserOptions).
   [[nodiscard]] mapping::LaserScan scan(const geometry::Pose2& world_T_laser, double timestamp_s,
                                         geometry::Rng& rng) const;
