@@ -495,10 +495,7 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
   // 8x8 pixel tiles traced as one coherent stream of four 16-ray packets (4x4 pixels each).
-#ifndef SIDE
-#define SIDE 2
-#endif
-  constexpr int kSide = SIDE;
+constexpr int kSide = 2;
   constexpr int kTile = 4 * kSide;
   constexpr int kPackets = kSide * kSide;
   alignas(64) RTCRayHit16 packets[kPackets];
