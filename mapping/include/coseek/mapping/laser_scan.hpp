@@ -11,9 +11,9 @@ namespace coseek::mapping {
 
 struct LaserScan {
   double timestamp_s = 0.0;
-  geometry::Pose2 world_T_laser;      // the sensor's pose in the plane
-  double height_m = 0.3;              // height of the scan plane above the floor
-  double angle_min_rad = 0.0;         // bearing of beam 0 in the sensor frame
+  geometry::Pose2 world_T_laser;  // the sensor's pose in the plane
+  double height_m = 0.3;          // height of the scan plane above the floor
+  double angle_min_rad = 0.0;     // bearing of beam 0 in the sensor frame
   double angle_increment_rad = 0.0;
   double range_min_m = 0.05;
   double range_max_m = 20.0;
@@ -21,7 +21,9 @@ struct LaserScan {
   // (the beam still proves free space up to range_max_m); NaN = invalid reading (ignored).
   std::vector<float> ranges_m;
 
-  [[nodiscard]] static constexpr float no_return() { return std::numeric_limits<float>::infinity(); }
+  [[nodiscard]] static constexpr float no_return() {
+    return std::numeric_limits<float>::infinity();
+  }
   [[nodiscard]] double bearing(std::size_t i) const {
     return angle_min_rad + static_cast<double>(i) * angle_increment_rad;
   }
