@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "coseek/geometry/atomic_file.hpp"
 #include "coseek/geometry/error.hpp"
@@ -16,24 +18,148 @@ using detail::FlatKeySet;
 
 namespace {
 
-// One voxel update of a frame, in Morton order.
-struct Update {
-  std::uint64_t morton;
+constexpr unsigned kTreeDepth = 16;
+
+// One voxel update of a frame: Morton code << 1 | hit.
+using Code = std::uint64_t;
+[[nodiscard]] inline Code code_of(const octomap::OcTreeKey& k, bool hit) {
+  return (detail::morton(k) << 1) | (hit ? 1u : 0u);
+}
+
+// A valid endpoint of the frame: the point itself, or where its ray is cut at max range.
+struct Endpoint {
+  octomap::point3d target;
   octomap::OcTreeKey key;
-  bool hit;
+  bool truncated;
 };
 
-constexpr unsigned kTreeDepth = 16;
+// Voxel flags of one frame over the key box the frame can touch (dense, byte per voxel).
+class FrameGrid {
+ public:
+  static constexpr std::uint8_t kOccupied = 1, kFree = 2, kTruncated = 4;
+  static constexpr std::size_t kMaxCells = std::size_t{48} << 20;
+
+  // Covers keys [lo, hi]; false when that box is too large for a dense grid.
+  bool reset(const int lo[3], const int hi[3]) {
+    for (int i = 0; i < 3; ++i) {
+      lo_[i] = lo[i];
+      n_[i] = hi[i] - lo[i] + 1;
+    }
+    const std::size_t cells =
+        static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * n_[2];
+    if (cells > kMaxCells) return false;
+    if (cells_.size() < cells) cells_.assign(cells, 0);
+    return true;
+  }
+  [[nodiscard]] bool contains(const octomap::OcTreeKey& k) const {
+    for (int i = 0; i < 3; ++i) {
+      const int d = static_cast<int>(k[i]) - lo_[i];
+      if (d < 0 || d >= n_[i]) return false;
+    }
+    return true;
+  }
+  std::uint8_t& at(const octomap::OcTreeKey& k) {
+    const std::size_t i =
+        static_cast<std::size_t>(k[0] - lo_[0]) +
+        static_cast<std::size_t>(n_[0]) * (static_cast<std::size_t>(k[1] - lo_[1]) +
+                                           static_cast<std::size_t>(n_[1]) * (k[2] - lo_[2]));
+    std::uint8_t& c = cells_[i];
+    if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
+    return c;
+  }
+  void clear() {
+    for (std::uint32_t i : touched_) cells_[i] = 0;
+    touched_.clear();
+  }
+
+ private:
+  std::vector<std::uint8_t> cells_;
+  std::vector<std::uint32_t> touched_;
+  int lo_[3] = {0, 0, 0};
+  int n_[3] = {0, 0, 0};
+};
+
+// The keys of OcTree::computeRayKeys(origin, end) (Amanatides & Woo DDA, same arithmetic, so the
+// same keys): the origin's voxel up to, excluding, the end's voxel. `visit` gets each key.
+template <class Visit>
+void cast_ray(const octomap::OcTree& tree, const octomap::point3d& origin,
+              const octomap::OcTreeKey& key_origin, const octomap::point3d& end,
+              const octomap::OcTreeKey& key_end, Visit&& visit) {
+  if (key_origin == key_end) return;
+  visit(key_origin);
+  const double resolution = tree.getResolution();
+  octomap::point3d direction = end - origin;
+  const float length = static_cast<float>(direction.norm());
+  direction /= length;
+  int step[3];
+  double t_max[3];
+  double t_delta[3];
+  octomap::OcTreeKey current = key_origin;
+  for (unsigned i = 0; i < 3; ++i) {
+    step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+    if (step[i] != 0) {
+      double border = tree.keyToCoord(current[i]);
+      border += static_cast<float>(step[i] * resolution * 0.5);
+      t_max[i] = (border - origin(i)) / direction(i);
+      t_delta[i] = resolution / std::fabs(direction(i));
+    } else {
+      t_max[i] = std::numeric_limits<double>::max();
+      t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  while (true) {
+    unsigned dim;
+    if (t_max[0] < t_max[1]) {
+      dim = t_max[0] < t_max[2] ? 0 : 2;
+    } else {
+      dim = t_max[1] < t_max[2] ? 1 : 2;
+    }
+    current[dim] = static_cast<octomap::key_type>(current[dim] + step[dim]);
+    t_max[dim] += t_delta[dim];
+    if (current == key_end) return;
+    // Past the end without meeting its voxel (rounding): stop, as computeRayKeys does.
+    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+    visit(current);
+  }
+}
+
+// Sorts codes by their value (LSD radix sort over the bits in which they differ).
+void radix_sort(std::vector<Code>& codes, std::vector<Code>& buffer) {
+  if (codes.size() < 2) return;
+  Code diff = 0;
+  for (Code c : codes) diff |= c ^ codes[0];
+  int bits = 0;
+  while (bits < 64 && (diff >> bits) != 0) ++bits;
+  constexpr int kDigit = 11;
+  std::vector<std::uint32_t> count(std::size_t{1} << kDigit);
+  buffer.resize(codes.size());
+  for (int shift = 0; shift < bits; shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0);
+    for (Code c : codes) ++count[(c >> shift) & ((1u << kDigit) - 1)];
+    std::uint32_t sum = 0;
+    for (auto& n : count) {
+      const std::uint32_t here = n;
+      n = sum;
+      sum += here;
+    }
+    for (Code c : codes) buffer[count[(c >> shift) & ((1u << kDigit) - 1)]++] = c;
+    codes.swap(buffer);
+  }
+}
 
 }  // namespace
 
 struct VoxelMap::Scratch {
-  FlatKeySet occupied;
+  std::vector<Endpoint> endpoints;
+  FrameGrid grid;
+  FlatKeySet occupied;  // used instead of the grid when the frame's key box is too large
   FlatKeySet free;
-  FlatKeySet truncated;  // endpoint voxels of rays cut at max range
-  std::vector<octomap::point3d> targets;
-  octomap::KeyRay ray;
-  std::vector<Update> updates;
+  FlatKeySet truncated;
+  std::vector<octomap::OcTreeKey> occupied_keys;
+  std::vector<octomap::OcTreeKey> free_keys;
+  std::vector<std::pair<const Endpoint*, bool>> rays;
+  std::vector<Code> codes;
+  std::vector<Code> buffer;
 };
 
 namespace {
@@ -52,8 +178,8 @@ class BatchUpdater {
         min_(tree.getClampingThresMinLog()),
         max_(tree.getClampingThresMaxLog()) {}
 
-  void apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const Update* begin,
-             const Update* end) {
+  void apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const Code* begin,
+             const Code* end) {
     if (depth == kTreeDepth) {
       apply_leaf(node, just_created, *begin);
       return;
@@ -63,16 +189,16 @@ class BatchUpdater {
       // clamped in the update's direction; expand only if some key changes.
       const float v = node->getLogOdds();
       const bool any_change =
-          std::any_of(begin, end, [&](const Update& u) { return u.hit ? v < max_ : v > min_; });
+          std::any_of(begin, end, [&](Code c) { return (c & 1) ? v < max_ : v > min_; });
       if (!any_change) return;
       tree_.expandNode(node);
     }
-    const unsigned shift = 3 * (kTreeDepth - 1 - depth);
-    const Update* it = begin;
+    const unsigned shift = 1 + 3 * (kTreeDepth - 1 - depth);
+    const Code* it = begin;
     while (it != end) {
-      const unsigned pos = static_cast<unsigned>((it->morton >> shift) & 7);
-      const Update* group_end = it + 1;
-      while (group_end != end && ((group_end->morton >> shift) & 7) == pos) ++group_end;
+      const unsigned pos = static_cast<unsigned>((*it >> shift) & 7);
+      const Code* group_end = it + 1;
+      while (group_end != end && ((*group_end >> shift) & 7) == pos) ++group_end;
       bool created = false;
       if (!tree_.nodeChildExists(node, pos)) {
         tree_.createNodeChild(node, pos);
@@ -85,15 +211,16 @@ class BatchUpdater {
   }
 
  private:
-  void apply_leaf(octomap::OcTreeNode* leaf, bool just_created, const Update& u) {
+  void apply_leaf(octomap::OcTreeNode* leaf, bool just_created, Code c) {
+    const bool hit = (c & 1) != 0;
     const VoxelState before = just_created ? VoxelState::kUnknown : classify(tree_, leaf);
     if (!just_created) {
       const float v = leaf->getLogOdds();
-      if (u.hit ? v >= max_ : v <= min_) return;  // updateNode's early abort
+      if (hit ? v >= max_ : v <= min_) return;  // updateNode's early abort
     }
-    tree_.updateNodeLogOdds(leaf, u.hit ? hit_ : miss_);
+    tree_.updateNodeLogOdds(leaf, hit ? hit_ : miss_);
     const VoxelState after = classify(tree_, leaf);
-    if (after != before) changes_.push_back({u.key, before, after});
+    if (after != before) changes_.push_back({detail::unmorton(c >> 1), before, after});
   }
 
   octomap::OcTree& tree_;
@@ -135,19 +262,23 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   stats.points_in = points_world.size();
   changes_.clear();
   Scratch& s = *scratch_;
-  s.occupied.clear();
-  s.free.clear();
-  s.truncated.clear();
-  s.targets.clear();
-  s.updates.clear();
+  s.endpoints.clear();
+  s.occupied_keys.clear();
+  s.free_keys.clear();
+  s.rays.clear();
+  s.codes.clear();
 
   const octomap::point3d origin(static_cast<float>(sensor_origin_world.x()),
                                 static_cast<float>(sensor_origin_world.y()),
                                 static_cast<float>(sensor_origin_world.z()));
+  octomap::OcTreeKey key_origin;
+  const bool origin_ok = tree_->coordToKeyChecked(origin, key_origin);
   const double max_range = options_.max_range_m;
   const bool per_point = options_.ray_casting == RayCasting::kPerPoint;
 
-  // Endpoints: the same tests and arithmetic (float point3d) as OcTree::computeUpdate.
+  // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
+  int lo[3], hi[3];
+  for (int i = 0; i < 3; ++i) lo[i] = hi[i] = origin_ok ? key_origin[i] : 0;
   octomap::OcTreeKey key;
   for (const Eigen::Vector3f& q : points_world) {
     if (!q.allFinite()) {
@@ -155,54 +286,89 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
       continue;
     }
     const octomap::point3d p(q.x(), q.y(), q.z());
-    if (max_range < 0.0 || (p - origin).norm() <= max_range) {
-      if (!tree_->coordToKeyChecked(p, key)) {
-        ++stats.dropped_outside_map;
-        continue;
-      }
-      const bool new_voxel = s.occupied.insert(detail::pack(key));
-      if (per_point || new_voxel) s.targets.push_back(p);
-    } else {
+    Endpoint e{p, {}, false};
+    if (!(max_range < 0.0 || (p - origin).norm() <= max_range)) {
       ++stats.beyond_max_range;
-      const octomap::point3d end =
-          origin + (p - origin).normalized() * static_cast<float>(max_range);
-      if (!tree_->coordToKeyChecked(end, key)) {
-        ++stats.dropped_outside_map;
-        continue;
+      e.target = origin + (p - origin).normalized() * static_cast<float>(max_range);
+      e.truncated = true;
+    }
+    if (!tree_->coordToKeyChecked(e.target, key)) {
+      ++stats.dropped_outside_map;
+      continue;
+    }
+    e.key = key;
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], static_cast<int>(key[i]));
+      hi[i] = std::max(hi[i], static_cast<int>(key[i]));
+    }
+    s.endpoints.push_back(e);
+  }
+  if (s.endpoints.empty()) return stats;
+
+  // Distinct voxels: dense flags over the frame's key box (one spare key around it for rays that
+  // overshoot by rounding), or hash sets when that box is huge (unlimited range, far points).
+  for (int i = 0; i < 3; ++i) {
+    lo[i] -= 2;
+    hi[i] += 2;
+  }
+  const bool dense = s.grid.reset(lo, hi);
+  if (!dense) {
+    s.occupied.clear();
+    s.free.clear();
+    s.truncated.clear();
+  }
+  for (const Endpoint& e : s.endpoints) {
+    bool first;
+    if (dense) {
+      std::uint8_t& f = s.grid.at(e.key);
+      const std::uint8_t bit = e.truncated ? FrameGrid::kTruncated : FrameGrid::kOccupied;
+      first = (f & bit) == 0;
+      f |= bit;
+    } else {
+      first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
+    }
+    if (first && !e.truncated) s.occupied_keys.push_back(e.key);
+    if (first || per_point) s.rays.push_back({&e, e.truncated});
+  }
+
+  // Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
+  if (origin_ok) {
+    for (const auto& [e, truncated] : s.rays) {
+      (void)truncated;
+      ++stats.rays_cast;
+      if (dense) {
+        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+          if (!s.grid.contains(k)) return;
+          std::uint8_t& f = s.grid.at(k);
+          if (f & (FrameGrid::kOccupied | FrameGrid::kFree)) return;
+          f |= FrameGrid::kFree;
+          s.free_keys.push_back(k);
+        });
+      } else {
+        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+          const std::uint64_t packed = detail::pack(k);
+          if (!s.occupied.contains(packed) && s.free.insert(packed)) s.free_keys.push_back(k);
+        });
       }
-      if (s.truncated.insert(detail::pack(key)) || per_point) s.targets.push_back(end);
     }
   }
+  if (dense) s.grid.clear();
 
-  // Free space: discrete rays (the OcTree's own DDA) from the origin to each target.
-  for (const octomap::point3d& target : s.targets) {
-    if (!tree_->computeRayKeys(origin, target, s.ray)) continue;
-    ++stats.rays_cast;
-    for (const octomap::OcTreeKey& k : s.ray) s.free.insert(detail::pack(k));
-  }
+  stats.free_updates = s.free_keys.size();
+  stats.occupied_updates = s.occupied_keys.size();
+  s.codes.reserve(s.free_keys.size() + s.occupied_keys.size());
+  for (const auto& k : s.free_keys) s.codes.push_back(code_of(k, false));
+  for (const auto& k : s.occupied_keys) s.codes.push_back(code_of(k, true));
+  if (s.codes.empty()) return stats;
+  radix_sort(s.codes, s.buffer);
 
-  // Occupied wins over free, as in insertPointCloud.
-  for (std::uint64_t packed : s.free.keys()) {
-    if (s.occupied.contains(packed)) continue;
-    const octomap::OcTreeKey k = detail::unpack(packed);
-    s.updates.push_back({detail::morton(k), k, false});
-  }
-  stats.free_updates = s.updates.size();
-  for (std::uint64_t packed : s.occupied.keys()) {
-    const octomap::OcTreeKey k = detail::unpack(packed);
-    s.updates.push_back({detail::morton(k), k, true});
-  }
-  stats.occupied_updates = s.occupied.size();
-  if (s.updates.empty()) return stats;
-  std::sort(s.updates.begin(), s.updates.end(),
-            [](const Update& a, const Update& b) { return a.morton < b.morton; });
-
-  const Update* begin = s.updates.data();
-  const Update* end = begin + s.updates.size();
+  const Code* begin = s.codes.data();
+  const Code* end = begin + s.codes.size();
   if (tree_->getRoot() == nullptr) {
     // The root can only be created by updateNode(): let it apply the first update.
-    tree_->updateNode(begin->key, begin->hit, false);
-    changes_.push_back({begin->key, VoxelState::kUnknown, state(begin->key)});
+    const octomap::OcTreeKey first = detail::unmorton(*begin >> 1);
+    tree_->updateNode(first, (*begin & 1) != 0, false);
+    changes_.push_back({first, VoxelState::kUnknown, state(first)});
     ++begin;
   }
   if (begin != end) BatchUpdater(*tree_, changes_).apply(tree_->getRoot(), false, 0, begin, end);

@@ -38,6 +38,21 @@ namespace coseek::mapping::detail {
   return spread3(k[0]) | (spread3(k[1]) << 1) | (spread3(k[2]) << 2);
 }
 
+[[nodiscard]] inline std::uint64_t compact3(std::uint64_t x) {
+  x &= 0x1249249249249249ULL;
+  x = (x ^ (x >> 2)) & 0x10C30C30C30C30C3ULL;
+  x = (x ^ (x >> 4)) & 0x100F00F00F00F00FULL;
+  x = (x ^ (x >> 8)) & 0x1F0000FF0000FFULL;
+  x = (x ^ (x >> 16)) & 0x1F00000000FFFFULL;
+  x = (x ^ (x >> 32)) & 0x1FFFFFULL;
+  return x;
+}
+[[nodiscard]] inline octomap::OcTreeKey unmorton(std::uint64_t m) {
+  return octomap::OcTreeKey(static_cast<octomap::key_type>(compact3(m)),
+                            static_cast<octomap::key_type>(compact3(m >> 1)),
+                            static_cast<octomap::key_type>(compact3(m >> 2)));
+}
+
 // Open addressing (linear probing) set of packed keys; keeps its memory between frames.
 class FlatKeySet {
  public:

@@ -71,6 +71,21 @@ TEST(VoxelMap, PerPointCastingEqualsInsertPointCloudExactly) {
   EXPECT_EQ(a, b);
 }
 
+TEST(VoxelMap, UnlimitedRangeWithFarPointsEqualsPlainExactly) {
+  // A point 400 m away makes the frame's key box too large for dense flags (hash sets instead).
+  VoxelMapOptions options;
+  options.max_range_m = -1.0;
+  options.ray_casting = RayCasting::kPerPoint;
+  VoxelMap ours(options);
+  octomap::OcTree plain(options.resolution_m);
+  for (Frame f : tour_frames(2, 80, 60, 0.004)) {
+    f.points.emplace_back(400.0f, 3.0f, -200.0f);
+    ours.integrate(f.points, f.origin);
+    plain.insertPointCloud(to_octomap(f.points), to_point3d(f.origin), -1.0);
+  }
+  EXPECT_EQ(test::leaf_values(ours.tree()), test::leaf_values(plain));
+}
+
 TEST(VoxelMap, SingleFrameOfWallWithOnePointPerVoxelEqualsPlainExactly) {
   // A wall at x = 3.0 m sampled with one point per voxel, off the voxel centres.
   std::vector<Eigen::Vector3f> wall;
