@@ -129,7 +129,14 @@ bool out_of_budget(Search& s) {
 }
 
 // Examines s.current; returns whether longer visit orders through it are to be examined.
+bool examine_order(Search& s);
 bool examine(Search& s) {
+  // The root (the direct route) is always expanded: the halting and pruning rules apply to
+  // combinations of desks and frontiers.
+  const bool extend = examine_order(s);
+  return s.current.empty() || extend;
+}
+bool examine_order(Search& s) {
   ++s.result.nodes_visited;
   const Evaluation e = evaluate(s, s.current);
   const double elapsed = s.problem.elapsed_s;
@@ -158,8 +165,7 @@ bool examine(Search& s) {
     c.deviation_s = std::abs(elapsed - e.travel_s);
     s.result.candidates.push_back(std::move(c));
     record(s, e, StepOutcome::kCandidate);
-    // The root (direct route) is always expanded: "halted" applies to combinations.
-    return root;
+    return false;
   }
   // thesis 3.3.1: terminate when T exceeds elapsed by more than 20 %.
   if (e.travel_s > (1.0 + s.options.overrun_fraction) * elapsed) {
