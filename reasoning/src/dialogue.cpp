@@ -23,12 +23,11 @@ std::vector<std::size_t> all_indices(std::size_t n) {
 }  // namespace
 
 const char* text_of(const Question& q) {
-  return std::visit(Overloaded{[](const WhereDidYouSearch&) { return "Where did you search?"; },
-                               [](const DidYouSearchHere&) { return "Did you search here?"; },
-                               [](const WhereWillYouSearchNext&) {
-                                 return "Where will you search next?";
-                               }},
-                    q);
+  return std::visit(
+      Overloaded{[](const WhereDidYouSearch&) { return "Where did you search?"; },
+                 [](const DidYouSearchHere&) { return "Did you search here?"; },
+                 [](const WhereWillYouSearchNext&) { return "Where will you search next?"; }},
+      q);
 }
 
 const char* text_of(const Answer& a) {
@@ -78,7 +77,8 @@ QuestionDecision estimation_question(const std::vector<RouteCandidate>& candidat
   const std::size_t best = order[0], second = order[1];
   const double gap = candidates[second].deviation_s - candidates[best].deviation_s;
   const bool above = gap > options.deviation_gap_threshold_s;
-  const bool open = options.open_question_when == OpenQuestionWhen::kDifferenceAbove ? above : !above;
+  const bool open =
+      options.open_question_when == OpenQuestionWhen::kDifferenceAbove ? above : !above;
   d.reason.thesis_section = "4.1.2";
   d.reason.candidates = {best, second};
   d.reason.value = gap;
@@ -131,8 +131,8 @@ Selection apply_answer(const Question& question, const Answer& answer,
   s.reason.candidates = remaining;
   auto misfit = [&](const char* why) {
     s.reason.rule = "answer-does-not-fit";
-    s.reason.detail = std::string(text_of(answer)) + " does not answer \"" + text_of(question) +
-                      "\": " + why;
+    s.reason.detail =
+        std::string(text_of(answer)) + " does not answer \"" + text_of(question) + "\": " + why;
     return s;
   };
   if (const auto* here = std::get_if<DidYouSearchHere>(&question)) {

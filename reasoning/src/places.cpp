@@ -18,7 +18,9 @@ const char* kind_name(Place::Kind k) {
   return "?";
 }
 
-std::string to_string(const Place& p) { return std::string(kind_name(p.kind)) + " " + std::to_string(p.id); }
+std::string to_string(const Place& p) {
+  return std::string(kind_name(p.kind)) + " " + std::to_string(p.id);
+}
 
 StraightLineTravelTimes::StraightLineTravelTimes(double speed_mps, double same_frontier_min_stay_s)
     : speed_mps_(speed_mps), same_frontier_min_stay_s_(same_frontier_min_stay_s) {

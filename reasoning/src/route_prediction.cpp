@@ -52,8 +52,9 @@ std::vector<Ranked> ranked_from(const Place& from, const std::vector<Target>& ta
 
 // thesis 3.3.2 steps 1-5: go to `first` (reached after first_time_s), then always to the nearest
 // remaining target, while the total is below the horizon.
-PredictionCandidate chain(std::size_t first, double first_time_s, const std::vector<Target>& targets,
-                          double horizon_s, const TravelTimeOracle& travel) {
+PredictionCandidate chain(std::size_t first, double first_time_s,
+                          const std::vector<Target>& targets, double horizon_s,
+                          const TravelTimeOracle& travel) {
   PredictionCandidate c;
   std::vector<bool> used(targets.size(), false);
   std::size_t at = first;
@@ -125,7 +126,8 @@ PredictionResult restart_after_vanished(const PredictionCandidate& stored, const
   if (still_there) return result;
   const auto targets = targets_of(desks, frontiers, options);
   // thesis 3.3.2: the desk/frontier nearest to the vanished frontier becomes the starting point.
-  const auto near = ranked_from(vanished, targets, std::vector<bool>(targets.size(), false), travel);
+  const auto near =
+      ranked_from(vanished, targets, std::vector<bool>(targets.size(), false), travel);
   for (const auto& n : near) {
     const double t = travel.time_s(person, targets[n.target].place);
     if (!std::isfinite(t)) continue;

@@ -291,8 +291,8 @@ Judged judge(const std::vector<RouteStep>& steps, const EstimationProblem& p,
   travel += t.time_s(at, p.destination);
   const double e = p.elapsed_s;
   Judged j;
-  j.candidate = unknown ? (travel < e && e - travel >= stay_needed)
-                        : std::abs(travel - e) < 0.2 * e;
+  j.candidate =
+      unknown ? (travel < e && e - travel >= stay_needed) : std::abs(travel - e) < 0.2 * e;
   j.stops_search = j.candidate || travel > 1.2 * e || (unknown && e - travel < stay_needed);
   return j;
 }

@@ -42,8 +42,8 @@ TEST(RoutePrediction, ChainsNearestStopsUntilTheHorizon) {
   t.set_time(d(2), f(1), 1.0);
   t.set_time(d(2), d(3), 3.0);
   t.set_time(f(1), d(3), 1.0);
-  const auto r = predict_routes(kPerson, 0.0, {desk(1), desk(2), desk(3)}, {frontier(1, 4.0)}, t,
-                                opts());
+  const auto r =
+      predict_routes(kPerson, 0.0, {desk(1), desk(2), desk(3)}, {frontier(1, 4.0)}, t, opts());
   EXPECT_DOUBLE_EQ(r.horizon_s, 10.0);
   ASSERT_EQ(r.candidates.size(), 1u);  // D2 at 6 s is 5 s behind D1: no branch
   const auto& c = r.candidates[0];
@@ -154,15 +154,14 @@ TEST(RoutePrediction, RestartsFromTheStopNearestToAVanishedStartingFrontier) {
   t.set_time(f(1), d(1), 4.0);
   t.set_time(f(1), d(2), 1.0);  // D2 is nearest to where F1 was
   t.set_time(d(1), d(2), 3.0);
-  const auto before = predict_routes(kPerson, 0.0, {desk(1), desk(2)}, {frontier(1, 2.0)}, t,
-                                     opts());
+  const auto before =
+      predict_routes(kPerson, 0.0, {desk(1), desk(2)}, {frontier(1, 2.0)}, t, opts());
   ASSERT_FALSE(before.candidates.empty());
   ASSERT_TRUE(before.candidates[0].stops.front().same_as(f(1)));
   FrontierInfo gone = frontier(1, 2.0);
   gone.exists = false;
-  const auto after =
-      restart_after_vanished(before.candidates[0], kPerson, 2.0, {desk(1), desk(2)}, {gone}, t,
-                             opts());
+  const auto after = restart_after_vanished(before.candidates[0], kPerson, 2.0, {desk(1), desk(2)},
+                                            {gone}, t, opts());
   EXPECT_DOUBLE_EQ(after.horizon_s, 12.0);
   ASSERT_EQ(after.candidates.size(), 1u);
   const auto& c = after.candidates[0];

@@ -55,9 +55,9 @@ struct QuestionOptions {
 
 // Why a decision came out as it did: the simulator logs it and `coseek reason` prints it.
 struct Reason {
-  std::string rule;            // short machine-readable rule name
-  std::string thesis_section;  // e.g. "4.1.2"
-  std::string detail;          // one sentence for people
+  std::string rule;                     // short machine-readable rule name
+  std::string thesis_section;           // e.g. "4.1.2"
+  std::string detail;                   // one sentence for people
   std::vector<std::size_t> candidates;  // the candidates the rule looked at
   std::optional<double> value;          // the measured quantity (s or rad)
   std::optional<double> threshold;      // what it was compared with
@@ -80,7 +80,7 @@ struct QuestionDecision {
     const std::vector<PredictionCandidate>& candidates);
 
 struct Selection {
-  std::vector<std::size_t> remaining;  // indices into the original candidates, still possible
+  std::vector<std::size_t> remaining;   // indices into the original candidates, still possible
   std::optional<std::size_t> selected;  // set when exactly one candidate is determined
   Reason reason;
 };

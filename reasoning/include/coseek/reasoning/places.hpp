@@ -77,8 +77,8 @@ inline constexpr double kSameFrontierMinStayS = 5.0;
 // straight-line distance at the same speed (never below same_frontier_min_stay_s when a == b).
 class StraightLineTravelTimes final : public TravelTimeOracle {
  public:
-  explicit StraightLineTravelTimes(double speed_mps, double same_frontier_min_stay_s =
-                                                         kSameFrontierMinStayS);
+  explicit StraightLineTravelTimes(double speed_mps,
+                                   double same_frontier_min_stay_s = kSameFrontierMinStayS);
   [[nodiscard]] double time_s(const Place& from, const Place& to) const override;
   [[nodiscard]] double min_stay_s(const Place& a, const Place& b) const override;
 

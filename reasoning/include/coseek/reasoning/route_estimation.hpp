@@ -68,11 +68,11 @@ struct EstimationProblem {
 };
 
 enum class StepOutcome {
-  kCandidate,        // recorded, not extended (thesis 3.3.1 "the search is halted")
-  kPrunedOverrun,    // T > (1 + overrun) x elapsed
-  kPrunedStay,       // through a frontier with stay < minimum stay
-  kUnreachable,      // a leg has no path
-  kExtended,         // neither: longer visit orders through it are examined
+  kCandidate,      // recorded, not extended (thesis 3.3.1 "the search is halted")
+  kPrunedOverrun,  // T > (1 + overrun) x elapsed
+  kPrunedStay,     // through a frontier with stay < minimum stay
+  kUnreachable,    // a leg has no path
+  kExtended,       // neither: longer visit orders through it are examined
 };
 [[nodiscard]] const char* to_string(StepOutcome o);
 
