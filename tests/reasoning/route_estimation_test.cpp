@@ -298,6 +298,7 @@ Judged judge(const std::vector<RouteStep>& steps, const EstimationProblem& p,
 }
 
 TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
+  std::size_t total_candidates = 0, through_unknown = 0;
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     geometry::Rng rng(geometry::derive_seed(seed, "estimation-reference"));
     EstimationProblem p;
@@ -310,10 +311,10 @@ TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
       all.push_back(Place::desk(p.desks.back()));
     }
     for (int i = 0; i < 2; ++i) {
-      p.frontiers.push_back(frontier(i, 10.0 * geometry::uniform01(rng), 6.0));
+      p.frontiers.push_back(frontier(i, 2.0 + 6.0 * geometry::uniform01(rng), 2.0));
       all.push_back(Place::frontier(p.frontiers.back()));
     }
-    StraightLineTravelTimes line(1.2);
+    StraightLineTravelTimes line(2.0);
     TableTravelTimes table(&line);
     for (std::size_t a = 0; a < all.size(); ++a)
       for (std::size_t b = 0; b < a; ++b)
@@ -349,6 +350,8 @@ TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
     };
     walk();
     ASSERT_EQ(r.candidates.size(), expected.size()) << "seed " << seed;
+    total_candidates += r.candidates.size();
+    for (const auto& c : r.candidates) through_unknown += c.through_unknown();
     for (const auto& c : r.candidates) {
       const bool found = std::any_of(expected.begin(), expected.end(), [&](const auto& ex) {
         if (ex.size() != c.steps.size()) return false;
@@ -364,6 +367,10 @@ TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
     for (std::size_t i = 1; i < r.candidates.size(); ++i)
       EXPECT_LE(r.candidates[i - 1].deviation_s, r.candidates[i].deviation_s);
   }
+  // The random tables exercise both kinds of candidate.
+  EXPECT_GT(total_candidates, 20u);
+  EXPECT_GT(through_unknown, 5u);
+  EXPECT_LT(through_unknown, total_candidates);
 }
 
 TEST(RouteEstimation, ReestimatesInsideNewAreaAfterFrontierVanished) {
