@@ -1,0 +1,455 @@
+#include "coseek/reasoning/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pose.hpp"
+#include "coseek/reasoning/question_policy.hpp"
+
+namespace coseek::reasoning {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// Strict reading of YAML nodes: every error names FILE:LINE:COLUMN.
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& message) const {
+    const YAML::Mark m = at.Mark();
+    if (m.line < 0) throw Error::in_file(source_, message);
+    throw Error::at(source_, m.line + 1, m.column + 1, message);
+  }
+
+  void expect_map(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsMap()) fail(n, what + " must be a mapping");
+  }
+
+  // Rejects keys outside `allowed` (catches typos).
+  void only_keys(const YAML::Node& map, const std::set<std::string>& allowed,
+                 const std::string& what) const {
+    for (const auto& kv : map) {
+      const std::string key = kv.first.as<std::string>();
+      if (allowed.count(key) == 0) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, "unknown key '" + key + "' in " + what + " (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  YAML::Node require(const YAML::Node& map, const std::string& key, const std::string& what) const {
+    const YAML::Node n = map[key];
+    if (!n) fail(map, what + " needs '" + key + "'");
+    return n;
+  }
+
+  double number(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a number");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be a number, got '" + n.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail(n, what + " must be finite");
+    return v;
+  }
+
+  double non_negative(const YAML::Node& n, const std::string& what) const {
+    const double v = number(n, what);
+    if (v < 0.0) fail(n, what + " must be >= 0");
+    return v;
+  }
+
+  double positive(const YAML::Node& n, const std::string& what) const {
+    const double v = number(n, what);
+    if (!(v > 0.0)) fail(n, what + " must be > 0");
+    return v;
+  }
+
+  int integer(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be an integer");
+    try {
+      return n.as<int>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be an integer, got '" + n.Scalar() + "'");
+    }
+  }
+
+  bool boolean(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be true or false");
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be true or false, got '" + n.Scalar() + "'");
+    }
+  }
+
+  std::string text(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a string");
+    return n.Scalar();
+  }
+
+  Eigen::Vector2d point(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsSequence() || n.size() != 2) fail(n, what + " must be [x, y] in metres");
+    return {number(n[0], what + " x"), number(n[1], what + " y")};
+  }
+
+ private:
+  std::string source_;
+};
+
+Place place_ref(const Reader& r, const YAML::Node& n, const Scenario& s, const std::string& what) {
+  const std::string t = r.text(n, what);
+  std::istringstream in(t);
+  std::string kind;
+  int id = -1;
+  if (!(in >> kind >> id) || !(in >> std::ws).eof()) {
+    r.fail(n, what + " must be 'desk ID', 'frontier ID' or 'observation INDEX', got '" + t + "'");
+  }
+  if (kind == "desk") {
+    for (const auto& d : s.desks)
+      if (d.id == id) return Place::desk(d);
+    r.fail(n, what + ": no desk with id " + std::to_string(id));
+  }
+  if (kind == "frontier") {
+    for (const auto& f : s.frontiers)
+      if (f.id == id) return Place::frontier(f);
+    r.fail(n, what + ": no frontier with id " + std::to_string(id));
+  }
+  if (kind == "observation") {
+    if (id < 0 || id >= static_cast<int>(s.observations.size()))
+      r.fail(n, what + ": no observation " + std::to_string(id));
+    return Place::point(id, s.observations[id].position_m);
+  }
+  r.fail(n, what + ": unknown place kind '" + kind + "' (desk, frontier, observation)");
+}
+
+void read_estimation(const Reader& r, const YAML::Node& n, RouteEstimationOptions& o) {
+  r.expect_map(n, "estimation");
+  r.only_keys(n,
+              {"desk_search_time_s", "desk_match_fraction", "overrun_fraction", "max_nodes",
+               "max_candidates", "direct_route_is_candidate"},
+              "estimation");
+  if (n["desk_search_time_s"])
+    o.desk_search_time_s = r.non_negative(n["desk_search_time_s"], "desk_search_time_s");
+  if (n["desk_match_fraction"])
+    o.desk_match_fraction = r.non_negative(n["desk_match_fraction"], "desk_match_fraction");
+  if (n["overrun_fraction"])
+    o.overrun_fraction = r.non_negative(n["overrun_fraction"], "overrun_fraction");
+  if (n["max_nodes"]) {
+    const int v = r.integer(n["max_nodes"], "max_nodes");
+    if (v < 1) r.fail(n["max_nodes"], "max_nodes must be >= 1");
+    o.max_nodes = static_cast<std::size_t>(v);
+  }
+  if (n["max_candidates"]) {
+    const int v = r.integer(n["max_candidates"], "max_candidates");
+    if (v < 1) r.fail(n["max_candidates"], "max_candidates must be >= 1");
+    o.max_candidates = static_cast<std::size_t>(v);
+  }
+  if (n["direct_route_is_candidate"])
+    o.direct_route_is_candidate =
+        r.boolean(n["direct_route_is_candidate"], "direct_route_is_candidate");
+}
+
+void read_prediction(const Reader& r, const YAML::Node& n, RoutePredictionOptions& o) {
+  r.expect_map(n, "prediction");
+  r.only_keys(n,
+              {"horizon_s", "branch_window_s", "desk_search_time_s", "frontier_time_s_per_m",
+               "max_candidates"},
+              "prediction");
+  if (n["horizon_s"]) o.horizon_s = r.positive(n["horizon_s"], "horizon_s");
+  if (n["branch_window_s"])
+    o.branch_window_s = r.non_negative(n["branch_window_s"], "branch_window_s");
+  if (n["desk_search_time_s"])
+    o.desk_search_time_s = r.non_negative(n["desk_search_time_s"], "desk_search_time_s");
+  if (n["frontier_time_s_per_m"])
+    o.frontier_time_s_per_m = r.non_negative(n["frontier_time_s_per_m"], "frontier_time_s_per_m");
+  if (n["max_candidates"]) {
+    const int v = r.integer(n["max_candidates"], "max_candidates");
+    if (v < 1) r.fail(n["max_candidates"], "max_candidates must be >= 1");
+    o.max_candidates = static_cast<std::size_t>(v);
+  }
+}
+
+void read_question(const Reader& r, const YAML::Node& n, QuestionOptions& o) {
+  r.expect_map(n, "question");
+  r.only_keys(n, {"deviation_gap_threshold_s", "open_question_when"}, "question");
+  if (n["deviation_gap_threshold_s"])
+    o.deviation_gap_threshold_s =
+        r.non_negative(n["deviation_gap_threshold_s"], "deviation_gap_threshold_s");
+  if (n["open_question_when"]) {
+    const std::string w = r.text(n["open_question_when"], "open_question_when");
+    if (w == to_string(OpenQuestionWhen::kDifferenceAbove)) {
+      o.open_question_when = OpenQuestionWhen::kDifferenceAbove;
+    } else if (w == to_string(OpenQuestionWhen::kDifferenceAtOrBelow)) {
+      o.open_question_when = OpenQuestionWhen::kDifferenceAtOrBelow;
+    } else {
+      r.fail(
+          n["open_question_when"],
+          "open_question_when must be difference-above or difference-at-or-below, got '" + w + "'");
+    }
+  }
+}
+
+Answer read_answer(const Reader& r, const YAML::Node& n) {
+  if (n.IsScalar()) {
+    const std::string a = n.Scalar();
+    if (a == "yes") return Yes{};
+    if (a == "no") return No{};
+    r.fail(n, "answer must be yes, no or {pointed_deg: ANGLE}, got '" + a + "'");
+  }
+  r.expect_map(n, "answer");
+  r.only_keys(n, {"pointed_deg"}, "answer");
+  return PointedDirection{
+      geometry::deg_to_rad(r.number(r.require(n, "pointed_deg", "answer"), "pointed_deg"))};
+}
+
+std::vector<TimedPair> read_pairs(const Reader& r, const YAML::Node& n, const Scenario& s,
+                                  const std::string& what, bool frontiers_only) {
+  if (!n.IsSequence()) r.fail(n, what + " must be a list of {from, to, s}");
+  std::vector<TimedPair> out;
+  for (const auto& e : n) {
+    r.expect_map(e, what + " entry");
+    r.only_keys(e, {"from", "to", "s"}, what + " entry");
+    TimedPair p;
+    p.a = place_ref(r, r.require(e, "from", what + " entry"), s, "from");
+    p.b = place_ref(r, r.require(e, "to", what + " entry"), s, "to");
+    if (frontiers_only &&
+        (p.a.kind != Place::Kind::kFrontier || p.b.kind != Place::Kind::kFrontier))
+      r.fail(e, what + " are between frontiers only");
+    p.seconds = r.non_negative(r.require(e, "s", what + " entry"), "s");
+    out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& source) {
+  Reader r(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw Error::at(source, e.mark.line + 1, e.mark.column + 1, "YAML syntax: " + e.msg);
+  }
+  if (!root.IsMap()) throw Error::in_file(source, "a scenario must be a YAML mapping");
+  r.only_keys(root,
+              {"desks", "frontiers", "walking_speed_mps", "travel_times", "min_stays",
+               "observations", "now_s", "estimation", "prediction", "question", "policy", "answer"},
+              "the scenario");
+  Scenario s;
+  s.source = source;
+  if (root["walking_speed_mps"])
+    s.walking_speed_mps = r.positive(root["walking_speed_mps"], "walking_speed_mps");
+  std::set<int> ids;
+  if (const auto desks = root["desks"]) {
+    if (!desks.IsSequence()) r.fail(desks, "desks must be a list");
+    for (const auto& d : desks) {
+      r.expect_map(d, "a desk");
+      r.only_keys(d, {"id", "centre", "searched"}, "a desk");
+      DeskInfo info;
+      info.id = r.integer(r.require(d, "id", "a desk"), "desk id");
+      if (!ids.insert(info.id).second)
+        r.fail(d["id"], "duplicate desk id " + std::to_string(info.id));
+      info.centre_m = r.point(r.require(d, "centre", "a desk"), "desk centre");
+      if (d["searched"]) info.searched = r.boolean(d["searched"], "searched");
+      s.desks.push_back(info);
+    }
+  }
+  ids.clear();
+  if (const auto frontiers = root["frontiers"]) {
+    if (!frontiers.IsSequence()) r.fail(frontiers, "frontiers must be a list");
+    for (const auto& f : frontiers) {
+      r.expect_map(f, "a frontier");
+      r.only_keys(f, {"id", "centre", "length_m", "exists"}, "a frontier");
+      FrontierInfo info;
+      info.id = r.integer(r.require(f, "id", "a frontier"), "frontier id");
+      if (!ids.insert(info.id).second)
+        r.fail(f["id"], "duplicate frontier id " + std::to_string(info.id));
+      info.centre_m = r.point(r.require(f, "centre", "a frontier"), "frontier centre");
+      if (f["length_m"]) info.length_m = r.non_negative(f["length_m"], "length_m");
+      if (f["exists"]) info.exists = r.boolean(f["exists"], "exists");
+      s.frontiers.push_back(info);
+    }
+  }
+  const auto obs = r.require(root, "observations", "the scenario");
+  if (!obs.IsSequence() || obs.size() == 0)
+    r.fail(obs, "observations must be a non-empty list of {position, time_s}");
+  for (const auto& o : obs) {
+    r.expect_map(o, "an observation");
+    r.only_keys(o, {"position", "time_s"}, "an observation");
+    Observation ob;
+    ob.position_m = r.point(r.require(o, "position", "an observation"), "position");
+    ob.time_s = r.number(r.require(o, "time_s", "an observation"), "time_s");
+    if (!s.observations.empty() && !(ob.time_s > s.observations.back().time_s))
+      r.fail(o["time_s"], "observation times must increase");
+    s.observations.push_back(ob);
+  }
+  if (root["now_s"]) {
+    s.now_s = r.number(root["now_s"], "now_s");
+    if (*s.now_s < s.observations.back().time_s)
+      r.fail(root["now_s"], "now_s is before the last observation");
+  }
+  if (root["travel_times"])
+    s.travel_times = read_pairs(r, root["travel_times"], s, "travel_times", false);
+  if (root["min_stays"]) s.min_stays = read_pairs(r, root["min_stays"], s, "min_stays", true);
+  if (root["estimation"]) read_estimation(r, root["estimation"], s.estimation);
+  if (root["prediction"]) read_prediction(r, root["prediction"], s.prediction);
+  if (root["question"]) read_question(r, root["question"], s.question);
+  if (root["policy"]) {
+    s.policy = r.text(root["policy"], "policy");
+    if (!make_question_policy(s.policy)) {
+      std::string names;
+      for (const auto& n : question_policy_names()) names += (names.empty() ? "" : ", ") + n;
+      r.fail(root["policy"], "unknown policy '" + s.policy + "' (" + names + ")");
+    }
+  }
+  if (root["answer"]) s.answer = read_answer(r, root["answer"]);
+  return s;
+}
+
+Scenario load_scenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error::in_file(path, "cannot open the scenario file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return parse_scenario(buf.str(), path);
+}
+
+namespace {
+
+Json place_json(const Place& p) {
+  return Json{{"kind", kind_name(p.kind)},
+              {"id", p.id},
+              {"position", {p.position_m.x(), p.position_m.y()}}};
+}
+
+Json stops_json(const std::vector<Place>& stops) {
+  Json a = Json::array();
+  for (const auto& p : stops) a.push_back(place_json(p));
+  return a;
+}
+
+Json reason_json(const Reason& r) {
+  Json j{{"rule", r.rule}, {"thesis_section", r.thesis_section}, {"detail", r.detail}};
+  j["candidates"] = r.candidates;
+  j["value"] = r.value ? Json(*r.value) : Json(nullptr);
+  j["threshold"] = r.threshold ? Json(*r.threshold) : Json(nullptr);
+  return j;
+}
+
+Json question_json(const Question& q) {
+  Json j{{"text", text_of(q)}};
+  if (const auto* here = std::get_if<DidYouSearchHere>(&q)) {
+    j["candidate"] = here->candidate;
+    j["point"] = {here->point_m.x(), here->point_m.y()};
+  }
+  return j;
+}
+
+}  // namespace
+
+std::string reason_about(const Scenario& s) {
+  StraightLineTravelTimes line(s.walking_speed_mps);
+  TableTravelTimes travel(&line);
+  for (const auto& p : s.travel_times) travel.set_time(p.a, p.b, p.seconds);
+  for (const auto& p : s.min_stays) travel.set_min_stay(p.a, p.b, p.seconds);
+  const auto policy = make_question_policy(s.policy, s.question);
+  if (!policy) throw Error::in_file(s.source, "unknown policy '" + s.policy + "'");
+
+  Json out;
+  out["scenario"] = s.source;
+  std::vector<RouteCandidate> estimated;
+  const std::size_t n = s.observations.size();
+  if (n >= 2) {
+    EstimationProblem p;
+    p.origin = Place::point(static_cast<int>(n - 2), s.observations[n - 2].position_m);
+    p.destination = Place::point(static_cast<int>(n - 1), s.observations[n - 1].position_m);
+    p.elapsed_s = s.observations[n - 1].time_s - s.observations[n - 2].time_s;
+    p.desks = s.desks;
+    p.frontiers = s.frontiers;
+    const auto r = estimate_routes(p, travel, s.estimation);
+    Json e{{"from_observation", n - 2},
+           {"to_observation", n - 1},
+           {"elapsed_s", r.elapsed_s},
+           {"nodes_visited", r.nodes_visited},
+           {"cut", to_string(r.cut)}};
+    e["candidates"] = Json::array();
+    for (const auto& c : r.candidates) {
+      e["candidates"].push_back(Json{{"stops", stops_json(c.stops())},
+                                     {"through_unknown", c.through_unknown()},
+                                     {"travel_time_s", c.travel_time_s},
+                                     {"stay_time_s", c.stay_time_s},
+                                     {"min_stay_s", c.min_stay_s},
+                                     {"deviation_s", c.deviation_s}});
+    }
+    estimated = r.candidates;
+    out["estimation"] = e;
+  } else {
+    out["estimation"] = nullptr;
+  }
+
+  const Observation& last = s.observations.back();
+  const double since = s.now_s ? *s.now_s - last.time_s : 0.0;
+  const auto pr = predict_routes(Place::point(static_cast<int>(n - 1), last.position_m), since,
+                                 s.desks, s.frontiers, travel, s.prediction);
+  Json pj{{"from_observation", n - 1}, {"time_since_seen_s", since}, {"horizon_s", pr.horizon_s}};
+  pj["candidates"] = Json::array();
+  for (const auto& c : pr.candidates) {
+    pj["candidates"].push_back(Json{{"stops", stops_json(c.stops)},
+                                    {"arrival_s", c.arrival_s},
+                                    {"total_time_s", c.total_time_s},
+                                    {"first_gap_s", c.first_gap_s}});
+  }
+  out["prediction"] = pj;
+
+  // thesis 4.1.1: ask about the estimation first; the prediction when the estimation is settled.
+  const auto est_q = policy->on_estimation(estimated);
+  const auto pred_q = policy->on_prediction(pr.candidates);
+  const bool about_estimation = est_q.question.has_value();
+  const QuestionDecision& asked = about_estimation ? est_q : pred_q;
+  Json q{{"policy", policy->name()}};
+  q["about"] =
+      asked.question ? Json(about_estimation ? "estimation" : "prediction") : Json(nullptr);
+  q["question"] = asked.question ? question_json(*asked.question) : Json(nullptr);
+  q["estimation_reason"] = reason_json(est_q.reason);
+  q["prediction_reason"] = reason_json(pred_q.reason);
+  out["question"] = q;
+
+  if (s.answer) {
+    Json a{{"text", text_of(*s.answer)}};
+    if (const auto* pd = std::get_if<PointedDirection>(&*s.answer))
+      a["pointed_deg"] = geometry::rad_to_deg(pd->yaw_rad);
+    if (!asked.question) {
+      a["selection"] = nullptr;
+      a["note"] = "no question was asked, so the answer selects nothing";
+    } else {
+      const auto stops = about_estimation ? stops_of(estimated) : stops_of(pr.candidates);
+      const auto sel = apply_answer(*asked.question, *s.answer, stops, last.position_m);
+      Json sj;
+      sj["selected"] = sel.selected ? Json(*sel.selected) : Json(nullptr);
+      sj["remaining"] = sel.remaining;
+      sj["reason"] = reason_json(sel.reason);
+      a["selection"] = sj;
+    }
+    out["answer"] = a;
+  } else {
+    out["answer"] = nullptr;
+  }
+  return out.dump(2) + "\n";
+}
+
+}  // namespace coseek::reasoning
