@@ -284,4 +284,38 @@ std::optional<EstimationResult> reestimate_after_vanished(const RouteCandidate& 
   return estimate_routes(r->problem, travel, options);
 }
 
+std::vector<RouteCandidate> splice_reestimation(const RouteCandidate& stored,
+                                                const ReestimationProblem& problem,
+                                                const EstimationResult& sub,
+                                                const TravelTimeOracle& travel) {
+  std::vector<RouteCandidate> out;
+  if (problem.passage_index >= stored.steps.size()) return out;
+  const RouteStep& passage = stored.steps[problem.passage_index];
+  if (!passage.is_passage()) return out;
+  // The sub-route runs origin -> destination; in visit order it must run entry -> exit.
+  const bool reversed = !problem.problem.origin.same_as(passage.at);
+  const double elapsed = stored.travel_time_s + stored.stay_time_s;
+  const double passage_min_stay = travel.min_stay_s(passage.at, *passage.exit);
+  for (const auto& c : sub.candidates) {
+    RouteCandidate r;
+    r.steps.assign(stored.steps.begin(), stored.steps.begin() + problem.passage_index);
+    std::vector<RouteStep> inner = c.steps;
+    if (reversed) {
+      std::reverse(inner.begin(), inner.end());
+      for (auto& st : inner) {
+        if (st.is_passage()) std::swap(st.at, *st.exit);
+      }
+    }
+    r.steps.insert(r.steps.end(), inner.begin(), inner.end());
+    r.steps.insert(r.steps.end(), stored.steps.begin() + problem.passage_index + 1,
+                   stored.steps.end());
+    r.travel_time_s = stored.travel_time_s + c.travel_time_s;
+    r.min_stay_s = stored.min_stay_s - passage_min_stay + c.min_stay_s;
+    r.stay_time_s = r.through_unknown() ? elapsed - r.travel_time_s : 0.0;
+    r.deviation_s = std::abs(elapsed - r.travel_time_s);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
 }  // namespace coseek::reasoning

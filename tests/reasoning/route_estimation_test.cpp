@@ -401,6 +401,18 @@ TEST(RouteEstimation, ReestimatesInsideNewAreaAfterFrontierVanished) {
   ASSERT_EQ(r->candidates[0].steps.size(), 1u);
   EXPECT_TRUE(r->candidates[0].steps[0].at.same_as(d(3)));
   EXPECT_DOUBLE_EQ(r->candidates[0].travel_time_s, 5.0);
+  // Spliced back into the stored route: D1 then D3, all 6 s of stay now explained by travel.
+  stored.travel_time_s = 4.0;
+  stored.min_stay_s = 5.0;
+  const auto full = splice_reestimation(stored, *problem, *r, table);
+  ASSERT_EQ(full.size(), 1u);
+  ASSERT_EQ(full[0].steps.size(), 2u);
+  EXPECT_TRUE(full[0].steps[0].at.same_as(d(1)));
+  EXPECT_TRUE(full[0].steps[1].at.same_as(d(3)));
+  EXPECT_FALSE(full[0].through_unknown());
+  EXPECT_DOUBLE_EQ(full[0].travel_time_s, 9.0);
+  EXPECT_DOUBLE_EQ(full[0].deviation_s, 1.0);
+  EXPECT_DOUBLE_EQ(full[0].min_stay_s, 0.0);
   // A frontier the candidate does not pass gives nothing to re-estimate.
   EXPECT_FALSE(reestimation_problem(stored, 2, {}, {}).has_value());
 }
@@ -414,6 +426,27 @@ TEST(RouteEstimation, ReestimationWithTwoFrontiersUsesTheOtherEndAsOrigin) {
   EXPECT_TRUE(p->problem.origin.same_as(f(1)));
   EXPECT_TRUE(p->problem.destination.same_as(f(2)));
   ASSERT_EQ(p->problem.frontiers.size(), 1u);
+  // The entry F1 vanished instead: the sub-route runs F2 -> ... -> F1 and is reversed on splicing.
+  const auto q = reestimation_problem(stored, 1, {desk(4), desk(5)}, {frontier(2)});
+  ASSERT_TRUE(q.has_value());
+  EXPECT_TRUE(q->problem.origin.same_as(f(2)));
+  EXPECT_TRUE(q->problem.destination.same_as(f(1)));
+  EstimationResult sub;
+  RouteCandidate inner;
+  inner.steps = {RouteStep::desk(d(5)), RouteStep::desk(d(4))};  // as found from F2 to F1
+  inner.travel_time_s = 3.0;
+  sub.candidates = {inner};
+  TableTravelTimes table;
+  table.set_min_stay(f(1), f(2), 2.0);
+  stored.travel_time_s = 5.0;
+  stored.min_stay_s = 2.0;
+  const auto full = splice_reestimation(stored, *q, sub, table);
+  ASSERT_EQ(full.size(), 1u);
+  ASSERT_EQ(full[0].steps.size(), 2u);
+  EXPECT_TRUE(full[0].steps[0].at.same_as(d(4)));  // entry side first
+  EXPECT_TRUE(full[0].steps[1].at.same_as(d(5)));
+  EXPECT_DOUBLE_EQ(full[0].travel_time_s, 8.0);
+  EXPECT_DOUBLE_EQ(full[0].deviation_s, 1.0);  // elapsed 5 + 4 = 9 s
 }
 
 }  // namespace

@@ -120,4 +120,12 @@ struct ReestimationProblem {
     std::vector<FrontierInfo> frontiers, const TravelTimeOracle& travel,
     const RouteEstimationOptions& options = {});
 
+// The stored candidate with its passage replaced by each re-estimated sub-route (reversed when the
+// vanished frontier was the passage's entry): travel time = stored + sub-route, stay and minimum
+// stay from the sub-route and the remaining passages, deviation against the original elapsed time.
+[[nodiscard]] std::vector<RouteCandidate> splice_reestimation(const RouteCandidate& stored,
+                                                              const ReestimationProblem& problem,
+                                                              const EstimationResult& sub,
+                                                              const TravelTimeOracle& travel);
+
 }  // namespace coseek::reasoning
