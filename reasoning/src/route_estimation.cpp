@@ -55,50 +55,48 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Everything the recursion shares.
+// Everything the recursion shares. Places are indexed: 0 = origin, then desks, then frontiers;
+// travel times between them are looked up once, so a visit order costs O(1) oracle work.
+struct Element {
+  RouteStep step;
+  int desk = -1;              // desk index, or -1 for a passage
+  int enter = -1, exit = -1;  // frontier indices of a passage
+  std::size_t start = 0;      // place index where the step begins
+  std::size_t end = 0;        // place index where it ends (the exit frontier of a passage)
+  double dwell_s = 0.0;       // desk search time
+  double min_stay_s = 0.0;    // thesis 3.3.1: minimum stay of a passage
+};
+
 struct Search {
+  Search(const EstimationProblem& p, const TravelTimeOracle& t, const RouteEstimationOptions& o)
+      : problem(p), travel(t), options(o) {}
   const EstimationProblem& problem;
   const TravelTimeOracle& travel;
   const RouteEstimationOptions& options;
-  std::vector<RouteStep> elements;  // desks, then passages (enter, exit)
-  std::vector<int> desk_of;         // element -> desk index, -1 for passages
-  std::vector<int> enter_of, exit_of;
+  std::vector<Element> elements;           // desks, then passages (enter, exit)
+  std::vector<std::vector<double>> leg_s;  // [from place][to place]
+  std::vector<double> to_destination_s;    // [from place]
   EstimationResult result;
   Clock::time_point start = Clock::now();
   bool stop = false;
-
-  // Per-element usage: each desk and each frontier at most once on a route.
+  // Each desk and each frontier at most once on a route.
   std::vector<bool> desk_used, frontier_used;
   std::vector<RouteStep> current;
 };
 
-// The last place the person was at after `s` (the exit frontier of a passage).
-const Place& end_of(const RouteStep& s) { return s.is_passage() ? *s.exit : s.at; }
+// Travel so far from the origin to the end of the last step, desk search times included.
+struct Prefix {
+  double travel_s = 0.0;
+  double min_stay_s = 0.0;
+  bool through_unknown = false;
+  std::size_t at = 0;
+};
 
 struct Evaluation {
   double travel_s = 0.0;
   double min_stay_s = 0.0;
   bool through_unknown = false;
 };
-
-// Travel time of a whole visit order from origin to destination (thesis 3.3.1).
-Evaluation evaluate(const Search& s, const std::vector<RouteStep>& steps) {
-  Evaluation e;
-  const Place* at = &s.problem.origin;
-  for (const auto& step : steps) {
-    e.travel_s += s.travel.time_s(*at, step.at);
-    if (step.is_passage()) {
-      // thesis 3.3.1: inside the unknown only a minimum stay is known.
-      e.through_unknown = true;
-      e.min_stay_s += s.travel.min_stay_s(step.at, *step.exit);
-    } else {
-      e.travel_s += s.options.desk_search_time_s;
-    }
-    at = &end_of(step);
-  }
-  e.travel_s += s.travel.time_s(*at, s.problem.destination);
-  return e;
-}
 
 void record(Search& s, const Evaluation& e, StepOutcome outcome) {
   if (!s.options.record_trace) return;
@@ -128,17 +126,10 @@ bool out_of_budget(Search& s) {
   return s.stop;
 }
 
-// Examines s.current; returns whether longer visit orders through it are to be examined.
-bool examine_order(Search& s);
-bool examine(Search& s) {
-  // The root (the direct route) is always expanded: the halting and pruning rules apply to
-  // combinations of desks and frontiers.
-  const bool extend = examine_order(s);
-  return s.current.empty() || extend;
-}
-bool examine_order(Search& s) {
+// Judges s.current as a complete route; returns whether longer visit orders through it are to
+// be examined.
+bool examine_order(Search& s, const Evaluation& e) {
   ++s.result.nodes_visited;
-  const Evaluation e = evaluate(s, s.current);
   const double elapsed = s.problem.elapsed_s;
   const bool root = s.current.empty();
   if (!std::isfinite(e.travel_s) || !std::isfinite(e.min_stay_s)) {
@@ -181,27 +172,40 @@ bool examine_order(Search& s) {
   return true;
 }
 
-void recurse(Search& s) {
+void recurse(Search& s, const Prefix& pre) {
   if (out_of_budget(s)) return;
-  if (!examine(s)) return;
-  for (std::size_t i = 0; i < s.elements.size(); ++i) {
+  const Evaluation e{pre.travel_s + s.to_destination_s[pre.at], pre.min_stay_s,
+                     pre.through_unknown};
+  const bool extend = examine_order(s, e);
+  // The root (the direct route) is always expanded: the halting and pruning rules apply to
+  // combinations of desks and frontiers.
+  if (!extend && !s.current.empty()) return;
+  for (const Element& el : s.elements) {
     if (s.stop) return;
-    const int d = s.desk_of[i];
-    if (d >= 0) {
-      if (s.desk_used[d]) continue;
-      s.desk_used[d] = true;
-      s.current.push_back(s.elements[i]);
-      recurse(s);
-      s.current.pop_back();
-      s.desk_used[d] = false;
+    if (el.desk >= 0 ? static_cast<bool>(s.desk_used[el.desk])
+                     : s.frontier_used[el.enter] || s.frontier_used[el.exit])
+      continue;
+    Prefix next;
+    next.travel_s = pre.travel_s + s.leg_s[pre.at][el.start];
+    if (el.desk >= 0) {
+      next.travel_s += el.dwell_s;
+      next.min_stay_s = pre.min_stay_s;
+      next.through_unknown = pre.through_unknown;
+      s.desk_used[el.desk] = true;
     } else {
-      const int a = s.enter_of[i], b = s.exit_of[i];
-      if (s.frontier_used[a] || s.frontier_used[b]) continue;
-      s.frontier_used[a] = s.frontier_used[b] = true;
-      s.current.push_back(s.elements[i]);
-      recurse(s);
-      s.current.pop_back();
-      s.frontier_used[a] = s.frontier_used[b] = false;
+      // thesis 3.3.1: inside the unknown only a minimum stay is known.
+      next.min_stay_s = pre.min_stay_s + el.min_stay_s;
+      next.through_unknown = true;
+      s.frontier_used[el.enter] = s.frontier_used[el.exit] = true;
+    }
+    next.at = el.end;
+    s.current.push_back(el.step);
+    recurse(s, next);
+    s.current.pop_back();
+    if (el.desk >= 0) {
+      s.desk_used[el.desk] = false;
+    } else {
+      s.frontier_used[el.enter] = s.frontier_used[el.exit] = false;
     }
   }
 }
@@ -214,28 +218,44 @@ EstimationResult estimate_routes(const EstimationProblem& problem, const TravelT
     throw Error("route estimation: elapsed time must be positive and finite, got " +
                 std::to_string(problem.elapsed_s));
   }
-  Search s{problem, travel, options, {}, {}, {}, {}, {}, Clock::now(), false, {}, {}, {}};
-  for (std::size_t i = 0; i < problem.desks.size(); ++i) {
-    s.elements.push_back(RouteStep::desk(Place::desk(problem.desks[i])));
-    s.desk_of.push_back(static_cast<int>(i));
-    s.enter_of.push_back(-1);
-    s.exit_of.push_back(-1);
+  Search s(problem, travel, options);
+  const std::size_t nd = problem.desks.size(), nf = problem.frontiers.size();
+  std::vector<Place> places{problem.origin};
+  for (const auto& d : problem.desks) places.push_back(Place::desk(d));
+  for (const auto& f : problem.frontiers) places.push_back(Place::frontier(f));
+  s.leg_s.assign(places.size(), std::vector<double>(places.size(), kUnreachable));
+  s.to_destination_s.resize(places.size());
+  for (std::size_t i = 0; i < places.size(); ++i) {
+    s.to_destination_s[i] = travel.time_s(places[i], problem.destination);
+    for (std::size_t j = 1; j < places.size(); ++j)
+      s.leg_s[i][j] = travel.time_s(places[i], places[j]);
   }
-  for (std::size_t a = 0; a < problem.frontiers.size(); ++a) {
+  for (std::size_t i = 0; i < nd; ++i) {
+    Element el;
+    el.step = RouteStep::desk(places[1 + i]);
+    el.desk = static_cast<int>(i);
+    el.start = el.end = 1 + i;
+    el.dwell_s = options.desk_search_time_s;
+    s.elements.push_back(el);
+  }
+  for (std::size_t a = 0; a < nf; ++a) {
     if (!problem.frontiers[a].exists) continue;
-    for (std::size_t b = 0; b < problem.frontiers.size(); ++b) {
+    for (std::size_t b = 0; b < nf; ++b) {
       if (!problem.frontiers[b].exists) continue;
-      s.elements.push_back(RouteStep::passage(Place::frontier(problem.frontiers[a]),
-                                              Place::frontier(problem.frontiers[b])));
-      s.desk_of.push_back(-1);
-      s.enter_of.push_back(static_cast<int>(a));
-      s.exit_of.push_back(static_cast<int>(b));
+      Element el;
+      el.start = 1 + nd + a;
+      el.end = 1 + nd + b;
+      el.step = RouteStep::passage(places[el.start], places[el.end]);
+      el.enter = static_cast<int>(a);
+      el.exit = static_cast<int>(b);
+      el.min_stay_s = travel.min_stay_s(places[el.start], places[el.end]);
+      s.elements.push_back(el);
     }
   }
-  s.desk_used.assign(problem.desks.size(), false);
-  s.frontier_used.assign(problem.frontiers.size(), false);
+  s.desk_used.assign(nd, false);
+  s.frontier_used.assign(nf, false);
   s.result.elapsed_s = problem.elapsed_s;
-  recurse(s);
+  recurse(s, Prefix{});
   std::stable_sort(s.result.candidates.begin(), s.result.candidates.end(),
                    [](const RouteCandidate& x, const RouteCandidate& y) {
                      return x.deviation_s < y.deviation_s;
