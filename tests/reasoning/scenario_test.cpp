@@ -157,6 +157,15 @@ TEST(ReasonCommand, NeverPolicyAsksNothing) {
   EXPECT_TRUE(j["answer"]["selection"].is_null());
 }
 
+TEST(ReasonCommand, NodeBoundIsReported) {
+  const CommandRun r = run("reason --scenario " + shipped("open_office_bounded.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["estimation"]["cut"], "node-limit");
+  EXPECT_EQ(j["estimation"]["nodes_visited"], 2000);
+  EXPECT_FALSE(j["estimation"]["candidates"].empty());
+}
+
 TEST(ReasonCommand, BadInputExitsTwoWithoutOutput) {
   const char* tmp_root = std::getenv("COSEEK_TEST_TMP");
   const fs::path dir = fs::path(tmp_root ? tmp_root : "/tmp") / "reason_command";
