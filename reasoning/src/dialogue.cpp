@@ -59,18 +59,23 @@ std::vector<std::vector<Place>> stops_of(const std::vector<PredictionCandidate>&
 }
 
 QuestionDecision estimation_question(const std::vector<RouteCandidate>& candidates,
-                                     const QuestionOptions& options) {
+                                     const QuestionOptions& options,
+                                     std::vector<std::size_t> remaining) {
   QuestionDecision d;
   d.reason.thesis_section = "4.1.1";
-  if (candidates.size() < 2) {
-    d.reason.rule = candidates.empty() ? "no-candidate" : "unique-candidate";
-    d.reason.detail = candidates.empty() ? "no estimation candidate: nothing to ask"
-                                         : "one estimation candidate: it is written to the map";
-    d.reason.candidates = all_indices(candidates.size());
+  if (remaining.empty()) remaining = all_indices(candidates.size());
+  remaining.erase(std::remove_if(remaining.begin(), remaining.end(),
+                                 [&](std::size_t i) { return i >= candidates.size(); }),
+                  remaining.end());
+  if (remaining.size() < 2) {
+    d.reason.rule = remaining.empty() ? "no-candidate" : "unique-candidate";
+    d.reason.detail = remaining.empty() ? "no estimation candidate: nothing to ask"
+                                        : "one estimation candidate: it is written to the map";
+    d.reason.candidates = remaining;
     return d;
   }
   // thesis 4.1.2: compare the deviation closest to the elapsed time with the second closest.
-  std::vector<std::size_t> order = all_indices(candidates.size());
+  std::vector<std::size_t> order = remaining;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return candidates[a].deviation_s < candidates[b].deviation_s;
   });

@@ -80,6 +80,21 @@ TEST(Dialogue, PointsAtTheMidpointOfTheBestCandidatesStops) {
   EXPECT_NEAR(stops_midpoint(c.stops()).x(), 1.5, 1e-12);
 }
 
+TEST(Dialogue, DialogueContinuesOnTheRemainingCandidates) {
+  // Three candidates; the best one (index 1) was denied, so the next question compares 0 and 2.
+  std::vector<RouteCandidate> c = two_candidates(3.0);
+  c.push_back(candidate(3.5, {RouteStep::desk(desk_at(4, 1, 1))}));
+  auto q = estimation_question(c, {}, {0, 2});
+  ASSERT_TRUE(q.question.has_value());
+  ASSERT_TRUE(std::holds_alternative<DidYouSearchHere>(*q.question));  // gap 0.5 s
+  EXPECT_EQ(std::get<DidYouSearchHere>(*q.question).candidate, 0u);
+  EXPECT_EQ(q.reason.candidates, (std::vector<std::size_t>{0, 2}));
+  q = estimation_question(c, {}, {2});
+  EXPECT_FALSE(q.question.has_value());
+  EXPECT_EQ(q.reason.rule, "unique-candidate");
+  EXPECT_EQ(q.reason.candidates, (std::vector<std::size_t>{2}));
+}
+
 TEST(Dialogue, NoQuestionForZeroOrOneCandidate) {
   EXPECT_FALSE(estimation_question({}).question.has_value());
   const auto one = estimation_question({candidate(1.0, {})});

@@ -73,8 +73,11 @@ struct QuestionDecision {
 [[nodiscard]] Eigen::Vector2d stops_midpoint(const std::vector<Place>& stops);
 
 // thesis 4.1.1, 4.1.2: the question for several estimation candidates (none for 0 or 1).
+// `remaining` (indices; all when empty) continues a dialogue after a "No": the question is about
+// those candidates only, and indices in the result stay those of `candidates`.
 [[nodiscard]] QuestionDecision estimation_question(const std::vector<RouteCandidate>& candidates,
-                                                   const QuestionOptions& options = {});
+                                                   const QuestionOptions& options = {},
+                                                   std::vector<std::size_t> remaining = {});
 // thesis 4.1.2: "Where will you search next?" for several prediction candidates.
 [[nodiscard]] QuestionDecision prediction_question(
     const std::vector<PredictionCandidate>& candidates);
