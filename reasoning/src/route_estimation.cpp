@@ -1,6 +1,7 @@
 #include "coseek/reasoning/route_estimation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -82,6 +83,7 @@ struct Search {
   // Each desk and each frontier at most once on a route.
   std::vector<bool> desk_used, frontier_used;
   std::vector<RouteStep> current;
+  std::array<std::size_t, 5> outcomes{};  // per StepOutcome
 };
 
 // Travel so far from the origin to the end of the last step, desk search times included.
@@ -99,6 +101,7 @@ struct Evaluation {
 };
 
 void record(Search& s, const Evaluation& e, StepOutcome outcome) {
+  ++s.outcomes[static_cast<std::size_t>(outcome)];
   if (!s.options.record_trace) return;
   TraceEntry t;
   t.steps = s.current;
@@ -260,6 +263,17 @@ EstimationResult estimate_routes(const EstimationProblem& problem, const TravelT
                    [](const RouteCandidate& x, const RouteCandidate& y) {
                      return x.deviation_s < y.deviation_s;
                    });
+  Reason& why = s.result.reason;
+  why.rule = "route-estimation";
+  why.thesis_section = "3.3.1";
+  for (std::size_t i = 0; i < s.result.candidates.size(); ++i) why.candidates.push_back(i);
+  why.threshold = options.desk_match_fraction * problem.elapsed_s;
+  const auto& n = s.outcomes;
+  why.detail = std::to_string(s.result.nodes_visited) + " visit orders: " + std::to_string(n[0]) +
+               " candidates, " + std::to_string(n[1]) + " over the time limit, " +
+               std::to_string(n[2]) + " short of a minimum stay, " + std::to_string(n[3]) +
+               " unreachable, " + std::to_string(n[4]) +
+               " extended; cut: " + to_string(s.result.cut);
   return std::move(s.result);
 }
 

@@ -98,15 +98,32 @@ PredictionResult predict_routes(const Place& person, double time_since_seen_s,
     result.first_stops.push_back(targets[r.target].place);
     result.first_times_s.push_back(r.time_s);
   }
-  for (std::size_t k = 0; k < first.size() && k < options.max_candidates; ++k) {
+  Reason& why = result.reason;
+  why.rule = "branch-within-window";
+  why.thesis_section = "3.3.2";
+  why.threshold = options.branch_window_s;
+  for (std::size_t k = 0; k < first.size(); ++k) {
     const double gap = first[k].time_s - first.front().time_s;
     // thesis 3.3.2: extra candidates while the gap to the nearest is within 3 s (inclusive);
     // generation stops at the first one beyond.
-    if (k > 0 && gap > options.branch_window_s) break;
+    if (k > 0 && gap > options.branch_window_s) {
+      why.value = gap;
+      break;
+    }
+    if (k >= options.max_candidates) {
+      why.rule = "candidate-limit";
+      break;
+    }
     auto c = chain(first[k].target, first[k].time_s, targets, result.horizon_s, travel);
     c.first_gap_s = gap;
     result.candidates.push_back(std::move(c));
+    why.candidates.push_back(k);
   }
+  why.detail = first.empty() ? "no reachable desk or frontier"
+                             : std::to_string(result.candidates.size()) +
+                                   " candidate(s) starting within the branch window of the "
+                                   "nearest first stop; horizon " +
+                                   std::to_string(result.horizon_s) + " s";
   return result;
 }
 
@@ -128,12 +145,17 @@ PredictionResult restart_after_vanished(const PredictionCandidate& stored, const
   // thesis 3.3.2: the desk/frontier nearest to the vanished frontier becomes the starting point.
   const auto near =
       ranked_from(vanished, targets, std::vector<bool>(targets.size(), false), travel);
+  result.reason.rule = "restart-after-vanished-frontier";
+  result.reason.thesis_section = "3.3.2";
+  result.reason.detail = "frontier " + std::to_string(vanished.id) +
+                         " vanished; restart at the desk or frontier nearest to it";
   for (const auto& n : near) {
     const double t = travel.time_s(person, targets[n.target].place);
     if (!std::isfinite(t)) continue;
     result.first_stops.push_back(targets[n.target].place);
     result.first_times_s.push_back(t);
     result.candidates.push_back(chain(n.target, t, targets, result.horizon_s, travel));
+    result.reason.candidates = {0};
     break;
   }
   return result;

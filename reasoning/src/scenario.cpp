@@ -389,13 +389,23 @@ std::string reason_about(const Scenario& s) {
            {"cut", to_string(r.cut)}};
     e["candidates"] = Json::array();
     for (const auto& c : r.candidates) {
-      e["candidates"].push_back(Json{{"stops", stops_json(c.stops())},
+      Json steps = Json::array();
+      for (const auto& st : c.steps) {
+        if (st.is_passage()) {
+          steps.push_back(Json{{"passage", {st.at.id, st.exit->id}}});
+        } else {
+          steps.push_back(Json{{"desk", st.at.id}});
+        }
+      }
+      e["candidates"].push_back(Json{{"steps", steps},
+                                     {"stops", stops_json(c.stops())},
                                      {"through_unknown", c.through_unknown()},
                                      {"travel_time_s", c.travel_time_s},
                                      {"stay_time_s", c.stay_time_s},
                                      {"min_stay_s", c.min_stay_s},
                                      {"deviation_s", c.deviation_s}});
     }
+    e["reason"] = reason_json(r.reason);
     estimated = r.candidates;
     out["estimation"] = e;
   } else {
@@ -414,6 +424,7 @@ std::string reason_about(const Scenario& s) {
                                     {"total_time_s", c.total_time_s},
                                     {"first_gap_s", c.first_gap_s}});
   }
+  pj["reason"] = reason_json(pr.reason);
   out["prediction"] = pj;
 
   // thesis 4.1.1: ask about the estimation first; the prediction when the estimation is settled.

@@ -90,6 +90,19 @@ TEST(RouteEstimation, Figure33TwoDeskRouteIsCandidateAndSearchHaltsThere) {
   EXPECT_EQ(d1->outcome, StepOutcome::kExtended);
   EXPECT_EQ(r.nodes_visited, r.trace.size());
   EXPECT_EQ(r.cut, EnumerationCut::kNone);
+  // The summary counts every outcome of the trace.
+  const auto count = [&](StepOutcome o) {
+    return std::to_string(std::count_if(r.trace.begin(), r.trace.end(),
+                                        [&](const TraceEntry& t) { return t.outcome == o; }));
+  };
+  EXPECT_EQ(r.reason.rule, "route-estimation");
+  EXPECT_DOUBLE_EQ(*r.reason.threshold, 2.0);
+  EXPECT_EQ(r.reason.candidates.size(), r.candidates.size());
+  EXPECT_NE(r.reason.detail.find(count(StepOutcome::kCandidate) + " candidates, " +
+                                 count(StepOutcome::kPrunedOverrun) + " over the time limit, " +
+                                 count(StepOutcome::kPrunedStay) + " short of a minimum stay"),
+            std::string::npos)
+      << r.reason.detail;
 }
 
 TEST(RouteEstimation, Figure33ControlLongerOrdersAreExaminedWhenNotHalted) {

@@ -93,8 +93,13 @@ TEST(RoutePrediction, BranchesWithinThreeSecondsInclusive) {
   // Exactly 3 s is "within 3 seconds".
   r = two_starts(3.0);
   ASSERT_EQ(r.candidates.size(), 2u);
+  EXPECT_EQ(r.reason.rule, "branch-within-window");
+  EXPECT_EQ(r.reason.candidates, (std::vector<std::size_t>{0, 1}));
+  EXPECT_DOUBLE_EQ(*r.reason.threshold, 3.0);
   r = two_starts(3.01);
   ASSERT_EQ(r.candidates.size(), 1u);
+  ASSERT_TRUE(r.reason.value.has_value());  // the first start left out, and by how much
+  EXPECT_NEAR(*r.reason.value, 3.01, 1e-12);
   EXPECT_TRUE(r.candidates[0].stops.front().same_as(d(1)));
   // Third start within the window too; generation stops at the first start beyond it.
   r = two_starts(1.0, 2.5);
@@ -163,6 +168,7 @@ TEST(RoutePrediction, RestartsFromTheStopNearestToAVanishedStartingFrontier) {
   const auto after = restart_after_vanished(before.candidates[0], kPerson, 2.0, {desk(1), desk(2)},
                                             {gone}, t, opts());
   EXPECT_DOUBLE_EQ(after.horizon_s, 12.0);
+  EXPECT_EQ(after.reason.rule, "restart-after-vanished-frontier");
   ASSERT_EQ(after.candidates.size(), 1u);
   const auto& c = after.candidates[0];
   ASSERT_GE(c.stops.size(), 2u);

@@ -117,6 +117,10 @@ TEST(ReasonCommand, Figure33ScenarioConfirmsTheTwoDeskRoute) {
   EXPECT_EQ(stop_ids(c[0]), (std::vector<int>{1, 2}));
   EXPECT_DOUBLE_EQ(c[0]["travel_time_s"].get<double>(), 11.5);
   EXPECT_TRUE(c[1]["through_unknown"].get<bool>());
+  EXPECT_EQ(c[1]["steps"], json::parse(R"([{"passage": [1, 2]}])"));
+  EXPECT_EQ(c[0]["steps"], json::parse(R"([{"desk": 1}, {"desk": 2}])"));
+  EXPECT_EQ(j["estimation"]["reason"]["thesis_section"], "3.3.1");
+  EXPECT_EQ(j["prediction"]["reason"]["rule"], "branch-within-window");
   EXPECT_DOUBLE_EQ(c[1]["stay_time_s"].get<double>(), 3.0);
   EXPECT_EQ(j["question"]["about"], "estimation");
   EXPECT_EQ(j["question"]["question"]["text"], "Did you search here?");

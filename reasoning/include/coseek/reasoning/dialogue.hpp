@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "coseek/reasoning/reason.hpp"
 #include "coseek/reasoning/route_estimation.hpp"
 #include "coseek/reasoning/route_prediction.hpp"
 
@@ -51,16 +52,6 @@ struct QuestionOptions {
   // speaks of "a certain threshold" without a value.
   double deviation_gap_threshold_s = 2.0;
   OpenQuestionWhen open_question_when = OpenQuestionWhen::kDifferenceAbove;
-};
-
-// Why a decision came out as it did: the simulator logs it and `coseek reason` prints it.
-struct Reason {
-  std::string rule;                     // short machine-readable rule name
-  std::string thesis_section;           // e.g. "4.1.2"
-  std::string detail;                   // one sentence for people
-  std::vector<std::size_t> candidates;  // the candidates the rule looked at
-  std::optional<double> value;          // the measured quantity (s or rad)
-  std::optional<double> threshold;      // what it was compared with
 };
 
 struct QuestionDecision {

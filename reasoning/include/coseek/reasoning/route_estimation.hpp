@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "coseek/reasoning/places.hpp"
+#include "coseek/reasoning/reason.hpp"
 
 namespace coseek::reasoning {
 
@@ -94,6 +95,8 @@ struct EstimationResult {
   EnumerationCut cut = EnumerationCut::kNone;
   double elapsed_s = 0.0;
   std::vector<TraceEntry> trace;  // in examination order, when options.record_trace
+  // Summary: how many visit orders were judged and how, the desk-match tolerance (s) as threshold.
+  Reason reason;
 };
 
 // thesis 3.3.1: recursive enumeration of visit orders of desks and frontier passages from

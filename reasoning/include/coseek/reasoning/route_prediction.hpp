@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "coseek/reasoning/places.hpp"
+#include "coseek/reasoning/reason.hpp"
 
 namespace coseek::reasoning {
 
@@ -36,6 +37,9 @@ struct PredictionResult {
   // Every reachable first stop with its travel time, nearest first: the branching evidence.
   std::vector<Place> first_stops;
   std::vector<double> first_times_s;
+  // Why there are this many candidates: the gap of the first start left out (if any) against the
+  // branch window.
+  Reason reason;
 };
 
 // thesis 3.3.2: from `person` (current position, or the last one seen `time_since_seen_s` ago, in
