@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "coseek/geometry/error.hpp"
 
@@ -74,6 +75,12 @@ PredictionCandidate chain(std::size_t first, double first_time_s,
   return c;
 }
 
+std::string seconds(double v) {
+  std::ostringstream o;
+  o << v << " s";
+  return o.str();
+}
+
 double grown_horizon(double time_since_seen_s, const RoutePredictionOptions& o) {
   if (!(time_since_seen_s >= 0.0) || !std::isfinite(time_since_seen_s)) {
     throw Error("route prediction: time since the person was seen must be >= 0, got " +
@@ -123,7 +130,7 @@ PredictionResult predict_routes(const Place& person, double time_since_seen_s,
                              : std::to_string(result.candidates.size()) +
                                    " candidate(s) starting within the branch window of the "
                                    "nearest first stop; horizon " +
-                                   std::to_string(result.horizon_s) + " s";
+                                   seconds(result.horizon_s);
   return result;
 }
 
