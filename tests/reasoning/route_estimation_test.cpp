@@ -270,6 +270,12 @@ TEST(RouteEstimation, NodeBoundCutsAndReports) {
   o.max_candidates = 0;
   r = estimate_routes(p, table, o);
   EXPECT_EQ(r.cut, EnumerationCut::kCandidateLimit);
+  // The wall-clock safety net (a bound no enumeration of 13700 orders meets).
+  o.max_candidates = 10000;
+  o.max_wall_time_s = 1e-12;
+  r = estimate_routes(p, table, o);
+  EXPECT_EQ(r.cut, EnumerationCut::kTimeLimit);
+  EXPECT_LT(r.nodes_visited, 13700u);
 }
 
 TEST(RouteEstimation, RejectsNonPositiveElapsedTime) {
