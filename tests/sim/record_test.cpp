@@ -44,6 +44,7 @@ Scene small_scene() {
   shelf.size_m = {1.2, 0.4, 1.8};
   s.boxes.push_back(shelf);
   s.targets.fixed = {{1, {0.2, 0.1}}, {2, {-0.3, 0.0}}};
+  s.targets.count = 2;
   s.robot_start = {4.5, 1.3, geometry::kPi};
   s.person_start = {5.2, 1.0, 0.0};
   return s;
@@ -109,14 +110,14 @@ TEST(Record, AnInterruptedRecordingLeavesNothing) {
   EXPECT_TRUE(fs::is_empty(root)) << "staging directory left behind";
 }
 
-struct Run {
+struct CliResult {
   int exit_code = -1;
   std::string output;
 };
 
-Run run(const std::string& args) {
+CliResult run(const std::string& args) {
   const std::string cmd = std::string(COSEEK_BIN) + " " + args + " 2>&1";
-  Run r;
+  CliResult r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) return r;
   std::array<char, 4096> buf{};
@@ -132,8 +133,8 @@ TEST(Record, ShortTourRecordingReadsBackConsistently) {
   const Scene scene = small_scene();
   test::put_file(root / "small.yaml", scene_to_yaml(scene));
   const fs::path out = root / "seq";
-  const Run r = run("record --scene " + (root / "small.yaml").string() + " --out " + out.string() +
-                    " --tour --frames 5 --labels --seed 3");
+  const CliResult r = run("record --scene " + (root / "small.yaml").string() + " --out " +
+                          out.string() + " --tour --frames 5 --labels --seed 3");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("recorded 5 frames, 21 scans, 2.0 s simulated"), std::string::npos)
       << r.output;
@@ -173,8 +174,8 @@ TEST(Record, ShortTourRecordingReadsBackConsistently) {
 
   // A bad trajectory file is exit 2 with FILE:LINE:COLUMN and leaves the earlier output alone.
   test::put_file(root / "bad.yaml", "- {x: 4.5, y: 1.3}\n- {x: 3.0, why: 1.3}\n");
-  const Run bad = run("record --scene " + (root / "small.yaml").string() + " --out " +
-                      out.string() + " --trajectory " + (root / "bad.yaml").string());
+  const CliResult bad = run("record --scene " + (root / "small.yaml").string() + " --out " +
+                            out.string() + " --trajectory " + (root / "bad.yaml").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find((root / "bad.yaml").string() + ":2:12: unknown key 'why'"),
             std::string::npos)
