@@ -83,6 +83,37 @@ class Reader {
   std::string file_;
 };
 
+// Puts arrays of plain values ([x, y], [x, y, z]) on one line: dump(2) gives one per line.
+std::string compact_leaf_arrays(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '[') {
+      const std::size_t close = text.find(']', i);
+      const std::size_t nested = text.find_first_of("[{\"", i + 1);
+      if (close != std::string::npos && (nested == std::string::npos || nested > close)) {
+        out += '[';
+        bool space = false;
+        for (std::size_t k = i + 1; k < close; ++k) {
+          const char c = text[k];
+          if (c == '\n' || c == ' ') {
+            space = true;
+            continue;
+          }
+          if (space && out.back() == ',') out += ' ';
+          space = false;
+          out += c;
+        }
+        out += ']';
+        i = close;
+        continue;
+      }
+    }
+    out += text[i];
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string scene_truth_to_json(const SceneTruth& truth) {
@@ -109,7 +140,7 @@ std::string scene_truth_to_json(const SceneTruth& truth) {
                                {"position", {o.position.x(), o.position.y(), o.position.z()}},
                                {"radius_m", o.radius_m}});
   }
-  return root.dump(2) + "\n";
+  return compact_leaf_arrays(root.dump(2)) + "\n";
 }
 
 SceneTruth parse_scene_truth(const std::string& text, const std::string& file) {
