@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "coseek/geometry/error.hpp"
 #include "coseek/mapping/ray_traversal.hpp"
@@ -12,6 +13,9 @@ namespace {
 float logit(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
 
 constexpr std::uint8_t kBeamIgnored = 0, kBeamHit = 1, kBeamClear = 2;
+constexpr std::uint8_t kUnknownByte = static_cast<std::uint8_t>(CellState::kUnknown);
+constexpr std::uint8_t kFreeByte = static_cast<std::uint8_t>(CellState::kFree);
+constexpr std::uint8_t kOccupiedByte = static_cast<std::uint8_t>(CellState::kOccupied);
 
 }  // namespace
 
@@ -31,21 +35,21 @@ OccupancyGrid::OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOpt
     : OccupancyGrid(options) {
   grid_ = grid;
   options_.resolution_m = grid.resolution;
-  log_odds_.assign(grid_.size(), 0.f);
+  cells_.assign(grid_.size(), PackedCell{});
   states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
-  stamp_.assign(grid_.size(), 0);
 }
 
 double OccupancyGrid::probability(const geometry::Cell& c) const {
   const std::size_t i = grid_.index(c);
   if (states_[i] == static_cast<std::uint8_t>(CellState::kUnknown)) return 0.5;
-  return 1.0 / (1.0 + std::exp(-static_cast<double>(log_odds_[i])));
+  return 1.0 / (1.0 + std::exp(-static_cast<double>(cells_[i].log_odds)));
 }
 
 void OccupancyGrid::set_state(const geometry::Cell& c, CellState s) {
   const std::size_t i = grid_.index(c);
   states_[i] = static_cast<std::uint8_t>(s);
-  log_odds_[i] = s == CellState::kOccupied ? max_ : (s == CellState::kFree ? min_ : 0.f);
+  cells_[i].state = states_[i];
+  cells_[i].log_odds = s == CellState::kOccupied ? max_ : (s == CellState::kFree ? min_ : 0.f);
 }
 
 bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
@@ -54,9 +58,8 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
   if (grid_.width == 0 || grid_.height == 0) {
     grid_ = geometry::Grid2::covering(min - Eigen::Vector2d::Constant(margin_m),
                                       max + Eigen::Vector2d::Constant(margin_m), res);
-    log_odds_.assign(grid_.size(), 0.f);
+    cells_.assign(grid_.size(), PackedCell{});
     states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
-    stamp_.assign(grid_.size(), 0);
     return true;
   }
   const Eigen::Vector2d lo = grid_.min_corner(), hi = grid_.max_corner();
@@ -75,20 +78,17 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
   g.origin_y -= add_bottom * res;
   g.width += add_left + add_right;
   g.height += add_bottom + add_top;
-  std::vector<float> lo_odds(g.size(), 0.f);
+  std::vector<PackedCell> cells(g.size());
   std::vector<std::uint8_t> st(g.size(), static_cast<std::uint8_t>(CellState::kUnknown));
-  std::vector<std::uint32_t> sp(g.size(), 0);
   for (int y = 0; y < grid_.height; ++y) {
     const std::size_t src = static_cast<std::size_t>(y) * grid_.width;
     const std::size_t dst = static_cast<std::size_t>(y + add_bottom) * g.width + add_left;
-    std::copy_n(log_odds_.begin() + src, grid_.width, lo_odds.begin() + dst);
+    std::copy_n(cells_.begin() + src, grid_.width, cells.begin() + dst);
     std::copy_n(states_.begin() + src, grid_.width, st.begin() + dst);
-    std::copy_n(stamp_.begin() + src, grid_.width, sp.begin() + dst);
   }
   grid_ = g;
-  log_odds_.swap(lo_odds);
+  cells_.swap(cells);
   states_.swap(st);
-  stamp_.swap(sp);
   return true;
 }
 
@@ -109,19 +109,21 @@ void OccupancyGrid::ensure_direction_table(const LaserScan& scan) {
 }
 
 inline void OccupancyGrid::update_cell(std::uint32_t index, float delta) {
-  const std::uint8_t old = states_[index];
-  float l =
-      old == static_cast<std::uint8_t>(CellState::kUnknown) ? delta : log_odds_[index] + delta;
+  PackedCell& c = cells_[index];
+  const std::uint8_t old = c.state;
+  float l = old == kUnknownByte ? delta : c.log_odds + delta;
   l = std::min(std::max(l, min_), max_);
-  log_odds_[index] = l;
-  const std::uint8_t now =
-      static_cast<std::uint8_t>(l >= occupied_ ? CellState::kOccupied : CellState::kFree);
-  states_[index] = now;
-  if (now != old) {
-    changed_.push_back(index);
-    const int w = grid_.width;
-    changed_box_.add(geometry::Cell{static_cast<int>(index % w), static_cast<int>(index / w)});
-  }
+  c.log_odds = l;
+  const std::uint8_t now = l >= occupied_ ? kOccupiedByte : kFreeByte;
+  c.state = now;
+  if (now != old) record_change(index);
+}
+
+void OccupancyGrid::record_change(std::uint32_t index) {
+  states_[index] = cells_[index].state;
+  changed_.push_back(index);
+  const unsigned w = static_cast<unsigned>(grid_.width);
+  changed_box_.add(geometry::Cell{static_cast<int>(index % w), static_cast<int>(index / w)});
 }
 
 ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
@@ -164,39 +166,93 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     throw Error("occupancy grid: no bounds and grow_on_demand is off");
   }
 
-  ++scan_counter_;
-  if (scan_counter_ == 0) {  // wrapped: restart the stamps
-    std::fill(stamp_.begin(), stamp_.end(), 0);
-    scan_counter_ = 1;
+  if (scan_counter_ == 255) {  // wrap: restart the stamps
+    for (PackedCell& c : cells_) c.stamp = 0;
+    scan_counter_ = 0;
   }
-  const std::uint32_t stamp = scan_counter_;
+  const std::uint8_t stamp = ++scan_counter_;
   const unsigned w = static_cast<unsigned>(grid_.width), h = static_cast<unsigned>(grid_.height);
   std::size_t updated = 0;
+  auto inside = [&](const geometry::Cell& c) {
+    return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
+  };
   // Hits first: they take precedence over misses of the same scan.
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] != kBeamHit) continue;
     const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
-    if (static_cast<unsigned>(c.x) >= w || static_cast<unsigned>(c.y) >= h) continue;
+    if (!inside(c)) continue;
     const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-    if (stamp_[idx] == stamp) continue;
-    stamp_[idx] = stamp;
+    if (cells_[idx].stamp == stamp) continue;
+    cells_[idx].stamp = stamp;
     update_cell(idx, hit_);
     ++updated;
   }
+  const double inv_res = 1.0 / grid_.resolution;
+  const double ux = (origin.x() - grid_.origin_x) * inv_res;
+  const double uy = (origin.y() - grid_.origin_y) * inv_res;
+  const geometry::Cell start = grid_.cell_of(origin);
+  PackedCell* const pc = cells_.data();
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
-    traverse_ray(grid_, origin, end_scratch_[i], [&](const geometry::Cell& c) {
-      if (c == end) return false;  // the end cell: a hit (done above) or the range limit
-      if (static_cast<unsigned>(c.x) >= w || static_cast<unsigned>(c.y) >= h) return true;
-      const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-      if (stamp_[idx] != stamp) {
-        stamp_[idx] = stamp;
-        update_cell(idx, miss_);
+    if (!inside(start) || !inside(end)) {
+      // Partly outside the grid: the general traversal with a bounds check per cell.
+      traverse_ray(grid_, origin, end_scratch_[i], [&](const geometry::Cell& c) {
+        if (c == end) return false;  // the end cell: a hit (done above) or the range limit
+        if (!inside(c)) return true;
+        const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
+        if (pc[idx].stamp != stamp) {
+          pc[idx].stamp = stamp;
+          update_cell(idx, miss_);
+          ++updated;
+        }
+        return true;
+      });
+      continue;
+    }
+    // Both end cells inside: so is every cell between them. The same stepping rule as
+    // traverse_ray (x first on ties), on cell indices, the end cell excluded.
+    const double vx = (end_scratch_[i].x() - grid_.origin_x) * inv_res;
+    const double vy = (end_scratch_[i].y() - grid_.origin_y) * inv_res;
+    const double dx = vx - ux, dy = vy - uy;
+    int left_x = std::abs(end.x - start.x), left_y = std::abs(end.y - start.y);
+    const long step_x = end.x > start.x ? 1 : -1;
+    const long step_y = end.y > start.y ? static_cast<long>(w) : -static_cast<long>(w);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    double t_max_x = kInf, t_max_y = kInf, t_delta_x = 0.0, t_delta_y = 0.0;
+    if (left_x > 0) {
+      t_delta_x = 1.0 / std::abs(dx);
+      t_max_x = (step_x > 0 ? (start.x + 1 - ux) : (ux - start.x)) * t_delta_x;
+    }
+    if (left_y > 0) {
+      t_delta_y = 1.0 / std::abs(dy);
+      t_max_y = (step_y > 0 ? (start.y + 1 - uy) : (uy - start.y)) * t_delta_y;
+    }
+    long idx = static_cast<long>(start.y) * static_cast<long>(w) + start.x;
+    // Locals only in the loop: byte stores may alias members, locals they cannot.
+    const float miss = miss_, lo_min = min_, occ = occupied_;
+    for (int k = left_x + left_y; k > 0; --k) {
+      PackedCell& c = pc[idx];
+      if (c.stamp != stamp) {
+        c.stamp = stamp;
+        const std::uint8_t old = c.state;
+        float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+        l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+        c.log_odds = l;
+        const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+        c.state = now;
+        if (now != old) record_change(static_cast<std::uint32_t>(idx));
         ++updated;
       }
-      return true;
-    });
+      // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
+      const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
+      const long mask = -static_cast<long>(sx);
+      idx += (step_x & mask) | (step_y & ~mask);
+      left_x -= sx;
+      left_y -= !sx;
+      t_max_x += sx ? t_delta_x : 0.0;
+      t_max_y += sx ? 0.0 : t_delta_y;
+    }
   }
   result.changed = changed_box_;
   result.cells_updated = updated;
@@ -208,9 +264,10 @@ MapFile OccupancyGrid::to_map_file(const MapFileOptions& options) const {
   std::vector<float> occ(grid_.size());
   for (std::size_t i = 0; i < grid_.size(); ++i) {
     st[i] = static_cast<CellState>(states_[i]);
-    occ[i] = st[i] == CellState::kUnknown
-                 ? 0.5f
-                 : static_cast<float>(1.0 / (1.0 + std::exp(-static_cast<double>(log_odds_[i]))));
+    occ[i] =
+        st[i] == CellState::kUnknown
+            ? 0.5f
+            : static_cast<float>(1.0 / (1.0 + std::exp(-static_cast<double>(cells_[i].log_odds))));
   }
   MapFileOptions o = options;
   return make_map_file(grid_, std::move(st), std::move(occ), o);

@@ -106,7 +106,9 @@ class OccupancyGrid {
   }
   // Per cell CellState values as bytes (grid order).
   [[nodiscard]] const std::vector<std::uint8_t>& states() const { return states_; }
-  [[nodiscard]] float log_odds(const geometry::Cell& c) const { return log_odds_[grid_.index(c)]; }
+  [[nodiscard]] float log_odds(const geometry::Cell& c) const {
+    return cells_[grid_.index(c)].log_odds;
+  }
   // Occupancy probability; 0.5 for unknown cells.
   [[nodiscard]] double probability(const geometry::Cell& c) const;
   // Indices of the cells whose state changed in the last integrate(), in update order.
@@ -119,14 +121,20 @@ class OccupancyGrid {
 
  private:
   void update_cell(std::uint32_t index, float delta);
+  void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
-  std::vector<float> log_odds_;
-  std::vector<std::uint8_t> states_;
-  std::vector<std::uint32_t> stamp_;  // scan counter of the last update per cell
-  std::uint32_t scan_counter_ = 0;
+  // Everything one update touches, in one place (one cache line per visited cell).
+  struct PackedCell {
+    float log_odds = 0.f;
+    std::uint8_t stamp = 0;  // scan counter (mod 255) of the last update
+    std::uint8_t state = 0;  // CellState
+  };
+  std::vector<PackedCell> cells_;
+  std::vector<std::uint8_t> states_;  // copy of the states, written on change
+  std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
   CellBox changed_box_;
   float hit_ = 0.f, miss_ = 0.f, min_ = 0.f, max_ = 0.f, occupied_ = 0.f;
