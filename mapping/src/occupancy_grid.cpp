@@ -36,6 +36,7 @@ OccupancyGrid::OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOpt
   grid_ = grid;
   options_.resolution_m = grid.resolution;
   cells_.assign(grid_.size(), PackedCell{});
+  stamp_.assign(grid_.size(), 0);
   states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
 }
 
@@ -59,6 +60,7 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
     grid_ = geometry::Grid2::covering(min - Eigen::Vector2d::Constant(margin_m),
                                       max + Eigen::Vector2d::Constant(margin_m), res);
     cells_.assign(grid_.size(), PackedCell{});
+    stamp_.assign(grid_.size(), 0);
     states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
     return true;
   }
@@ -79,15 +81,18 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
   g.width += add_left + add_right;
   g.height += add_bottom + add_top;
   std::vector<PackedCell> cells(g.size());
+  std::vector<std::uint8_t> sp(g.size(), 0);
   std::vector<std::uint8_t> st(g.size(), static_cast<std::uint8_t>(CellState::kUnknown));
   for (int y = 0; y < grid_.height; ++y) {
     const std::size_t src = static_cast<std::size_t>(y) * grid_.width;
     const std::size_t dst = static_cast<std::size_t>(y + add_bottom) * g.width + add_left;
     std::copy_n(cells_.begin() + src, grid_.width, cells.begin() + dst);
+    std::copy_n(stamp_.begin() + src, grid_.width, sp.begin() + dst);
     std::copy_n(states_.begin() + src, grid_.width, st.begin() + dst);
   }
   grid_ = g;
   cells_.swap(cells);
+  stamp_.swap(sp);
   states_.swap(st);
   return true;
 }
@@ -167,7 +172,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   }
 
   if (scan_counter_ == 255) {  // wrap: restart the stamps
-    for (PackedCell& c : cells_) c.stamp = 0;
+    std::fill(stamp_.begin(), stamp_.end(), 0);
     scan_counter_ = 0;
   }
   const std::uint8_t stamp = ++scan_counter_;
@@ -182,8 +187,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
     if (!inside(c)) continue;
     const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-    if (cells_[idx].stamp == stamp) continue;
-    cells_[idx].stamp = stamp;
+    if (stamp_[idx] == stamp) continue;
+    stamp_[idx] = stamp;
     update_cell(idx, hit_);
     ++updated;
   }
@@ -192,6 +197,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const double uy = (origin.y() - grid_.origin_y) * inv_res;
   const geometry::Cell start = grid_.cell_of(origin);
   PackedCell* const pc = cells_.data();
+  std::uint8_t* const stamps = stamp_.data();
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
@@ -201,8 +207,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         if (c == end) return false;  // the end cell: a hit (done above) or the range limit
         if (!inside(c)) return true;
         const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-        if (pc[idx].stamp != stamp) {
-          pc[idx].stamp = stamp;
+        if (stamps[idx] != stamp) {
+          stamps[idx] = stamp;
           update_cell(idx, miss_);
           ++updated;
         }
@@ -232,9 +238,9 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     // Locals only in the loop: byte stores may alias members, locals they cannot.
     const float miss = miss_, lo_min = min_, occ = occupied_;
     for (int k = left_x + left_y; k > 0; --k) {
-      PackedCell& c = pc[idx];
-      if (c.stamp != stamp) {
-        c.stamp = stamp;
+      if (stamps[idx] != stamp) {
+        stamps[idx] = stamp;
+        PackedCell& c = pc[idx];
         const std::uint8_t old = c.state;
         float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
         l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds

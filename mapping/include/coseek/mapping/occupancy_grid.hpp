@@ -126,13 +126,14 @@ class OccupancyGrid {
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
-  // Everything one update touches, in one place (one cache line per visited cell).
+  // What an update changes, in one place; the per-scan stamps apart, dense, since most visits
+  // only check them (beams overlap near the sensor).
   struct PackedCell {
     float log_odds = 0.f;
-    std::uint8_t stamp = 0;  // scan counter (mod 255) of the last update
     std::uint8_t state = 0;  // CellState
   };
   std::vector<PackedCell> cells_;
+  std::vector<std::uint8_t> stamp_;   // scan counter (mod 255) of the last update
   std::vector<std::uint8_t> states_;  // copy of the states, written on change
   std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
