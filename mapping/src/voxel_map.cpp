@@ -1,0 +1,566 @@
+#include "coseek/mapping/voxel_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "coseek/geometry/atomic_file.hpp"
+#include "coseek/geometry/error.hpp"
+#include "voxel_map_keys.hpp"
+
+namespace coseek::mapping {
+
+using detail::FlatKeySet;
+
+namespace {
+
+constexpr unsigned kTreeDepth = 16;
+
+// One voxel update of a frame: Morton code << 1 | hit.
+using Code = std::uint64_t;
+[[nodiscard]] inline Code code_of(const octomap::OcTreeKey& k, bool hit) {
+  return (detail::morton(k) << 1) | (hit ? 1u : 0u);
+}
+
+// A valid endpoint of the frame: the point itself, or where its ray is cut at max range.
+struct Endpoint {
+  octomap::point3d target;
+  octomap::OcTreeKey key;
+  bool truncated;
+};
+
+// Voxel flags of one frame over the key box the frame can touch (dense, byte per voxel).
+class FrameGrid {
+ public:
+  static constexpr std::uint8_t kOccupied = 1, kFree = 2, kTruncated = 4;
+  static constexpr std::size_t kMaxCells = std::size_t{48} << 20;
+
+  // Covers keys [lo, hi]; false when that box is too large for a dense grid.
+  bool reset(const int lo[3], const int hi[3]) {
+    for (int i = 0; i < 3; ++i) {
+      lo_[i] = lo[i];
+      n_[i] = hi[i] - lo[i] + 1;
+    }
+    const std::size_t cells =
+        static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * n_[2];
+    if (cells > kMaxCells) return false;
+    if (cells_.size() < cells) cells_.assign(cells, 0);
+    return true;
+  }
+  [[nodiscard]] bool contains(const octomap::OcTreeKey& k) const {
+    for (int i = 0; i < 3; ++i) {
+      const int d = static_cast<int>(k[i]) - lo_[i];
+      if (d < 0 || d >= n_[i]) return false;
+    }
+    return true;
+  }
+  std::uint8_t& at(const octomap::OcTreeKey& k) {
+    const std::size_t i =
+        static_cast<std::size_t>(k[0] - lo_[0]) +
+        static_cast<std::size_t>(n_[0]) * (static_cast<std::size_t>(k[1] - lo_[1]) +
+                                           static_cast<std::size_t>(n_[1]) * (k[2] - lo_[2]));
+    std::uint8_t& c = cells_[i];
+    if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
+    return c;
+  }
+  void clear() {
+    for (std::uint32_t i : touched_) cells_[i] = 0;
+    touched_.clear();
+  }
+
+ private:
+  std::vector<std::uint8_t> cells_;
+  std::vector<std::uint32_t> touched_;
+  int lo_[3] = {0, 0, 0};
+  int n_[3] = {0, 0, 0};
+};
+
+// The keys of OcTree::computeRayKeys(origin, end) (Amanatides & Woo DDA, same arithmetic, so the
+// same keys): the origin's voxel up to, excluding, the end's voxel. `visit` gets each key.
+template <class Visit>
+void cast_ray(const octomap::OcTree& tree, const octomap::point3d& origin,
+              const octomap::OcTreeKey& key_origin, const octomap::point3d& end,
+              const octomap::OcTreeKey& key_end, Visit&& visit) {
+  if (key_origin == key_end) return;
+  visit(key_origin);
+  const double resolution = tree.getResolution();
+  octomap::point3d direction = end - origin;
+  const float length = static_cast<float>(direction.norm());
+  direction /= length;
+  int step[3];
+  double t_max[3];
+  double t_delta[3];
+  octomap::OcTreeKey current = key_origin;
+  for (unsigned i = 0; i < 3; ++i) {
+    step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+    if (step[i] != 0) {
+      double border = tree.keyToCoord(current[i]);
+      border += static_cast<float>(step[i] * resolution * 0.5);
+      t_max[i] = (border - origin(i)) / direction(i);
+      t_delta[i] = resolution / std::fabs(direction(i));
+    } else {
+      t_max[i] = std::numeric_limits<double>::max();
+      t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  while (true) {
+    unsigned dim;
+    if (t_max[0] < t_max[1]) {
+      dim = t_max[0] < t_max[2] ? 0 : 2;
+    } else {
+      dim = t_max[1] < t_max[2] ? 1 : 2;
+    }
+    current[dim] = static_cast<octomap::key_type>(current[dim] + step[dim]);
+    t_max[dim] += t_delta[dim];
+    if (current == key_end) return;
+    // Past the end without meeting its voxel (rounding): stop, as computeRayKeys does.
+    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+    visit(current);
+  }
+}
+
+// Sorts codes by their value (LSD radix sort over the bits in which they differ).
+void radix_sort(std::vector<Code>& codes, std::vector<Code>& buffer) {
+  if (codes.size() < 2) return;
+  Code diff = 0;
+  for (Code c : codes) diff |= c ^ codes[0];
+  int bits = 0;
+  while (bits < 64 && (diff >> bits) != 0) ++bits;
+  constexpr int kDigit = 11;
+  std::vector<std::uint32_t> count(std::size_t{1} << kDigit);
+  buffer.resize(codes.size());
+  for (int shift = 0; shift < bits; shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0);
+    for (Code c : codes) ++count[(c >> shift) & ((1u << kDigit) - 1)];
+    std::uint32_t sum = 0;
+    for (auto& n : count) {
+      const std::uint32_t here = n;
+      n = sum;
+      sum += here;
+    }
+    for (Code c : codes) buffer[count[(c >> shift) & ((1u << kDigit) - 1)]++] = c;
+    codes.swap(buffer);
+  }
+}
+
+}  // namespace
+
+struct VoxelMap::Scratch {
+  std::vector<Endpoint> endpoints;
+  FrameGrid grid;
+  FlatKeySet occupied;  // used instead of the grid when the frame's key box is too large
+  FlatKeySet free;
+  FlatKeySet truncated;
+  std::vector<octomap::OcTreeKey> occupied_keys;
+  std::vector<octomap::OcTreeKey> free_keys;
+  std::vector<std::pair<const Endpoint*, bool>> rays;
+  std::vector<Code> codes;
+  std::vector<Code> buffer;
+};
+
+namespace {
+
+// Applies sorted, distinct-key updates below `node` (at `depth`, root 0) exactly as a sequence of
+// OcTree::updateNode(key, hit, lazy_eval = false) calls would leave the leaves: one log-odds
+// addition with clamping per key, expansion of pruned nodes, inner nodes set to the maximum of
+// their children, collapsible nodes pruned. Records state changes.
+class BatchUpdater {
+ public:
+  BatchUpdater(octomap::OcTree& tree, std::vector<VoxelChange>& changes)
+      : tree_(tree),
+        changes_(changes),
+        hit_(tree.getProbHitLog()),
+        miss_(tree.getProbMissLog()),
+        min_(tree.getClampingThresMinLog()),
+        max_(tree.getClampingThresMaxLog()) {}
+
+  void apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const Code* begin,
+             const Code* end) {
+    if (depth == kTreeDepth) {
+      apply_leaf(node, just_created, *begin);
+      return;
+    }
+    if (!just_created && !tree_.nodeHasChildren(node)) {
+      // A pruned leaf covering all these keys: updateNode() returns early for keys already
+      // clamped in the update's direction; expand only if some key changes.
+      const float v = node->getLogOdds();
+      const bool any_change =
+          std::any_of(begin, end, [&](Code c) { return (c & 1) ? v < max_ : v > min_; });
+      if (!any_change) return;
+      tree_.expandNode(node);
+    }
+    const unsigned shift = 1 + 3 * (kTreeDepth - 1 - depth);
+    const Code* it = begin;
+    while (it != end) {
+      const unsigned pos = static_cast<unsigned>((*it >> shift) & 7);
+      const Code* group_end = it + 1;
+      while (group_end != end && ((*group_end >> shift) & 7) == pos) ++group_end;
+      bool created = false;
+      if (!tree_.nodeChildExists(node, pos)) {
+        tree_.createNodeChild(node, pos);
+        created = true;
+      }
+      apply(tree_.getNodeChild(node, pos), created, depth + 1, it, group_end);
+      it = group_end;
+    }
+    if (!tree_.pruneNode(node)) node->updateOccupancyChildren();
+  }
+
+ private:
+  void apply_leaf(octomap::OcTreeNode* leaf, bool just_created, Code c) {
+    const bool hit = (c & 1) != 0;
+    const VoxelState before = just_created ? VoxelState::kUnknown : classify(tree_, leaf);
+    if (!just_created) {
+      const float v = leaf->getLogOdds();
+      if (hit ? v >= max_ : v <= min_) return;  // updateNode's early abort
+    }
+    tree_.updateNodeLogOdds(leaf, hit ? hit_ : miss_);
+    const VoxelState after = classify(tree_, leaf);
+    if (after != before) changes_.push_back({detail::unmorton(c >> 1), before, after});
+  }
+
+  octomap::OcTree& tree_;
+  std::vector<VoxelChange>& changes_;
+  float hit_, miss_, min_, max_;
+};
+
+}  // namespace
+
+VoxelMap::VoxelMap(const VoxelMapOptions& options)
+    : options_(options),
+      tree_(std::make_unique<octomap::OcTree>(options.resolution_m)),
+      scratch_(std::make_unique<Scratch>()) {
+  if (!(options.resolution_m > 0.0)) throw Error("voxel map: resolution_m must be positive");
+  apply_sensor_model();
+}
+
+VoxelMap::VoxelMap(std::unique_ptr<octomap::OcTree> tree, const VoxelMapOptions& options)
+    : options_(options), tree_(std::move(tree)), scratch_(std::make_unique<Scratch>()) {
+  options_.resolution_m = tree_->getResolution();
+  apply_sensor_model();
+}
+
+VoxelMap::~VoxelMap() = default;
+VoxelMap::VoxelMap(VoxelMap&&) noexcept = default;
+VoxelMap& VoxelMap::operator=(VoxelMap&&) noexcept = default;
+
+void VoxelMap::apply_sensor_model() {
+  tree_->setProbHit(options_.prob_hit);
+  tree_->setProbMiss(options_.prob_miss);
+  tree_->setClampingThresMin(options_.clamping_min);
+  tree_->setClampingThresMax(options_.clamping_max);
+  tree_->setOccupancyThres(options_.occupancy_threshold);
+}
+
+IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_world,
+                                     const Eigen::Vector3d& sensor_origin_world) {
+  IntegrationStats stats;
+  stats.points_in = points_world.size();
+  changes_.clear();
+  Scratch& s = *scratch_;
+  s.endpoints.clear();
+  s.occupied_keys.clear();
+  s.free_keys.clear();
+  s.rays.clear();
+  s.codes.clear();
+
+  const octomap::point3d origin(static_cast<float>(sensor_origin_world.x()),
+                                static_cast<float>(sensor_origin_world.y()),
+                                static_cast<float>(sensor_origin_world.z()));
+  octomap::OcTreeKey key_origin;
+  const bool origin_ok = tree_->coordToKeyChecked(origin, key_origin);
+  const double max_range = options_.max_range_m;
+  const bool per_point = options_.ray_casting == RayCasting::kPerPoint;
+
+  // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
+  int lo[3], hi[3];
+  for (int i = 0; i < 3; ++i) lo[i] = hi[i] = origin_ok ? key_origin[i] : 0;
+  octomap::OcTreeKey key;
+  for (const Eigen::Vector3f& q : points_world) {
+    if (!q.allFinite()) {
+      ++stats.dropped_nonfinite;
+      continue;
+    }
+    const octomap::point3d p(q.x(), q.y(), q.z());
+    Endpoint e{p, {}, false};
+    if (!(max_range < 0.0 || (p - origin).norm() <= max_range)) {
+      ++stats.beyond_max_range;
+      e.target = origin + (p - origin).normalized() * static_cast<float>(max_range);
+      e.truncated = true;
+    }
+    if (!tree_->coordToKeyChecked(e.target, key)) {
+      ++stats.dropped_outside_map;
+      continue;
+    }
+    e.key = key;
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], static_cast<int>(key[i]));
+      hi[i] = std::max(hi[i], static_cast<int>(key[i]));
+    }
+    s.endpoints.push_back(e);
+  }
+  if (s.endpoints.empty()) return stats;
+
+  // Distinct voxels: dense flags over the frame's key box (one spare key around it for rays that
+  // overshoot by rounding), or hash sets when that box is huge (unlimited range, far points).
+  for (int i = 0; i < 3; ++i) {
+    lo[i] -= 2;
+    hi[i] += 2;
+  }
+  const bool dense = s.grid.reset(lo, hi);
+  if (!dense) {
+    s.occupied.clear();
+    s.free.clear();
+    s.truncated.clear();
+  }
+  for (const Endpoint& e : s.endpoints) {
+    bool first;
+    if (dense) {
+      std::uint8_t& f = s.grid.at(e.key);
+      const std::uint8_t bit = e.truncated ? FrameGrid::kTruncated : FrameGrid::kOccupied;
+      first = (f & bit) == 0;
+      f |= bit;
+    } else {
+      first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
+    }
+    if (first && !e.truncated) s.occupied_keys.push_back(e.key);
+    if (first || per_point) s.rays.push_back({&e, e.truncated});
+  }
+
+  // Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
+  if (origin_ok) {
+    for (const auto& [e, truncated] : s.rays) {
+      (void)truncated;
+      ++stats.rays_cast;
+      if (dense) {
+        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+          if (!s.grid.contains(k)) return;
+          std::uint8_t& f = s.grid.at(k);
+          if (f & (FrameGrid::kOccupied | FrameGrid::kFree)) return;
+          f |= FrameGrid::kFree;
+          s.free_keys.push_back(k);
+        });
+      } else {
+        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+          const std::uint64_t packed = detail::pack(k);
+          if (!s.occupied.contains(packed) && s.free.insert(packed)) s.free_keys.push_back(k);
+        });
+      }
+    }
+  }
+  if (dense) s.grid.clear();
+
+  stats.free_updates = s.free_keys.size();
+  stats.occupied_updates = s.occupied_keys.size();
+  s.codes.reserve(s.free_keys.size() + s.occupied_keys.size());
+  for (const auto& k : s.free_keys) s.codes.push_back(code_of(k, false));
+  for (const auto& k : s.occupied_keys) s.codes.push_back(code_of(k, true));
+  if (s.codes.empty()) return stats;
+  radix_sort(s.codes, s.buffer);
+
+  const Code* begin = s.codes.data();
+  const Code* end = begin + s.codes.size();
+  if (tree_->getRoot() == nullptr) {
+    // The root can only be created by updateNode(): let it apply the first update.
+    const octomap::OcTreeKey first = detail::unmorton(*begin >> 1);
+    tree_->updateNode(first, (*begin & 1) != 0, false);
+    changes_.push_back({first, VoxelState::kUnknown, state(first)});
+    ++begin;
+  }
+  if (begin != end) BatchUpdater(*tree_, changes_).apply(tree_->getRoot(), false, 0, begin, end);
+  stats.state_changes = changes_.size();
+  return stats;
+}
+
+VoxelState VoxelMap::state(const octomap::OcTreeKey& key) const {
+  return classify(*tree_, tree_->search(key));
+}
+
+VoxelState VoxelMap::state_at(const Eigen::Vector3d& point_world) const {
+  octomap::OcTreeKey key;
+  if (!tree_->coordToKeyChecked(point_world.x(), point_world.y(), point_world.z(), key)) {
+    return VoxelState::kUnknown;
+  }
+  return state(key);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+
+namespace {
+
+enum class FileKind { kBinary, kFull };
+
+FileKind kind_of(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".bt") return FileKind::kBinary;
+  if (ext == ".ot") return FileKind::kFull;
+  throw Error::in_file(path.string(),
+                       "unknown voxel map extension '" + ext + "' (expected .bt or .ot)");
+}
+
+// Walks the node stream of a .bt (2 bytes per inner node) or .ot (4-byte value + child mask per
+// node) file without building anything, so that a truncated or corrupt file is reported instead
+// of being handed to OctoMap's reader, which does not check for the end of its input.
+class NodeStreamCheck {
+ public:
+  NodeStreamCheck(const std::string& bytes, std::size_t pos, FileKind kind)
+      : bytes_(bytes), pos_(pos), kind_(kind) {}
+
+  // Returns the number of nodes, or an error message.
+  bool run(std::size_t& nodes, std::string& problem) {
+    nodes_ = 1;
+    if (!node(0, problem)) return false;
+    nodes = nodes_;
+    return true;
+  }
+  [[nodiscard]] std::size_t end() const { return pos_; }
+
+ private:
+  bool node(unsigned depth, std::string& problem) {
+    if (kind_ == FileKind::kBinary) {
+      if (pos_ + 2 > bytes_.size()) return truncated(problem);
+      const auto b0 = static_cast<unsigned char>(bytes_[pos_]);
+      const auto b1 = static_cast<unsigned char>(bytes_[pos_ + 1]);
+      pos_ += 2;
+      const unsigned bits = b0 | (b1 << 8);
+      for (unsigned i = 0; i < 8; ++i) {
+        const unsigned c = (bits >> (2 * i)) & 3;
+        if (c != 0) ++nodes_;
+        if (c != 3) continue;
+        if (depth + 1 >= kTreeDepth) return deep(problem);
+        if (!node(depth + 1, problem)) return false;
+      }
+      return true;
+    }
+    if (pos_ + 5 > bytes_.size()) return truncated(problem);
+    const auto mask = static_cast<unsigned char>(bytes_[pos_ + 4]);
+    pos_ += 5;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!(mask & (1u << i))) continue;
+      ++nodes_;
+      if (depth + 1 > kTreeDepth) return deep(problem);
+      if (!node(depth + 1, problem)) return false;
+    }
+    return true;
+  }
+  bool truncated(std::string& problem) {
+    problem = "truncated octree data (ends inside node " + std::to_string(nodes_) + ", byte " +
+              std::to_string(bytes_.size()) + ")";
+    return false;
+  }
+  static bool deep(std::string& problem) {
+    problem = "corrupt octree data (nodes nested deeper than 16 levels)";
+    return false;
+  }
+
+  const std::string& bytes_;
+  std::size_t pos_;
+  FileKind kind_;
+  std::size_t nodes_ = 0;
+};
+
+}  // namespace
+
+void VoxelMap::save(const std::filesystem::path& path) const {
+  const FileKind kind = kind_of(path);
+  write_file_atomically(
+      path,
+      [&](std::ostream& out) {
+        const bool ok =
+            kind == FileKind::kBinary ? tree_->writeBinaryConst(out) : tree_->write(out);
+        if (!ok || !out) throw Error::in_file(path.string(), "cannot write the voxel map");
+      },
+      /*binary=*/true);
+}
+
+VoxelMap VoxelMap::load(const std::filesystem::path& path, const VoxelMapOptions& options) {
+  const std::string name = path.string();
+  const FileKind kind = kind_of(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error::in_file(name, "cannot open the voxel map");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+
+  // Header: a magic first line, then "#" comments and "id", "size", "res" lines up to "data".
+  const std::string magic =
+      kind == FileKind::kBinary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";
+  std::size_t pos = 0;
+  int line_no = 0;
+  auto next_line = [&](std::string& line) {
+    if (pos >= bytes.size()) return false;
+    std::size_t nl = bytes.find('\n', pos);
+    if (nl == std::string::npos) nl = bytes.size();
+    line = bytes.substr(pos, nl - pos);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    pos = std::min(bytes.size(), nl + 1);
+    ++line_no;
+    return true;
+  };
+  std::string line;
+  if (!next_line(line) || line.rfind(magic, 0) != 0) {
+    throw Error::at_line(name, 1,
+                         "not an OctoMap " +
+                             std::string(kind == FileKind::kBinary ? ".bt" : ".ot") +
+                             " file (expected '" + magic + "')");
+  }
+  std::string id;
+  long long size = -1;
+  double res = 0.0;
+  bool data = false;
+  while (next_line(line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string token;
+    words >> token;
+    if (token == "data") {
+      data = true;
+      break;
+    }
+    if (token == "id") {
+      words >> id;
+    } else if (token == "size") {
+      words >> size;
+    } else if (token == "res") {
+      words >> res;
+    } else {
+      throw Error::at_line(name, line_no, "unexpected header line '" + line + "'");
+    }
+    if (words.fail()) throw Error::at_line(name, line_no, "bad header line '" + line + "'");
+  }
+  if (!data) throw Error::in_file(name, "truncated header (no 'data' line)");
+  if (id != "OcTree") {
+    throw Error::in_file(name, "octree type '" + id + "' is not supported (expected OcTree)");
+  }
+  if (!(res > 0.0)) throw Error::in_file(name, "missing or invalid resolution ('res')");
+
+  const std::size_t data_begin = pos;
+  std::size_t nodes = 0;
+  if (data_begin < bytes.size() || size != 0) {
+    NodeStreamCheck check(bytes, data_begin, kind);
+    std::string problem;
+    if (!check.run(nodes, problem)) throw Error::in_file(name, problem);
+    if (size >= 0 && static_cast<long long>(nodes) != size) {
+      throw Error::in_file(name, "octree data holds " + std::to_string(nodes) +
+                                     " nodes, the header says " + std::to_string(size));
+    }
+  }
+
+  auto tree = std::make_unique<octomap::OcTree>(res);
+  std::istringstream stream(bytes);
+  if (kind == FileKind::kBinary) {
+    if (!tree->readBinary(stream)) throw Error::in_file(name, "OctoMap could not read the file");
+  } else {
+    stream.seekg(static_cast<std::streamoff>(data_begin));
+    if (nodes > 0) tree->readData(stream);
+    if (!stream || tree->size() != nodes) {
+      throw Error::in_file(name, "OctoMap could not read the octree data");
+    }
+  }
+  return VoxelMap(std::move(tree), options);
+}
+
+}  // namespace coseek::mapping
