@@ -138,6 +138,11 @@ TEST(VoxelMap, RealisticSequenceAgreesWithInsertPointCloud) {
     plain.insertPointCloud(to_octomap(f.points), to_point3d(f.origin), 3.5);
   }
   const test::Agreement ag = test::agreement(ours.tree(), plain);
+  // The library's comparison (used by `coseek bench mapping`) against the test's brute force.
+  const VoxelAgreement lib = compare_voxels(ours.tree(), plain);
+  EXPECT_DOUBLE_EQ(lib.occupied_jaccard, ag.occupied);
+  EXPECT_DOUBLE_EQ(lib.free_jaccard, ag.free);
+  EXPECT_LT(lib.free_jaccard, 1.0);  // per-voxel casting does differ from per-point casting
   RecordProperty("occupied_agreement", std::to_string(ag.occupied));
   RecordProperty("free_agreement", std::to_string(ag.free));
   std::cout << "occupied agreement " << ag.occupied << ", free agreement " << ag.free << "\n";

@@ -101,6 +101,17 @@ class VoxelMap {
   std::unique_ptr<Scratch> scratch_;  // per-frame working sets, kept to reuse their memory
 };
 
+// How far two trees agree, voxel by voxel at full depth (pruned leaves count for every voxel
+// they cover): Jaccard indices |A n B| / |A u B| of the occupied sets and of the free sets (1 when
+// both sets are empty).
+struct VoxelAgreement {
+  double occupied_jaccard = 1.0;
+  double free_jaccard = 1.0;
+  std::size_t occupied_a = 0, occupied_b = 0, occupied_both = 0;
+  std::size_t free_a = 0, free_b = 0, free_both = 0;
+};
+[[nodiscard]] VoxelAgreement compare_voxels(const octomap::OcTree& a, const octomap::OcTree& b);
+
 // The state of a node value under the tree's threshold.
 [[nodiscard]] inline VoxelState classify(const octomap::OcTree& tree,
                                          const octomap::OcTreeNode* node) {
