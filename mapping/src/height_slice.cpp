@@ -112,6 +112,14 @@ void HeightSlice::recompute(const octomap::OcTree& tree) {
   }
 }
 
+void HeightSlice::set_grid(const geometry::Grid2& grid, const octomap::OcTree& tree) {
+  grid_ = grid;
+  occupied_.assign(grid_.size(), 0);
+  observed_.assign(grid_.size(), 0);
+  touched_.assign(grid_.size(), 0);
+  recompute(tree);
+}
+
 std::vector<std::uint8_t> HeightSlice::occupied_mask() const {
   std::vector<std::uint8_t> mask(grid_.size(), 0);
   for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = occupied_[i] > 0 ? 1 : 0;

@@ -115,6 +115,26 @@ TEST(HeightSlice, IncrementalUpdateEqualsFullRecomputation) {
   }
 }
 
+TEST(HeightSlice, FollowsAGrowingGrid) {
+  const auto boxes = test::synthetic_office();
+  const auto k = perception::CameraIntrinsics::from_fov(96, 72, 58.0, 45.0);
+  const Grid2 small = Grid2::covering({0.0, 0.0}, {2.0, 2.0}, 0.05);
+  const Grid2 large = Grid2::covering({-0.5, -0.5}, {6.5, 5.5}, 0.05);
+  VoxelMap map;
+  HeightSlice growing(small, map.resolution_m());
+  HeightSlice reference(large, map.resolution_m());
+  int frame = 0;
+  for (const auto& pose : test::synthetic_tour(6)) {
+    const auto rgbd = test::render_boxes(boxes, k, pose, 0.005, static_cast<std::uint64_t>(frame));
+    map.integrate(perception::depth_to_world_cloud(rgbd).points, pose.translation());
+    growing.update(map.last_changes());
+    reference.update(map.last_changes());
+    if (++frame == 3) growing.set_grid(large, map.tree());
+  }
+  EXPECT_EQ(growing.grid(), large);
+  expect_same(growing, reference);
+}
+
 TEST(HeightSlice, RecomputeAfterLoadingMatchesTheIncrementalSlice) {
   VoxelMap map;
   const Grid2 grid = Grid2::covering({0.0, 0.0}, {4.0, 3.0}, 0.05);

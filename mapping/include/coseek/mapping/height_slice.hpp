@@ -32,6 +32,9 @@ class HeightSlice {
   std::size_t update(const std::vector<VoxelChange>& changes);
   // Recomputes every cell from the tree's leaves (after loading a map, or as a reference).
   void recompute(const octomap::OcTree& tree);
+  // Follows the occupancy grid when it grows: takes the new grid and recomputes from the tree
+  // (columns outside the old grid were never counted).
+  void set_grid(const geometry::Grid2& grid, const octomap::OcTree& tree);
 
   // kOccupied: some band voxel occupied; kFree: band partly or fully observed, none occupied;
   // kUnknown: no band voxel observed yet.
