@@ -105,7 +105,7 @@ TEST(VoxelMap, SingleFrameOfWallWithOnePointPerVoxelEqualsPlainExactly) {
   EXPECT_EQ(test::leaf_values(ours.tree()), test::leaf_values(plain));
 }
 
-TEST(VoxelMap, DensePointsPerVoxelEqualDiscretizeUpToRayTarget) {
+TEST(VoxelMap, OneDenseFrameHasPlainsOccupiedSetAndPartOfItsFreeSet) {
   // Many points per voxel: the occupied set is exactly plain's, and the free set of one frame is
   // a subset of plain's (each of our rays is one of plain's rays).
   const auto frames = tour_frames(1, 320, 240, 0.0);
