@@ -368,6 +368,9 @@ struct Renderer::Impl {
 
   void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
               perception::RgbdFrame& frame) const;
+  template <bool kNoise>
+  void render_tiles(const Eigen::Isometry3d& world_T_camera, geometry::Rng& rng,
+                    perception::RgbdFrame& frame) const;
 };
 
 Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, LaserOptions laser)
@@ -479,23 +482,41 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   frame.depth_m.resize(n_pixels);
   frame.labels.resize(n_pixels);
   if (n_pixels == 0) return;
+  if (camera.depth_noise) {
+    render_tiles<true>(world_T_camera, rng, frame);
+  } else {
+    render_tiles<false>(world_T_camera, rng, frame);
+  }
+}
 
-  // Pixel (u, v) looks along world_R_camera (a_u, b_v, 1).
-  std::vector<float> a_u(static_cast<std::size_t>(width) + 3, 0.0f);
-  std::vector<float> b_v(static_cast<std::size_t>(height) + 3, 0.0f);
-  for (int u = 0; u < width; ++u) a_u[u] = static_cast<float>((u - k.cx) / k.fx);
-  for (int v = 0; v < height; ++v) b_v[v] = static_cast<float>((v - k.cy) / k.fy);
+template <bool kNoise>
+void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geometry::Rng& rng,
+                                  perception::RgbdFrame& frame) const {
+  const perception::CameraIntrinsics& k = camera.intrinsics;
+  const int width = k.width, height = k.height;
+  // Pixel (u, v) looks along world_R_camera (a_u, b_v, 1) = col_dir[u] + row_dir[v].
   const Eigen::Matrix3f rot = world_T_camera.linear().cast<float>();
+  std::vector<Eigen::Vector3f> col_dir(static_cast<std::size_t>(width) + 1);
+  std::vector<Eigen::Vector3f> row_dir(static_cast<std::size_t>(height) + 1);
+  for (int u = 0; u <= width; ++u) {
+    col_dir[u] = rot.col(2) + static_cast<float>((u - k.cx) / k.fx) * rot.col(0);
+  }
+  for (int v = 0; v <= height; ++v) row_dir[v] = static_cast<float>((v - k.cy) / k.fy) * rot.col(1);
   const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
   const float min_depth = static_cast<float>(k.min_depth_m);
   const float max_depth = static_cast<float>(k.max_depth_m);
+  // Kinect axial noise sigma(z) = a + b (z - c)^2, drawn in the order pixels are shaded below.
+  const float noise_a = static_cast<float>(camera.noise_a_m);
+  const float noise_b = static_cast<float>(camera.noise_b_per_m);
+  const float noise_c = static_cast<float>(camera.noise_c_m);
+  detail::QuantileNormal::Stream gauss(*normal, rng);
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
   // 8x8 pixel tiles traced as one coherent stream of four 16-ray packets (4x4 pixels each).
-constexpr int kSide = 2;
+  constexpr int kSide = 2;
   constexpr int kTile = 4 * kSide;
   constexpr int kPackets = kSide * kSide;
   alignas(64) RTCRayHit16 packets[kPackets];
@@ -508,6 +529,7 @@ constexpr int kSide = 2;
       packet.ray.mask[j] = 0xffffffffu;
       packet.ray.id[j] = static_cast<unsigned>(j);
       packet.ray.flags[j] = 0;
+      packet.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
     }
   }
   std::uint8_t* const rgb_out = frame.rgb.data();
@@ -523,14 +545,13 @@ constexpr int kSide = 2;
         for (int j = 0; j < 16; ++j) {
           const int u = pixel_u(tx, q, j), v = pixel_v(ty, q, j);
           const bool inside = u < width && v < height;
-          const float a = a_u[std::min(u, width)], b = b_v[std::min(v, height)];
-          packet.ray.dir_x[j] = rot(0, 2) + a * rot(0, 0) + b * rot(0, 1);
-          packet.ray.dir_y[j] = rot(1, 2) + a * rot(1, 0) + b * rot(1, 1);
-          packet.ray.dir_z[j] = rot(2, 2) + a * rot(2, 0) + b * rot(2, 1);
+          const Eigen::Vector3f d = col_dir[std::min(u, width)] + row_dir[std::min(v, height)];
+          packet.ray.dir_x[j] = d.x();
+          packet.ray.dir_y[j] = d.y();
+          packet.ray.dir_z[j] = d.z();
           packet.ray.tnear[j] = 0.0f;
           packet.ray.tfar[j] = inside ? kCameraFarM : -1.0f;  // tnear > tfar: inactive
           packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
-          packet.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
         }
       }
       rtcIntersectNM(static_scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, kPackets,
@@ -557,7 +578,14 @@ constexpr int kSide = 2;
           }
           const Surface& s = surface(geom, packet.hit.primID[j]);
           const float t = packet.ray.tfar[j];
-          depth_out[p] = (t >= min_depth && t <= max_depth) ? t : 0.0f;
+          float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
+          if (kNoise && z != 0.0f) {
+            // A reading pushed outside [min, max] by the noise becomes invalid.
+            const float dz = z - noise_c;
+            z += (noise_a + noise_b * dz * dz) * gauss.next();
+            if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
+          }
+          depth_out[p] = z;
           label_out[p] = s.label;
           const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
           float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
@@ -578,22 +606,6 @@ constexpr int kSide = 2;
           rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
         }
       }
-    }
-  }
-
-  if (camera.depth_noise) {
-    // Kinect axial model sigma(z) = a + b (z - c)^2, drawn in row-major pixel order over the
-    // valid pixels; a reading pushed outside [min, max] by the noise becomes invalid.
-    const float a = static_cast<float>(camera.noise_a_m);
-    const float b = static_cast<float>(camera.noise_b_per_m);
-    const float c = static_cast<float>(camera.noise_c_m);
-    detail::QuantileNormal::Stream gauss(*normal, rng);
-    for (std::size_t p = 0; p < n_pixels; ++p) {
-      const float z = depth_out[p];
-      if (z == 0.0f) continue;
-      const float dz = z - c;
-      const float noisy = z + (a + b * dz * dz) * gauss.next();
-      depth_out[p] = (noisy >= min_depth && noisy <= max_depth) ? noisy : 0.0f;
     }
   }
 }
