@@ -1,10 +1,15 @@
 // The simulated RGB-D camera and laser against analytic answers on small scenes built in code.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -12,6 +17,7 @@
 #include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
+#include "coseek/sim/sensor_poses.hpp"
 #include "coseek/sim/sensors.hpp"
 
 namespace coseek::sim {
@@ -609,6 +615,83 @@ TEST(Renderer, MovedRendererStillRenders) {
       b.render_rgbd(camera_pose(Pose2{1.0, 1.0, 0.8}, 0.0, 0.0), 0.0, rng);
   EXPECT_GT(std::count_if(f.depth_m.begin(), f.depth_m.end(), [](float z) { return z > 0; }), 1000);
   EXPECT_FALSE(b.camera_options().depth_noise);
+}
+
+TEST(SensorPoses, StartFirstThenFreeReachableFloor) {
+  Scene scene = small_office();
+  scene.robot_start = Pose2{0.8, 0.8, 0.3};
+  // A closed box room inside the office: unreachable, no pose may land in it.
+  add_room(scene, 3.0, 0.5, 4.5, 2.0);
+  const ScenePrimitives prims = build_primitives(scene, {});
+  const std::vector<SensorPose> poses = sample_sensor_poses(scene, prims, 200, 3);
+  ASSERT_EQ(poses.size(), 200u);
+  EXPECT_EQ(poses[0].base.x, 0.8);
+  EXPECT_EQ(poses[0].base.yaw, 0.3);
+  const SensorPoseOptions o;
+  for (const SensorPose& p : poses) {
+    const Eigen::Vector2d xy = p.base.position();
+    EXPECT_FALSE(xy.x() > 3.0 && xy.x() < 4.5 && xy.y() > 0.5 && xy.y() < 2.0) << xy.transpose();
+    // Clear of every wall and box by the clearance (up to the grid's half diagonal).
+    for (const BoxPrimitive& b : prims.boxes) {
+      if (label_kind(b.label) == ElementKind::kFloor) continue;
+      const double c = std::cos(b.yaw_rad), s = std::sin(b.yaw_rad);
+      const Eigen::Vector2d d = xy - b.center.head<2>();
+      const double lx = std::max(std::abs(c * d.x() + s * d.y()) - b.half_extents.x(), 0.0);
+      const double ly = std::max(std::abs(-s * d.x() + c * d.y()) - b.half_extents.y(), 0.0);
+      ASSERT_GT(std::hypot(lx, ly), o.clearance_m - 0.5 * std::sqrt(2.0) * o.resolution_m)
+          << xy.transpose();
+    }
+    EXPECT_LE(std::abs(p.pan_rad), o.max_abs_pan_rad);
+    EXPECT_GE(p.tilt_rad, o.min_tilt_rad);
+    EXPECT_LE(p.tilt_rad, o.max_tilt_rad);
+  }
+  const std::vector<SensorPose> again = sample_sensor_poses(scene, prims, 200, 3);
+  const std::vector<SensorPose> other = sample_sensor_poses(scene, prims, 200, 4);
+  EXPECT_EQ(again.back().base.x, poses.back().base.x);
+  EXPECT_EQ(again.back().tilt_rad, poses.back().tilt_rad);
+  EXPECT_NE(other.back().base.x, poses.back().base.x);
+}
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+};
+
+CommandResult run_coseek(const std::string& args) {
+  CommandResult r;
+  FILE* pipe = ::popen((std::string(COSEEK_BIN) + " " + args + " 2>/dev/null").c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(BenchSensorsCommand, PrintsTimingsAsJson) {
+  const CommandResult r = run_coseek("bench sensors --scene office --frames 4 --poses 3 --seed 2");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("scene"), "office");
+  EXPECT_EQ(j.at("frames"), 4);
+  EXPECT_EQ(j.at("poses"), 3);
+  EXPECT_EQ(j.at("threads"), 1);
+  EXPECT_EQ(j.at("laser_beams"), 1081);
+  for (const char* key : {"rgbd_frame_ms", "laser_scan_ms", "rgbd_frame_new_buffers_ms"}) {
+    const nlohmann::json& t = j.at(key);
+    EXPECT_GT(t.at("median").get<double>(), 0.0) << key;
+    EXPECT_LE(t.at("min").get<double>(), t.at("median").get<double>()) << key;
+    EXPECT_LE(t.at("median").get<double>(), t.at("max").get<double>()) << key;
+  }
+  // Views over the office see something within the depth range.
+  EXPECT_GT(j.at("valid_depth_fraction").get<double>(), 0.2);
+}
+
+TEST(BenchSensorsCommand, UnknownSceneIsBadInput) {
+  const CommandResult r = run_coseek("bench sensors --scene no_such_scene --frames 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
 }  // namespace
