@@ -141,6 +141,21 @@ TEST(Renderer, WallAtKnownDistanceHasConstantDepth) {
   EXPECT_GT(floor, 1000);
 }
 
+TEST(Renderer, ImageSizesThatAreNotMultiplesOfTheTileAreFullyRendered) {
+  CameraOptions cam = noiseless_camera();
+  cam.intrinsics = perception::CameraIntrinsics::from_fov(101, 77, 58.0, 45.0);
+  const Renderer renderer(build_primitives(wall_facing_camera(2.0, 10.0), {}), cam);
+  geometry::Rng rng(1);
+  const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
+  ASSERT_EQ(f.depth_m.size(), 101u * 77u);
+  for (int v = 0; v < 77; ++v) {
+    for (int u = 0; u < 101; ++u) {
+      ASSERT_NEAR(f.depth_m[f.pixel(u, v)], 2.0, 1e-5) << u << "," << v;
+      ASSERT_EQ(f.labels[f.pixel(u, v)], make_label(ElementKind::kWall, 0));
+    }
+  }
+}
+
 TEST(Renderer, DepthOutsideRangeIsZeroButColourAndLabelRemain) {
   for (const double d : {0.3, 4.0}) {
     const ScenePrimitives prims = build_primitives(wall_facing_camera(d, 6.0), {});
