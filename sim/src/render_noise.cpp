@@ -39,12 +39,18 @@ double normal_quantile(double p) {
 }
 
 QuantileNormal::QuantileNormal() : table_(kLevels) {
-  // Symmetric by construction: level i and level kLevels - 1 - i are exact negatives.
+  // Midpoint quantiles, symmetric by construction (level i and kLevels - 1 - i are negatives),
+  // then scaled so that the discrete distribution has unit variance.
+  std::vector<double> x(kLevels / 2);
+  double sum2 = 0.0;
   for (std::size_t i = 0; i < kLevels / 2; ++i) {
-    const double p = (static_cast<double>(i) + 0.5) / static_cast<double>(kLevels);
-    const auto x = static_cast<float>(normal_quantile(p));
-    table_[i] = x;
-    table_[kLevels - 1 - i] = -x;
+    x[i] = normal_quantile((static_cast<double>(i) + 0.5) / static_cast<double>(kLevels));
+    sum2 += 2.0 * x[i] * x[i];
+  }
+  const double scale = 1.0 / std::sqrt(sum2 / static_cast<double>(kLevels));
+  for (std::size_t i = 0; i < kLevels / 2; ++i) {
+    table_[i] = static_cast<float>(scale * x[i]);
+    table_[kLevels - 1 - i] = -table_[i];
   }
 }
 

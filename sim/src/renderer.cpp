@@ -509,7 +509,7 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
   const float noise_a = static_cast<float>(camera.noise_a_m);
   const float noise_b = static_cast<float>(camera.noise_b_per_m);
   const float noise_c = static_cast<float>(camera.noise_c_m);
-  detail::QuantileNormal::Stream gauss(*normal, rng);
+  detail::NormalStream gauss(*normal, rng);
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
