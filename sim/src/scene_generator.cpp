@@ -64,6 +64,19 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
   }
   report.reachable_area_m2 =
       static_cast<double>(report.reachable_cells) * options.resolution_m * options.resolution_m;
+  // Obstacles that hide a desk top from a camera at about the robot's head height.
+  const std::vector<std::uint8_t> view_blocked =
+      rasterize_obstacles(prims, grid, options.view_blocker_height_m, options.z_max_m + 1e3, 0.0);
+  // True when the segment from a to b (stopping one cell short of b) crosses no view blocker.
+  auto clear_view = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const double len = (b - a).norm();
+    const double step = 0.5 * options.resolution_m;
+    for (double t = 0; t < len - options.resolution_m; t += step) {
+      const auto cell = grid.cell_in_grid(a + (b - a) * (t / len));
+      if (!cell || view_blocked[grid.index(*cell)]) return false;
+    }
+    return true;
+  };
   const auto person = grid.cell_in_grid(scene.person_start.position());
   report.person_reachable = person && reached[grid.index(*person)];
 
@@ -81,10 +94,17 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
       for (int x = std::max(0, lo.x); x <= std::min(grid.width - 1, hi.x); ++x) {
         const geometry::Cell cell{x, y};
         if (!reached[grid.index(cell)]) continue;
-        const Eigen::Vector2d p = grid.center_of(cell) - d.center;
-        const double ox = std::max(std::abs(c * p.x() + s * p.y()) - hx, 0.0);
-        const double oy = std::max(std::abs(-s * p.x() + c * p.y()) - hy, 0.0);
-        if (ox * ox + oy * oy <= reach * reach) {
+        const Eigen::Vector2d at = grid.center_of(cell);
+        const Eigen::Vector2d p = at - d.center;
+        const double lx = c * p.x() + s * p.y(), ly = -s * p.x() + c * p.y();
+        const double ox = std::max(std::abs(lx) - hx, 0.0);
+        const double oy = std::max(std::abs(ly) - hy, 0.0);
+        if (ox * ox + oy * oy > reach * reach) continue;
+        // The top's point nearest to the cell, back in world coordinates.
+        const double nx = std::clamp(lx, -hx, hx), ny = std::clamp(ly, -hy, hy);
+        const Eigen::Vector2d nearest =
+            d.center + Eigen::Vector2d(c * nx - s * ny, s * nx + c * ny);
+        if (clear_view(at, nearest) || clear_view(at, d.center)) {
           viewable = true;
           break;
         }
@@ -124,7 +144,12 @@ struct Slot {
   int group = 0;
 };
 
-double round_to(double v, double step) { return std::round(v / step) * step; }
+// Rounds to a multiple of step (1/step an integer); the result is the double nearest to that
+// decimal, so the scene file shows it briefly (7.4, not 7.4000000000000004).
+double round_to(double v, double step) {
+  const double inv = std::round(1.0 / step);
+  return std::round(v * inv) / inv;
+}
 double r2(double v) { return round_to(v, 0.01); }
 double uniform(Rng& rng, double lo, double hi) { return lo + (hi - lo) * uniform01(rng); }
 int uniform_int(Rng& rng, int lo, int hi) {  // inclusive
@@ -277,7 +302,7 @@ std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double sc
     if (a1 - a0 < 2 * margin) return std::nullopt;
     const double c = round_to(uniform(rng, a0 + margin, a1 - margin), 0.1);
     // Wall pieces end half a thickness short of the opening (walls are extended at their ends).
-    const double e0 = c - dw / 2 - t / 2, e1 = c + dw / 2 + t / 2;
+    const double e0 = r2(c - dw / 2 - t / 2), e1 = r2(c + dw / 2 + t / 2);
     if (vertical) {
       add_wall({s, a0}, {s, e0});
       add_wall({s, e1}, {s, a1});
