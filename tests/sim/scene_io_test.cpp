@@ -202,6 +202,13 @@ TEST(SceneIo, DuplicateKeyAndBadColor) {
             "t.yaml:8:45: color components must be in 0-255");
 }
 
+TEST(SceneIo, EmptyOrNonMappingFile) {
+  EXPECT_EQ(error_of(""), "t.yaml: the scene file is empty");
+  EXPECT_EQ(error_of("- 1\n- 2\n"), "t.yaml:1:1: the scene must be a mapping of keys to values");
+  EXPECT_EQ(error_of(with_line(10, "robot_start: {x: .nan, y: 1}")),
+            "t.yaml:10:18: x must be a finite number");
+}
+
 TEST(SceneIo, LoadSceneReportsMissingFile) {
   try {
     (void)load_scene("/nonexistent/x.yaml");
