@@ -1,0 +1,189 @@
+#pragma once
+// Travel times by the Fast Marching Method (thesis 3.2, equations 3.1-3.4): the first-order
+// upwind discretisation of the Eikonal equation 1 = F |grad T| on a Grid2, cells Unknown /
+// Narrow Band / Frozen, an optional second-order stencil, and incremental update after map
+// changes that resumes from the stored narrow band and equals a fresh solve (docs/fmm.md).
+//
+// Times are in seconds, speeds in m/s, positions in world coordinates of the grid. Cells are
+// 4-connected (the upwind stencil); a cell is passable when its speed is > 0.
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coseek/geometry/grid2.hpp"
+
+namespace coseek::geometry {
+
+inline constexpr double kInfiniteTime = std::numeric_limits<double>::infinity();
+
+// What a map says about a cell.
+enum class Occupancy : std::uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
+
+struct SpeedOptions {
+  double nominal_speed_mps = 1.0;  // speed in free cells
+  // Occupied cells are grown by this radius (the robot's fields); 0 = no inflation. A cell is
+  // blocked when its centre lies within the radius of an occupied cell's centre.
+  double inflation_radius_m = 0.0;
+  bool unknown_passable = false;   // false: unknown cells are impassable
+  double unknown_speed_mps = 0.3;  // speed in unknown cells when unknown_passable
+};
+
+// Speed per cell computed from occupancy (with inflation); keeps per-cell blocker counts so that
+// occupancy changes update the speeds locally.
+class SpeedMap {
+ public:
+  struct Change {
+    Cell cell;
+    Occupancy occupancy = Occupancy::kFree;
+  };
+
+  SpeedMap() = default;
+  SpeedMap(const Grid2& grid, std::vector<Occupancy> occupancy, const SpeedOptions& options = {});
+  // Every cell free at the nominal speed.
+  [[nodiscard]] static SpeedMap all_free(const Grid2& grid, const SpeedOptions& options = {});
+
+  [[nodiscard]] const Grid2& grid() const { return grid_; }
+  [[nodiscard]] const SpeedOptions& options() const { return options_; }
+  [[nodiscard]] Occupancy occupancy(const Cell& c) const { return occupancy_[grid_.index(c)]; }
+  [[nodiscard]] const std::vector<Occupancy>& occupancy() const { return occupancy_; }
+  // Speed in m/s at a cell (row-major index); 0 = impassable.
+  [[nodiscard]] double speed_mps(std::size_t index) const { return speed_[index]; }
+  [[nodiscard]] double speed_mps(const Cell& c) const { return speed_[grid_.index(c)]; }
+  [[nodiscard]] const std::vector<double>& speeds() const { return speed_; }
+  [[nodiscard]] bool passable(const Cell& c) const {
+    return grid_.contains(c) && speed_[grid_.index(c)] > 0.0;
+  }
+
+  // Applies occupancy changes; returns the row-major indices whose speed changed (sorted, unique).
+  std::vector<std::size_t> apply(const std::vector<Change>& changes);
+  // Replaces the whole occupancy (same grid); returns the indices whose speed changed.
+  std::vector<std::size_t> set_occupancy(const std::vector<Occupancy>& occupancy);
+
+ private:
+  [[nodiscard]] double speed_for(std::size_t index) const;
+  void add_blocker(const Cell& c, int delta, std::vector<std::size_t>* touched);
+
+  Grid2 grid_;
+  SpeedOptions options_;
+  std::vector<Occupancy> occupancy_;
+  std::vector<double> speed_;
+  std::vector<std::int32_t> blockers_;  // occupied cells within the inflation radius
+  std::vector<Cell> disk_;              // offsets within the inflation radius
+};
+
+// Where the wave starts (T = 0): world points and/or cells (a desk outline, a frontier). A point
+// source starts at the distance from the point to its cell's centre (divided by the speed there).
+struct FieldSources {
+  std::vector<Eigen::Vector2d> points;
+  std::vector<Cell> cells;
+};
+
+struct TravelTimeOptions {
+  int order = 1;                      // 1: first-order upwind (eq. 3.1); 2: second-order stencil
+  double max_time_s = kInfiniteTime;  // stop marching once the band passes this time
+  std::vector<Cell> stop_at_cells;    // stop once all of these are frozen (or unreachable)
+};
+
+// What an update did.
+struct FieldUpdateStats {
+  std::size_t changed_cells = 0;      // cells whose speed changed
+  std::size_t invalidated_cells = 0;  // frozen cells reset because a slower cell fed them
+  std::size_t reopened_cells = 0;     // frozen cells lowered by a shortcut
+  bool fresh_solve = false;
+};
+
+class TravelTimeField {
+ public:
+  TravelTimeField() = default;
+  // Solves from scratch. Sources outside the grid are ignored; sources need not be passable.
+  TravelTimeField(const SpeedMap& speeds, FieldSources sources, TravelTimeOptions options = {});
+
+  TravelTimeField(const TravelTimeField&) = default;
+  TravelTimeField& operator=(const TravelTimeField&) = default;
+  TravelTimeField(TravelTimeField&&) noexcept = default;
+  TravelTimeField& operator=(TravelTimeField&&) noexcept = default;
+
+  // Incremental update after the speed map changed at `changed` (row-major indices, as returned
+  // by SpeedMap::apply). `speeds` is the new map (same grid). The result equals a fresh solve.
+  FieldUpdateStats update(const SpeedMap& speeds, const std::vector<std::size_t>& changed);
+  // Same, finding the changed cells by comparing with the stored speeds.
+  FieldUpdateStats update(const SpeedMap& speeds);
+  // Resumes the march from the stored narrow band up to a new time bound.
+  void extend_to(double max_time_s);
+
+  // True when a speed change at these cells can alter the field (a changed cell or one of its
+  // stencil neighbours has been reached by the wave).
+  [[nodiscard]] bool affected_by(const std::vector<std::size_t>& changed) const;
+
+  [[nodiscard]] const Grid2& grid() const { return grid_; }
+  [[nodiscard]] const TravelTimeOptions& options() const { return options_; }
+  [[nodiscard]] const FieldSources& sources() const { return sources_; }
+  // Arrival time at a cell (frozen), kInfiniteTime where not reached or outside the grid.
+  [[nodiscard]] double time_at(const Cell& c) const;
+  // Bilinear interpolation between the four surrounding cell centres, over the reached ones;
+  // kInfiniteTime when the point's own cell is not reached.
+  [[nodiscard]] double time_at(const Eigen::Vector2d& p) const;
+  // Row-major arrival times (grid().index order), kInfiniteTime where not reached.
+  [[nodiscard]] std::vector<double> times() const;
+  [[nodiscard]] std::size_t reachable_cells() const;
+  // Cells currently in the narrow band (tentative times, not yet frozen).
+  [[nodiscard]] std::size_t narrow_band_size() const { return heap_.size(); }
+
+  // Steepest descent from p to the source over 8-connected cells (a diagonal step only where
+  // both orthogonal cells are passable), shortened where the straight segment stays in passable
+  // cells. Starts at p, ends at a source (its point for a point source, else the source cell's
+  // centre). nullopt when p is not reached.
+  [[nodiscard]] std::optional<std::vector<Eigen::Vector2d>> path_from(
+      const Eigen::Vector2d& p) const;
+
+ private:
+  enum State : std::uint8_t { kUnknown = 0, kBand = 1, kFrozen = 2, kBlocked = 3, kMarked = 4 };
+  struct HeapEntry {
+    double t;
+    std::int32_t i;
+  };
+
+  void initialise();
+  void seed_sources();
+  [[nodiscard]] double solve_cell(std::int32_t i) const;
+  void push_or_decrease(std::int32_t i, double t);
+  void heap_up(std::size_t k);
+  void heap_down(std::size_t k);
+  void heap_remove(std::int32_t i);
+  HeapEntry heap_pop();
+  void march(bool reopen, double floor_s);
+  [[nodiscard]] bool stop_now(double top_t, double floor_s) const;
+  void set_speed(std::int32_t i, double speed_mps);
+  [[nodiscard]] std::int32_t padded(const Cell& c) const {
+    return static_cast<std::int32_t>((c.y + kPad) * stride_ + (c.x + kPad));
+  }
+  [[nodiscard]] Cell unpadded(std::int32_t i) const {
+    return {static_cast<int>(i % stride_) - kPad, static_cast<int>(i / stride_) - kPad};
+  }
+  [[nodiscard]] bool is_source(std::int32_t i) const { return source_t_[i] >= 0.0; }
+
+  static constexpr int kPad = 2;
+
+  Grid2 grid_;
+  TravelTimeOptions options_;
+  FieldSources sources_;
+  std::int32_t stride_ = 0;
+  std::vector<double> t_;         // arrival times (padded), inf when unknown
+  std::vector<double> slowness_;  // resolution / speed (s per cell), inf when impassable
+  std::vector<double> source_t_;  // initial time of source cells, -1 elsewhere
+  std::vector<std::uint8_t> state_;
+  std::vector<std::int32_t> heap_pos_;  // index in heap_, -1 when not in the band
+  std::vector<HeapEntry> heap_;
+  std::vector<std::int32_t> targets_;      // padded indices of stop_at_cells
+  std::vector<std::uint8_t> target_flag_;  // 1 at targets (empty when there are none)
+  std::size_t targets_left_ = 0;
+  std::size_t reopened_count_ = 0;
+  double frozen_max_s_ = 0.0;  // largest frozen time (the level the march reached)
+};
+
+}  // namespace coseek::geometry
