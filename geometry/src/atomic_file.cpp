@@ -21,8 +21,8 @@ fs::path temporary_beside(const fs::path& path) {
 void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write,
                            bool binary) {
   if (path.has_parent_path() && !fs::exists(path.parent_path())) {
-    throw Error::in_file(path.string(), "cannot write: directory " +
-                                            path.parent_path().string() + " does not exist");
+    throw Error::in_file(path.string(), "cannot write: directory " + path.parent_path().string() +
+                                            " does not exist");
   }
   const fs::path tmp = temporary_beside(path);
   try {
@@ -43,7 +43,10 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
 
 void write_bytes_atomically(const fs::path& path, const std::string& bytes) {
   write_file_atomically(
-      path, [&](std::ostream& out) { out.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); },
+      path,
+      [&](std::ostream& out) {
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      },
       true);
 }
 
@@ -71,9 +74,7 @@ StagedDirectory::~StagedDirectory() {
 
 void StagedDirectory::commit() {
   std::error_code ec;
-  {
-    std::ofstream marker(staging_ / kOutputMarker);
-  }
+  { std::ofstream marker(staging_ / kOutputMarker); }
   if (fs::exists(final_)) {
     // Only replace what coseek wrote itself (an earlier output with the marker) or an empty dir.
     if (!fs::is_directory(final_) ||
@@ -82,10 +83,13 @@ void StagedDirectory::commit() {
                            "exists and is not a coseek output; remove it or choose another path");
     }
     fs::remove_all(final_, ec);
-    if (ec) throw Error::in_file(final_.string(), "cannot replace existing output: " + ec.message());
+    if (ec)
+      throw Error::in_file(final_.string(), "cannot replace existing output: " + ec.message());
   }
   fs::rename(staging_, final_, ec);
-  if (ec) throw Error::in_file(final_.string(), "cannot move finished output into place: " + ec.message());
+  if (ec)
+    throw Error::in_file(final_.string(),
+                         "cannot move finished output into place: " + ec.message());
   committed_ = true;
 }
 

@@ -1,7 +1,9 @@
 // The Fast Marching Method (thesis 3.2) with incremental resume. Layout: flat padded arrays
-// (kPad blocked cells around the grid, so neighbour offsets need no bounds checks), a binary
-// heap of (time, cell) with stored positions for decrease-key. t_ holds frozen times only
-// (inf elsewhere), so the upwind solve reads neighbours without looking at their state.
+// (kPad blocked cells around the grid, so neighbour offsets need no bounds checks), one byte of
+// state and one of speed class per cell, a binary min-heap of (time, cell) with lazy deletion.
+// t_ holds frozen and tentative (band) times; the upwind solve reads both: a tentative time is
+// an upper bound of the final one and the solve is monotone, so the cell is solved again, and
+// only lowered, when that neighbour freezes.
 //
 // Incremental update (docs/fmm.md): cells that became slower invalidate every cell reachable
 // from them along strictly increasing old times (a superset of their upwind dependents); those
@@ -12,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <utility>
 
 #include "coseek/geometry/error.hpp"
@@ -35,27 +38,46 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
   stride_ = grid_.width + 2 * kPad;
   const std::size_t n = static_cast<std::size_t>(stride_) * (grid_.height + 2 * kPad);
   t_.assign(n, kInf);
-  slowness_.assign(n, kInf);
-  source_t_.assign(n, -1.0);
   state_.assign(n, kBlocked);
-  heap_pos_.assign(n, -1);
-  heap_.reserve(4096);
+  speed_class_.assign(n, 0);
+  palette_ = {kInf};
+  palette_speed_ = {0.0};
   const std::vector<double>& sp = speeds.speeds();
   for (int y = 0; y < grid_.height; ++y) {
     const std::size_t row = static_cast<std::size_t>(y) * grid_.width;
     std::int32_t pi = padded({0, y});
     for (int x = 0; x < grid_.width; ++x, ++pi) {
-      const double s = sp[row + x];
-      if (s > 0.0) {
-        slowness_[pi] = grid_.resolution / s;
-        state_[pi] = kUnknown;
-      }
+      const std::uint8_t k = speed_class(sp[row + x]);
+      speed_class_[pi] = k;
+      if (k != 0) state_[pi] = kUnknown;
     }
   }
   initialise();
 }
 
+std::uint8_t TravelTimeField::speed_class(double speed_mps) {
+  if (!(speed_mps > 0.0)) return 0;
+  if (palette_speed_.size() > 1 && palette_speed_[1] == speed_mps) return 1;
+  for (std::size_t k = 1; k < palette_speed_.size(); ++k) {
+    if (palette_speed_[k] == speed_mps) return static_cast<std::uint8_t>(k);
+  }
+  if (palette_speed_.size() >= 256) {
+    throw Error("travel time field: more than 255 distinct speeds in the speed map");
+  }
+  palette_speed_.push_back(speed_mps);
+  palette_.push_back(grid_.resolution / speed_mps);
+  return static_cast<std::uint8_t>(palette_.size() - 1);
+}
+
+bool TravelTimeField::is_source(std::int32_t i) const {
+  const auto it = std::lower_bound(
+      source_list_.begin(), source_list_.end(), i,
+      [](const std::pair<std::int32_t, double>& e, std::int32_t v) { return e.first < v; });
+  return it != source_list_.end() && it->first == i;
+}
+
 void TravelTimeField::initialise() {
+  heap_reset_bucket_width();
   seed_sources();
   for (const Cell& c : options_.stop_at_cells) {
     if (!grid_.contains(c)) continue;
@@ -67,62 +89,54 @@ void TravelTimeField::initialise() {
 }
 
 void TravelTimeField::seed_sources() {
-  const double nominal_slowness = [&] {
-    double best = kInf;
-    for (double s : slowness_) best = std::min(best, s);
-    return std::isfinite(best) ? best : grid_.resolution;
-  }();
-  auto seed = [&](const Cell& c, double t) {
-    if (!grid_.contains(c)) return;
-    const std::int32_t i = padded(c);
-    if (source_t_[i] < 0.0 || t < source_t_[i]) source_t_[i] = t;
-  };
+  double nominal_slowness = kInf;
+  for (std::size_t k = 1; k < palette_.size(); ++k) {
+    nominal_slowness = std::min(nominal_slowness, palette_[k]);
+  }
+  if (!std::isfinite(nominal_slowness)) nominal_slowness = grid_.resolution;
+  std::vector<std::pair<std::int32_t, double>> seeds;
   for (const Eigen::Vector2d& p : sources_.points) {
     const Cell c = grid_.cell_of(p);
     if (!grid_.contains(c)) continue;
     const std::int32_t i = padded(c);
-    const double slow = std::isfinite(slowness_[i]) ? slowness_[i] : nominal_slowness;
-    seed(c, (p - grid_.center_of(c)).norm() / grid_.resolution * slow);
+    const double slow = speed_class_[i] != 0 ? slowness(i) : nominal_slowness;
+    seeds.emplace_back(i, (p - grid_.center_of(c)).norm() / grid_.resolution * slow);
   }
-  for (const Cell& c : sources_.cells) seed(c, 0.0);
+  for (const Cell& c : sources_.cells) {
+    if (grid_.contains(c)) seeds.emplace_back(padded(c), 0.0);
+  }
+  std::sort(seeds.begin(), seeds.end());  // by index, then time: keep the first (smallest)
+  for (const auto& s : seeds) {
+    if (source_list_.empty() || source_list_.back().first != s.first) source_list_.push_back(s);
+  }
   // Sources are frozen from the start and never change; their neighbours enter the band.
-  std::vector<std::int32_t> srcs;
-  for (int y = 0; y < grid_.height; ++y) {
-    for (int x = 0; x < grid_.width; ++x) {
-      const std::int32_t i = padded({x, y});
-      if (source_t_[i] >= 0.0) srcs.push_back(i);
-    }
-  }
-  for (std::int32_t i : srcs) {
-    t_[i] = source_t_[i];
+  for (const auto& [i, t] : source_list_) {
+    t_[i] = t;
     state_[i] = kFrozen;
-    frozen_max_s_ = std::max(frozen_max_s_, t_[i]);
+    frozen_max_s_ = std::max(frozen_max_s_, t);
   }
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
-  for (std::int32_t i : srcs) {
+  for (const auto& src : source_list_) {
     for (std::int32_t o : off) {
-      const std::int32_t n = i + o;
+      const std::int32_t n = src.first + o;
       if (state_[n] == kUnknown || state_[n] == kBand) push_or_decrease(n, solve_cell(n));
     }
   }
 }
 
 // Upwind solve of eq. 3.1 (first order) or its second-order variant at padded cell i from the
-// frozen neighbours. Returns kInf when no neighbour is frozen.
+// frozen and band neighbours. Returns kInf when no neighbour has a time.
 double TravelTimeField::solve_cell(std::int32_t i) const {
-  const double h = slowness_[i];  // s per cell
+  const double h = slowness(i);  // s per cell
   const double* t = t_.data();
   const double ax = std::min(t[i - 1], t[i + 1]);
   const double ay = std::min(t[i - stride_], t[i + stride_]);
-  double first;
-  {
-    const double a = std::min(ax, ay), b = std::max(ax, ay);
-    if (!(b - a < h)) {  // also when b is inf: one-sided (eq. 3.3 / 3.4)
-      first = a + h;
-    } else {  // both axes upwind (eq. 3.2 with dx = dy)
-      first = 0.5 * (a + b + std::sqrt(2.0 * h * h - (b - a) * (b - a)));
-    }
-  }
+  // Both axes upwind (eq. 3.2 with dx = dy) when they differ by less than h, else one-sided
+  // (eq. 3.3 / 3.4); selected without a branch (inf and NaN fall to the one-sided case).
+  const double a = std::min(ax, ay), b = std::max(ax, ay);
+  const double d = b - a;
+  const double two_sided = 0.5 * (a + b + std::sqrt(std::max(2.0 * h * h - d * d, 0.0)));
+  const double first = d < h ? two_sided : a + h;
   if (options_.order == 1) return first;
   // Second order: per axis, the upwind side; (3T - 4T1 + T2) / 2 when T2 is frozen and <= T1.
   double qa = 0.0, qb = 0.0, qc = -h * h;
@@ -162,71 +176,83 @@ double TravelTimeField::solve_cell(std::int32_t i) const {
   return root;
 }
 
-void TravelTimeField::heap_up(std::size_t k) {
-  const HeapEntry e = heap_[k];
-  while (k > 0) {
-    const std::size_t parent = (k - 1) / 2;
-    if (!(e.t < heap_[parent].t)) break;
-    heap_[k] = heap_[parent];
-    heap_pos_[heap_[k].i] = static_cast<std::int32_t>(k);
-    k = parent;
+namespace {
+struct LaterFirst {
+  template <typename E>
+  bool operator()(const E& a, const E& b) const {
+    return a.t > b.t || (a.t == b.t && a.i > b.i);
   }
-  heap_[k] = e;
-  heap_pos_[e.i] = static_cast<std::int32_t>(k);
+};
+}  // namespace
+
+void TravelTimeField::heap_reset_bucket_width() {
+  // Band times span at most the largest slowness above the smallest; buckets of 1/256 of the
+  // smallest slowness keep the current heap small.
+  double min_slow = kInf;
+  for (std::size_t k = 1; k < palette_.size(); ++k) min_slow = std::min(min_slow, palette_[k]);
+  if (!std::isfinite(min_slow)) min_slow = grid_.resolution;
+  bucket_s_ = min_slow / 256.0;
+  buckets_.resize(kBuckets);
 }
 
-void TravelTimeField::heap_down(std::size_t k) {
-  const std::size_t n = heap_.size();
-  const HeapEntry e = heap_[k];
-  for (;;) {
-    std::size_t child = 2 * k + 1;
-    if (child >= n) break;
-    if (child + 1 < n && heap_[child + 1].t < heap_[child].t) ++child;
-    if (!(heap_[child].t < e.t)) break;
-    heap_[k] = heap_[child];
-    heap_pos_[heap_[k].i] = static_cast<std::int32_t>(k);
-    k = child;
+void TravelTimeField::heap_push(std::int32_t i, double t) {
+  const std::int64_t b = static_cast<std::int64_t>(t / bucket_s_);
+  if (b <= current_bucket_) {
+    current_.push_back({t, i});
+    std::push_heap(current_.begin(), current_.end(), LaterFirst{});
+  } else if (b < current_bucket_ + kBuckets) {
+    buckets_[static_cast<std::size_t>(b & (kBuckets - 1))].push_back({t, i});
+    ++ring_entries_;
+  } else {
+    overflow_.push_back({t, i});
   }
-  heap_[k] = e;
-  heap_pos_[e.i] = static_cast<std::int32_t>(k);
+}
+
+bool TravelTimeField::heap_top(HeapEntry* top) {
+  for (;;) {
+    while (!current_.empty()) {
+      const HeapEntry& e = current_.front();
+      if (state_[e.i] == kBand && t_[e.i] == e.t) {
+        *top = e;
+        return true;
+      }
+      heap_pop_top();  // stale
+    }
+    if (ring_entries_ == 0) {
+      if (overflow_.empty()) return false;
+      // Jump to the earliest overflow time and move what fits on the ring.
+      double min_t = kInf;
+      for (const HeapEntry& e : overflow_) min_t = std::min(min_t, e.t);
+      current_bucket_ = static_cast<std::int64_t>(min_t / bucket_s_) - 1;
+      std::vector<HeapEntry> rest;
+      rest.swap(overflow_);
+      for (const HeapEntry& e : rest) {
+        if (state_[e.i] == kBand && t_[e.i] == e.t) heap_push(e.i, e.t);
+      }
+    }
+    ++current_bucket_;
+    std::vector<HeapEntry>& b =
+        buckets_[static_cast<std::size_t>(current_bucket_ & (kBuckets - 1))];
+    if (b.empty()) continue;
+    ring_entries_ -= b.size();
+    current_.swap(b);
+    std::make_heap(current_.begin(), current_.end(), LaterFirst{});
+  }
+}
+
+void TravelTimeField::heap_pop_top() {
+  std::pop_heap(current_.begin(), current_.end(), LaterFirst{});
+  current_.pop_back();
 }
 
 void TravelTimeField::push_or_decrease(std::int32_t i, double t) {
-  if (!(t < kInf)) return;
-  const std::int32_t pos = heap_pos_[i];
-  if (pos < 0) {
-    heap_.push_back({t, i});
+  if (!(t < t_[i])) return;
+  if (state_[i] != kBand) {
     state_[i] = kBand;
-    heap_up(heap_.size() - 1);
-  } else if (t < heap_[pos].t) {
-    heap_[pos].t = t;
-    heap_up(static_cast<std::size_t>(pos));
+    ++band_cells_;
   }
-}
-
-void TravelTimeField::heap_remove(std::int32_t i) {
-  const std::int32_t pos = heap_pos_[i];
-  if (pos < 0) return;
-  heap_pos_[i] = -1;
-  const HeapEntry last = heap_.back();
-  heap_.pop_back();
-  if (static_cast<std::size_t>(pos) == heap_.size()) return;
-  heap_[pos] = last;
-  heap_pos_[last.i] = pos;
-  heap_up(static_cast<std::size_t>(pos));
-  heap_down(static_cast<std::size_t>(heap_pos_[last.i]));
-}
-
-TravelTimeField::HeapEntry TravelTimeField::heap_pop() {
-  const HeapEntry top = heap_[0];
-  heap_pos_[top.i] = -1;
-  const HeapEntry last = heap_.back();
-  heap_.pop_back();
-  if (!heap_.empty()) {
-    heap_[0] = last;
-    heap_down(0);
-  }
-  return top;
+  t_[i] = t;
+  heap_push(i, t);
 }
 
 bool TravelTimeField::stop_now(double top_t, double floor_s) const {
@@ -240,13 +266,15 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     if (state_[i] == kUnknown || state_[i] == kBand) ++targets_left_;
   }
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
-  while (!heap_.empty()) {
-    if (stop_now(heap_[0].t, floor_s)) break;
-    const HeapEntry top = heap_pop();
+  HeapEntry top;
+  while (heap_top(&top)) {
     const std::int32_t i = top.i;
-    t_[i] = top.t;
+    const double ti = t_[i];
+    if (stop_now(ti, floor_s)) break;
+    heap_pop_top();
     state_[i] = kFrozen;
-    if (top.t > frozen_max_s_) frozen_max_s_ = top.t;
+    --band_cells_;
+    if (ti > frozen_max_s_) frozen_max_s_ = ti;
     if (!target_flag_.empty() && target_flag_[i] && targets_left_ > 0) --targets_left_;
     for (std::int32_t o : off) {
       const std::int32_t n = i + o;
@@ -257,7 +285,6 @@ void TravelTimeField::march(bool reopen, double floor_s) {
         const double cand = solve_cell(n);
         if (cand < t_[n] - kReopenTolerance * (1.0 + t_[n])) {
           t_[n] = kInf;
-          state_[n] = kUnknown;
           push_or_decrease(n, cand);
           ++reopened_count_;
           if (!target_flag_.empty() && target_flag_[n]) ++targets_left_;
@@ -296,8 +323,8 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds) {
   for (int y = 0; y < grid_.height; ++y) {
     for (int x = 0; x < grid_.width; ++x) {
       const std::size_t idx = static_cast<std::size_t>(y) * grid_.width + x;
-      const double s = sp[idx] > 0.0 ? grid_.resolution / sp[idx] : kInf;
-      if (s != slowness_[padded({x, y})]) changed.push_back(idx);
+      const double old = palette_speed_[speed_class_[padded({x, y})]];
+      if (std::max(sp[idx], 0.0) != old) changed.push_back(idx);
     }
   }
   return update(speeds, changed);
@@ -315,62 +342,52 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
     stats.fresh_solve = true;
     return stats;
   }
+  // Old times of reached cells (frozen or band), inf elsewhere.
   auto old_value = [&](std::int32_t i) {
-    if (state_[i] == kFrozen) return t_[i];
-    if (state_[i] == kBand) return heap_[heap_pos_[i]].t;
-    return kInf;
+    return (state_[i] == kFrozen || state_[i] == kBand) ? t_[i] : kInf;
   };
   std::vector<std::int32_t> slower, faster;
+  std::vector<std::uint8_t> new_class;
   for (std::size_t idx : changed) {
     const std::int32_t i = padded(grid_.cell_at(idx));
-    const double sp = speeds.speed_mps(idx);
-    const double s = sp > 0.0 ? grid_.resolution / sp : kInf;
-    if (s == slowness_[i]) continue;
+    const std::uint8_t k = speed_class(speeds.speed_mps(idx));
+    const double s_new = palette_[k], s_old = slowness(i);
+    if (s_new == s_old) continue;
     ++stats.changed_cells;
-    if (!is_source(i)) (s > slowness_[i] ? slower : faster).push_back(i);
+    if (!is_source(i)) (s_new > s_old ? slower : faster).push_back(i);
   }
   const double floor_s = frozen_max_s_;
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
   // 1. Invalidate: cells reachable from slower cells along strictly increasing old times (a
-  // superset of the cells whose upwind solve used them, transitively). Band cells among them
-  // leave the heap.
+  // superset of the cells whose upwind solve used them, transitively). Marked cells keep their
+  // old time in t_ until the reset below.
   std::vector<std::int32_t> invalid;
-  std::vector<double> invalid_t;
-  auto is_marked = [&](std::int32_t i) { return state_[i] == kMarked; };
-  for (std::int32_t i : slower) {
-    const double v = old_value(i);
-    if (!(v < kInf) || is_marked(i)) continue;
-    if (state_[i] == kBand) heap_remove(i);
+  auto mark = [&](std::int32_t i) {
+    if (state_[i] == kBand) --band_cells_;
     state_[i] = kMarked;
     invalid.push_back(i);
-    invalid_t.push_back(v);
+  };
+  for (std::int32_t i : slower) {
+    if (state_[i] == kFrozen || state_[i] == kBand) mark(i);
   }
   for (std::size_t k = 0; k < invalid.size(); ++k) {
     const std::int32_t u = invalid[k];
-    const double tu = invalid_t[k];
+    const double tu = t_[u];
     for (std::int32_t o : off) {
       const std::int32_t n = u + o;
-      const std::uint8_t st = state_[n];
-      if (st != kFrozen && st != kBand) continue;
-      if (is_source(n)) continue;
-      const double tn = old_value(n);
-      if (!(tn > tu)) continue;
-      if (st == kBand) heap_remove(n);
-      state_[n] = kMarked;
-      invalid.push_back(n);
-      invalid_t.push_back(tn);
+      if (!(old_value(n) > tu) || !std::isfinite(old_value(n)) || is_source(n)) continue;
+      mark(n);
     }
   }
   stats.invalidated_cells = invalid.size();
-  // 2. New speeds; invalid cells back to Unknown (or Blocked).
+  // 2. New speeds; invalid cells back to Unknown (or Blocked); stale heap entries are skipped.
   for (std::size_t idx : changed) {
     const std::int32_t i = padded(grid_.cell_at(idx));
-    const double sp = speeds.speed_mps(idx);
-    slowness_[i] = sp > 0.0 ? grid_.resolution / sp : kInf;
+    speed_class_[i] = speed_class(speeds.speed_mps(idx));
     if (is_source(i)) continue;
-    if (!std::isfinite(slowness_[i])) {
-      if (state_[i] == kBand) heap_remove(i);
-      if (state_[i] != kMarked) {  // reached blocked cells are marked (invalid) already
+    if (speed_class_[i] == 0) {
+      if (state_[i] == kBand) --band_cells_;  // reached blocked cells are marked already
+      if (state_[i] != kMarked) {
         state_[i] = kBlocked;
         t_[i] = kInf;
       }
@@ -380,7 +397,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
   }
   for (std::int32_t i : invalid) {
     t_[i] = kInf;
-    state_[i] = std::isfinite(slowness_[i]) ? kUnknown : kBlocked;
+    state_[i] = speed_class_[i] != 0 ? kUnknown : kBlocked;
   }
   // 3. Seeds: the invalidated region's border with the valid region, and the faster cells
   // (re-opened if their frozen time would drop).
@@ -478,8 +495,8 @@ std::optional<std::vector<Eigen::Vector2d>> TravelTimeField::path_from(
           // No corner cutting: both orthogonal cells must be passable (or sources).
           const std::int32_t a = i + dx, b = i + dy * stride_;
           if (state_[a] == kBlocked || state_[b] == kBlocked) continue;
-          if (!std::isfinite(slowness_[a]) && !is_source(a)) continue;
-          if (!std::isfinite(slowness_[b]) && !is_source(b)) continue;
+          if (speed_class_[a] == 0 && !is_source(a)) continue;
+          if (speed_class_[b] == 0 && !is_source(b)) continue;
         }
         const double slope = (t_[n] - t_[i]) / ((dx != 0 && dy != 0) ? kDiag : 1.0);
         if (slope < best_slope) {
@@ -507,7 +524,7 @@ std::optional<std::vector<Eigen::Vector2d>> TravelTimeField::path_from(
     for (const Cell& c : cells_on_segment(grid_, a, b)) {
       if (!grid_.contains(c)) return false;
       const std::int32_t k = padded(c);
-      if (!std::isfinite(slowness_[k]) && !is_source(k)) return false;
+      if (speed_class_[k] == 0 && !is_source(k)) return false;
     }
     return true;
   };

@@ -132,7 +132,7 @@ class TravelTimeField {
   [[nodiscard]] std::vector<double> times() const;
   [[nodiscard]] std::size_t reachable_cells() const;
   // Cells currently in the narrow band (tentative times, not yet frozen).
-  [[nodiscard]] std::size_t narrow_band_size() const { return heap_.size(); }
+  [[nodiscard]] std::size_t narrow_band_size() const { return band_cells_; }
 
   // Steepest descent from p to the source over 8-connected cells (a diagonal step only where
   // both orthogonal cells are passable), shortened where the straight segment stays in passable
@@ -152,20 +152,17 @@ class TravelTimeField {
   void seed_sources();
   [[nodiscard]] double solve_cell(std::int32_t i) const;
   void push_or_decrease(std::int32_t i, double t);
-  void heap_up(std::size_t k);
-  void heap_down(std::size_t k);
-  void heap_remove(std::int32_t i);
-  HeapEntry heap_pop();
   void march(bool reopen, double floor_s);
   [[nodiscard]] bool stop_now(double top_t, double floor_s) const;
-  void set_speed(std::int32_t i, double speed_mps);
+  [[nodiscard]] std::uint8_t speed_class(double speed_mps);
+  [[nodiscard]] double slowness(std::int32_t i) const { return palette_[speed_class_[i]]; }
   [[nodiscard]] std::int32_t padded(const Cell& c) const {
     return static_cast<std::int32_t>((c.y + kPad) * stride_ + (c.x + kPad));
   }
   [[nodiscard]] Cell unpadded(std::int32_t i) const {
     return {static_cast<int>(i % stride_) - kPad, static_cast<int>(i / stride_) - kPad};
   }
-  [[nodiscard]] bool is_source(std::int32_t i) const { return source_t_[i] >= 0.0; }
+  [[nodiscard]] bool is_source(std::int32_t i) const;
 
   static constexpr int kPad = 2;
 
@@ -173,15 +170,34 @@ class TravelTimeField {
   TravelTimeOptions options_;
   FieldSources sources_;
   std::int32_t stride_ = 0;
-  std::vector<double> t_;         // arrival times (padded), inf when unknown
-  std::vector<double> slowness_;  // resolution / speed (s per cell), inf when impassable
-  std::vector<double> source_t_;  // initial time of source cells, -1 elsewhere
+  // Arrival times (padded): frozen times, tentative times in the band, inf elsewhere.
+  std::vector<double> t_;
   std::vector<std::uint8_t> state_;
-  std::vector<std::int32_t> heap_pos_;  // index in heap_, -1 when not in the band
-  std::vector<HeapEntry> heap_;
+  // Speed per cell as a class into palette_ (s per cell; class 0 = impassable, inf): speed maps
+  // hold a handful of distinct speeds, so this costs one byte per cell.
+  std::vector<std::uint8_t> speed_class_;
+  std::vector<double> palette_;
+  std::vector<double> palette_speed_;
+  std::vector<std::pair<std::int32_t, double>> source_list_;  // (padded index, time), sorted
+  // The narrow band: an exact bucketed priority queue with lazy deletion (an entry is stale when
+  // its cell left the band or got a lower time since). Times fall into buckets of width
+  // bucket_s_ on a ring of kBuckets; the current bucket is a binary min-heap, later ones plain
+  // lists heapified when reached; times beyond the ring wait in overflow_.
+  void heap_push(std::int32_t i, double t);
+  [[nodiscard]] bool heap_top(HeapEntry* top);  // false when empty
+  void heap_pop_top();
+  void heap_reset_bucket_width();
+  static constexpr std::int64_t kBuckets = 1024;
+  std::vector<std::vector<HeapEntry>> buckets_;
+  std::vector<HeapEntry> current_;
+  std::vector<HeapEntry> overflow_;
+  std::int64_t current_bucket_ = 0;
+  std::size_t ring_entries_ = 0;  // entries in buckets_ (not current_, not overflow_)
+  double bucket_s_ = 0.0;
   std::vector<std::int32_t> targets_;      // padded indices of stop_at_cells
   std::vector<std::uint8_t> target_flag_;  // 1 at targets (empty when there are none)
   std::size_t targets_left_ = 0;
+  std::size_t band_cells_ = 0;  // cells in the band (heap_ may hold stale entries too)
   std::size_t reopened_count_ = 0;
   double frozen_max_s_ = 0.0;  // largest frozen time (the level the march reached)
 };
