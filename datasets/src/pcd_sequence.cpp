@@ -475,8 +475,8 @@ PcdCloud PcdSequence::load(std::size_t i) const {
     return read_pcd(dir_ / e.file);
   } catch (const Error& err) {
     if (!has_index_) throw;
-    throw Error(std::string(err.what()) + " (listed at " + (dir_ / "index.txt").string() + ":" +
-                std::to_string(e.line) + ")");
+    // "index.txt:LINE: " + the cloud's own error (which names the file).
+    throw Error::at_line((dir_ / "index.txt").string(), e.line, err.what());
   }
 }
 

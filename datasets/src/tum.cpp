@@ -688,8 +688,9 @@ perception::RgbdFrame TumSequence::load(std::size_t i) const {
   const TumFrameInfo& info = frames_[i];
   auto load_bytes = [&](const StampedFile& f, const char* index) {
     const fs::path path = dir_ / f.file;
-    const std::string where = path.string() + " (listed at " + (dir_ / index).string() + ":" +
-                              std::to_string(f.line) + ")";
+    // "INDEX:LINE: IMAGE": the index line that lists the image, then the image itself.
+    const std::string where =
+        (dir_ / index).string() + ":" + std::to_string(f.line) + ": " + path.string();
     auto bytes = detail::read_bytes(path);
     if (!bytes) {
       throw Error(where + ": " + (fs::exists(path) ? "cannot read image" : "image file not found"));

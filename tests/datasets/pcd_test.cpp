@@ -103,7 +103,9 @@ TEST(PcdSequence, RoundTripWithIndex) {
   } catch (const Error& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("empty file"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("index.txt:5"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("index.txt:5: " + (dir / seq.entries()[2].file).string() + ": empty file"),
+              std::string::npos)
+        << msg;
   }
 }
 

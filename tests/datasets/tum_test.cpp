@@ -324,18 +324,20 @@ TEST(TumSequence, CorruptTruncatedAndMissingImagesNameFileAndLine) {
   const fs::path rgb3 = dir / seq.frames()[2].rgb.file;
   // Corrupt: valid signature, garbage after it.
   test::put_file(rgb1, std::string("\x89PNG\r\n\x1a\n", 8) + std::string(200, 'x'));
-  expect_error([&] { (void)seq.load(0); }, {rgb1.string(), "rgb.txt:5", "corrupt or truncated"});
+  expect_error([&] { (void)seq.load(0); },
+               {"rgb.txt:5: " + rgb1.string() + ": cannot decode PNG (corrupt or truncated)"});
   // Truncated: the first half of a valid PNG.
   const std::string full = test::file_bytes(depth2);
   test::put_file(depth2, full.substr(0, full.size() / 2));
   expect_error([&] { (void)seq.load(1); },
-               {depth2.string(), "depth.txt:6", "corrupt or truncated"});
+               {"depth.txt:6: " + depth2.string() + ": cannot decode PNG (corrupt or truncated)"});
   // Missing.
   fs::remove(rgb3);
-  expect_error([&] { (void)seq.load(2); }, {rgb3.string(), "rgb.txt:7", "not found"});
+  expect_error([&] { (void)seq.load(2); },
+               {"rgb.txt:7: " + rgb3.string() + ": image file not found"});
   // Not a PNG at all.
   test::put_file(rgb3, "hello");
-  expect_error([&] { (void)seq.load(2); }, {rgb3.string(), "not a PNG"});
+  expect_error([&] { (void)seq.load(2); }, {"rgb.txt:7: " + rgb3.string() + ": not a PNG image"});
 }
 
 TEST(TumSequence, BadIndexAndGroundTruthLinesNameFileAndLine) {
