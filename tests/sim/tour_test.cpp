@@ -53,8 +53,8 @@ Scene small_scene() {
   return s;
 }
 
-Scene office() {
-  return load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/office.yaml");
+Scene shipped(const std::string& name) {
+  return load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/" + name + ".yaml");
 }
 
 void check_tour(const Scene& scene) {
@@ -135,11 +135,44 @@ void check_tour(const Scene& scene) {
     }
   }
   for (const Desk& d : scene.desks) EXPECT_TRUE(seen.count(d.id)) << "desk " << d.id << " unseen";
+
+  // Nothing hides the desk from its viewpoint: rendered at the end of the dwell there, the pixel
+  // of the top's centre shows that desk's top.
+  CameraOptions quiet;
+  quiet.depth_noise = false;
+  const Renderer renderer(build_primitives(scene, {}), quiet);
+  geometry::Rng rng(1);
+  for (const Viewpoint& v : plan.viewpoints) {
+    // The last sample standing at this viewpoint facing the desk.
+    const TrajectorySample* at_view = nullptr;
+    for (const auto& s : tr.samples) {
+      if ((s.base.position() - v.base.position()).norm() < 1e-9 &&
+          std::abs(geometry::wrap_angle(s.base.yaw - v.base.yaw)) < 1e-9) {
+        at_view = &s;
+      }
+    }
+    ASSERT_NE(at_view, nullptr) << "desk " << v.desk_id;
+    EXPECT_NEAR(at_view->pan_rad, v.pan_rad, 1e-6);
+    EXPECT_NEAR(at_view->tilt_rad, v.tilt_rad, 1e-6);
+    const Eigen::Isometry3d world_T_camera =
+        camera_pose(at_view->base, at_view->pan_rad, at_view->tilt_rad, options.head);
+    const perception::RgbdFrame frame = renderer.render_rgbd(world_T_camera, 0.0, rng);
+    const Desk& d = *scene.find_desk(v.desk_id);
+    const Eigen::Vector2d uv = k.project(
+        world_T_camera.inverse() * Eigen::Vector3d(d.center.x(), d.center.y(), d.top_height_m));
+    ASSERT_TRUE(uv.x() >= 0 && uv.y() >= 0 && uv.x() <= k.width - 1 && uv.y() <= k.height - 1);
+    const Label label = frame.labels[frame.pixel(static_cast<int>(std::lround(uv.x())),
+                                                 static_cast<int>(std::lround(uv.y())))];
+    EXPECT_EQ(label, make_label(ElementKind::kDeskTop, d.id)) << "desk " << d.id;
+  }
 }
 
 TEST(Tour, SmallSceneViewsEveryDeskWithoutCollision) { check_tour(small_scene()); }
 
-TEST(Tour, OfficeViewsEveryDeskWithoutCollision) { check_tour(office()); }
+TEST(Tour, OfficeViewsEveryDeskWithoutCollision) { check_tour(shipped("office")); }
+
+// Two rooms joined by a door: the tour passes through it.
+TEST(Tour, LabViewsEveryDeskWithoutCollision) { check_tour(shipped("lab")); }
 
 TEST(Tour, IsDeterministic) {
   const Scene s = small_scene();
