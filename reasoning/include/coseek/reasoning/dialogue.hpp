@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "coseek/reasoning/reason.hpp"
 #include "coseek/reasoning/route_estimation.hpp"
 #include "coseek/reasoning/route_prediction.hpp"
 
@@ -53,16 +54,6 @@ struct QuestionOptions {
   OpenQuestionWhen open_question_when = OpenQuestionWhen::kDifferenceAbove;
 };
 
-// Why a decision came out as it did: the simulator logs it and `coseek reason` prints it.
-struct Reason {
-  std::string rule;                     // short machine-readable rule name
-  std::string thesis_section;           // e.g. "4.1.2"
-  std::string detail;                   // one sentence for people
-  std::vector<std::size_t> candidates;  // the candidates the rule looked at
-  std::optional<double> value;          // the measured quantity (s or rad)
-  std::optional<double> threshold;      // what it was compared with
-};
-
 struct QuestionDecision {
   std::optional<Question> question;  // nullopt: no question
   Reason reason;
@@ -73,8 +64,11 @@ struct QuestionDecision {
 [[nodiscard]] Eigen::Vector2d stops_midpoint(const std::vector<Place>& stops);
 
 // thesis 4.1.1, 4.1.2: the question for several estimation candidates (none for 0 or 1).
+// `remaining` (indices; all when empty) continues a dialogue after a "No": the question is about
+// those candidates only, and indices in the result stay those of `candidates`.
 [[nodiscard]] QuestionDecision estimation_question(const std::vector<RouteCandidate>& candidates,
-                                                   const QuestionOptions& options = {});
+                                                   const QuestionOptions& options = {},
+                                                   std::vector<std::size_t> remaining = {});
 // thesis 4.1.2: "Where will you search next?" for several prediction candidates.
 [[nodiscard]] QuestionDecision prediction_question(
     const std::vector<PredictionCandidate>& candidates);

@@ -1,0 +1,542 @@
+// The Fast Marching Method (thesis 3.2) with incremental resume. Layout: flat padded arrays
+// (kPad blocked cells around the grid, so neighbour offsets need no bounds checks), one byte of
+// state and one of speed class per cell, a binary min-heap of (time, cell) with lazy deletion.
+// t_ holds frozen and tentative (band) times; the upwind solve reads both: a tentative time is
+// an upper bound of the final one and the solve is monotone, so the cell is solved again, and
+// only lowered, when that neighbour freezes.
+//
+// Incremental update (docs/fmm.md): cells that became slower invalidate every cell reachable
+// from them along strictly increasing old times (a superset of their upwind dependents); those
+// are reset to Unknown and re-marched from the still-valid region. Cells that became faster are
+// re-solved and, with every cell whose re-solve would lower its frozen time, re-opened into the
+// band; the march then runs with re-opening enabled until it is a fixed point of the upwind
+// equations, which is unique and therefore equal to a fresh solve.
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <utility>
+
+#include "coseek/geometry/error.hpp"
+#include "coseek/geometry/grid_ray.hpp"
+#include "coseek/geometry/travel_time_field.hpp"
+
+namespace coseek::geometry {
+namespace {
+constexpr double kInf = kInfiniteTime;
+// Relative margin below which a re-solve is not a lowering (floating-point noise).
+constexpr double kReopenTolerance = 1e-12;
+}  // namespace
+
+TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
+                                 TravelTimeOptions options)
+    : grid_(speeds.grid()), options_(std::move(options)), sources_(std::move(sources)) {
+  if (options_.order != 1 && options_.order != 2) {
+    throw Error("travel time field: order must be 1 or 2, got " + std::to_string(options_.order));
+  }
+  if (std::isnan(options_.max_time_s)) throw Error("travel time field: max_time_s is NaN");
+  stride_ = grid_.width + 2 * kPad;
+  const std::size_t n = static_cast<std::size_t>(stride_) * (grid_.height + 2 * kPad);
+  t_.assign(n, kInf);
+  state_.assign(n, kBlocked);
+  speed_class_.assign(n, 0);
+  palette_ = {kInf};
+  palette_speed_ = {0.0};
+  const std::vector<double>& sp = speeds.speeds();
+  for (int y = 0; y < grid_.height; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * grid_.width;
+    std::int32_t pi = padded({0, y});
+    for (int x = 0; x < grid_.width; ++x, ++pi) {
+      const std::uint8_t k = speed_class(sp[row + x]);
+      speed_class_[pi] = k;
+      if (k != 0) state_[pi] = kUnknown;
+    }
+  }
+  initialise();
+}
+
+std::uint8_t TravelTimeField::speed_class(double speed_mps) {
+  if (!(speed_mps > 0.0)) return 0;
+  if (palette_speed_.size() > 1 && palette_speed_[1] == speed_mps) return 1;
+  for (std::size_t k = 1; k < palette_speed_.size(); ++k) {
+    if (palette_speed_[k] == speed_mps) return static_cast<std::uint8_t>(k);
+  }
+  if (palette_speed_.size() >= 256) {
+    throw Error("travel time field: more than 255 distinct speeds in the speed map");
+  }
+  palette_speed_.push_back(speed_mps);
+  palette_.push_back(grid_.resolution / speed_mps);
+  return static_cast<std::uint8_t>(palette_.size() - 1);
+}
+
+bool TravelTimeField::is_source(std::int32_t i) const {
+  const auto it = std::lower_bound(
+      source_list_.begin(), source_list_.end(), i,
+      [](const std::pair<std::int32_t, double>& e, std::int32_t v) { return e.first < v; });
+  return it != source_list_.end() && it->first == i;
+}
+
+void TravelTimeField::initialise() {
+  heap_reset_bucket_width();
+  seed_sources();
+  for (const Cell& c : options_.stop_at_cells) {
+    if (!grid_.contains(c)) continue;
+    if (target_flag_.empty()) target_flag_.assign(t_.size(), 0);
+    if (!target_flag_[padded(c)]) targets_.push_back(padded(c));
+    target_flag_[padded(c)] = 1;
+  }
+  march(false, -kInf);
+}
+
+void TravelTimeField::seed_sources() {
+  double nominal_slowness = kInf;
+  for (std::size_t k = 1; k < palette_.size(); ++k) {
+    nominal_slowness = std::min(nominal_slowness, palette_[k]);
+  }
+  if (!std::isfinite(nominal_slowness)) nominal_slowness = grid_.resolution;
+  std::vector<std::pair<std::int32_t, double>> seeds;
+  for (const Eigen::Vector2d& p : sources_.points) {
+    const Cell c = grid_.cell_of(p);
+    if (!grid_.contains(c)) continue;
+    const std::int32_t i = padded(c);
+    const double slow = speed_class_[i] != 0 ? slowness(i) : nominal_slowness;
+    seeds.emplace_back(i, (p - grid_.center_of(c)).norm() / grid_.resolution * slow);
+  }
+  for (const Cell& c : sources_.cells) {
+    if (grid_.contains(c)) seeds.emplace_back(padded(c), 0.0);
+  }
+  std::sort(seeds.begin(), seeds.end());  // by index, then time: keep the first (smallest)
+  for (const auto& s : seeds) {
+    if (source_list_.empty() || source_list_.back().first != s.first) source_list_.push_back(s);
+  }
+  // Sources are frozen from the start and never change; their neighbours enter the band.
+  for (const auto& [i, t] : source_list_) {
+    t_[i] = t;
+    state_[i] = kFrozen;
+    frozen_max_s_ = std::max(frozen_max_s_, t);
+  }
+  const std::int32_t off[4] = {1, -1, stride_, -stride_};
+  for (const auto& src : source_list_) {
+    for (std::int32_t o : off) {
+      const std::int32_t n = src.first + o;
+      if (state_[n] == kUnknown || state_[n] == kBand) push_or_decrease(n, solve_cell(n));
+    }
+  }
+}
+
+// Upwind solve of eq. 3.1 (first order) or its second-order variant at padded cell i from the
+// frozen and band neighbours. Returns kInf when no neighbour has a time.
+double TravelTimeField::solve_cell(std::int32_t i) const {
+  const double h = slowness(i);  // s per cell
+  const double* t = t_.data();
+  const double ax = std::min(t[i - 1], t[i + 1]);
+  const double ay = std::min(t[i - stride_], t[i + stride_]);
+  // Both axes upwind (eq. 3.2 with dx = dy) when they differ by less than h, else one-sided
+  // (eq. 3.3 / 3.4); selected without a branch (inf and NaN fall to the one-sided case).
+  const double a = std::min(ax, ay), b = std::max(ax, ay);
+  const double d = b - a;
+  const double two_sided = 0.5 * (a + b + std::sqrt(std::max(2.0 * h * h - d * d, 0.0)));
+  const double first = d < h ? two_sided : a + h;
+  if (options_.order == 1) return first;
+  // Second order: per axis, the upwind side; (3T - 4T1 + T2) / 2 when T2 is frozen and <= T1.
+  double qa = 0.0, qb = 0.0, qc = -h * h;
+  double max_c = -kInf;
+  auto add_axis = [&](std::int32_t step) {
+    const double tm = t[i - step], tp = t[i + step];
+    double t1, t2;
+    if (tm <= tp) {
+      t1 = tm;
+      t2 = t[i - 2 * step];
+    } else {
+      t1 = tp;
+      t2 = t[i + 2 * step];
+    }
+    if (!std::isfinite(t1) || !(t1 < first)) return;  // axis not upwind
+    if (std::isfinite(t2) && t2 <= t1) {
+      const double c = (4.0 * t1 - t2) / 3.0;
+      constexpr double w = 9.0 / 4.0;
+      qa += w;
+      qb += -2.0 * w * c;
+      qc += w * c * c;
+      max_c = std::max(max_c, c);
+    } else {
+      qa += 1.0;
+      qb += -2.0 * t1;
+      qc += t1 * t1;
+      max_c = std::max(max_c, t1);
+    }
+  };
+  add_axis(1);
+  add_axis(stride_);
+  if (qa == 0.0) return first;
+  const double disc = qb * qb - 4.0 * qa * qc;
+  if (disc < 0.0) return first;
+  const double root = (-qb + std::sqrt(disc)) / (2.0 * qa);
+  if (!(root >= max_c) || !(root <= first)) return first;
+  return root;
+}
+
+namespace {
+struct LaterFirst {
+  template <typename E>
+  bool operator()(const E& a, const E& b) const {
+    return a.t > b.t || (a.t == b.t && a.i > b.i);
+  }
+};
+}  // namespace
+
+void TravelTimeField::heap_reset_bucket_width() {
+  // Band times span at most the largest slowness above the smallest; buckets of 1/256 of the
+  // smallest slowness keep the current heap small.
+  double min_slow = kInf;
+  for (std::size_t k = 1; k < palette_.size(); ++k) min_slow = std::min(min_slow, palette_[k]);
+  if (!std::isfinite(min_slow)) min_slow = grid_.resolution;
+  bucket_s_ = min_slow / 256.0;
+  buckets_.resize(kBuckets);
+}
+
+void TravelTimeField::heap_push(std::int32_t i, double t) {
+  const std::int64_t b = static_cast<std::int64_t>(t / bucket_s_);
+  if (b <= current_bucket_) {
+    current_.push_back({t, i});
+    std::push_heap(current_.begin(), current_.end(), LaterFirst{});
+  } else if (b < current_bucket_ + kBuckets) {
+    buckets_[static_cast<std::size_t>(b & (kBuckets - 1))].push_back({t, i});
+    ++ring_entries_;
+  } else {
+    overflow_.push_back({t, i});
+  }
+}
+
+bool TravelTimeField::heap_top(HeapEntry* top) {
+  for (;;) {
+    while (!current_.empty()) {
+      const HeapEntry& e = current_.front();
+      if (state_[e.i] == kBand && t_[e.i] == e.t) {
+        *top = e;
+        return true;
+      }
+      heap_pop_top();  // stale
+    }
+    if (ring_entries_ == 0) {
+      if (overflow_.empty()) return false;
+      // Jump to the earliest overflow time and move what fits on the ring.
+      double min_t = kInf;
+      for (const HeapEntry& e : overflow_) min_t = std::min(min_t, e.t);
+      current_bucket_ = static_cast<std::int64_t>(min_t / bucket_s_) - 1;
+      std::vector<HeapEntry> rest;
+      rest.swap(overflow_);
+      for (const HeapEntry& e : rest) {
+        if (state_[e.i] == kBand && t_[e.i] == e.t) heap_push(e.i, e.t);
+      }
+    }
+    ++current_bucket_;
+    std::vector<HeapEntry>& b =
+        buckets_[static_cast<std::size_t>(current_bucket_ & (kBuckets - 1))];
+    if (b.empty()) continue;
+    ring_entries_ -= b.size();
+    current_.swap(b);
+    std::make_heap(current_.begin(), current_.end(), LaterFirst{});
+  }
+}
+
+void TravelTimeField::heap_pop_top() {
+  std::pop_heap(current_.begin(), current_.end(), LaterFirst{});
+  current_.pop_back();
+}
+
+void TravelTimeField::push_or_decrease(std::int32_t i, double t) {
+  if (!(t < t_[i])) return;
+  if (state_[i] != kBand) {
+    state_[i] = kBand;
+    ++band_cells_;
+  }
+  t_[i] = t;
+  heap_push(i, t);
+}
+
+bool TravelTimeField::stop_now(double top_t, double floor_s) const {
+  if (top_t > options_.max_time_s) return true;
+  return !targets_.empty() && targets_left_ == 0 && top_t > floor_s;
+}
+
+void TravelTimeField::march(bool reopen, double floor_s) {
+  targets_left_ = 0;
+  for (std::int32_t i : targets_) {
+    if (state_[i] == kUnknown || state_[i] == kBand) ++targets_left_;
+  }
+  const std::int32_t off[4] = {1, -1, stride_, -stride_};
+  HeapEntry top;
+  while (heap_top(&top)) {
+    const std::int32_t i = top.i;
+    const double ti = t_[i];
+    if (stop_now(ti, floor_s)) break;
+    heap_pop_top();
+    state_[i] = kFrozen;
+    --band_cells_;
+    if (ti > frozen_max_s_) frozen_max_s_ = ti;
+    if (!target_flag_.empty() && target_flag_[i] && targets_left_ > 0) --targets_left_;
+    for (std::int32_t o : off) {
+      const std::int32_t n = i + o;
+      const std::uint8_t st = state_[n];
+      if (st == kBlocked) continue;
+      if (st == kFrozen) {
+        if (!reopen || is_source(n)) continue;
+        const double cand = solve_cell(n);
+        if (cand < t_[n] - kReopenTolerance * (1.0 + t_[n])) {
+          t_[n] = kInf;
+          push_or_decrease(n, cand);
+          ++reopened_count_;
+          if (!target_flag_.empty() && target_flag_[n]) ++targets_left_;
+        }
+        continue;
+      }
+      push_or_decrease(n, solve_cell(n));
+    }
+  }
+}
+
+void TravelTimeField::extend_to(double max_time_s) {
+  if (std::isnan(max_time_s)) throw Error("travel time field: max_time_s is NaN");
+  options_.max_time_s = max_time_s;
+  march(false, frozen_max_s_);
+}
+
+bool TravelTimeField::affected_by(const std::vector<std::size_t>& changed) const {
+  const int reach = options_.order == 2 ? 2 : 1;
+  for (std::size_t idx : changed) {
+    const Cell c = grid_.cell_at(idx);
+    const std::int32_t i = padded(c);
+    for (int d = -reach; d <= reach; ++d) {
+      const std::int32_t a = i + d, b = i + d * stride_;
+      if (state_[a] == kFrozen || state_[a] == kBand) return true;
+      if (state_[b] == kFrozen || state_[b] == kBand) return true;
+    }
+  }
+  return false;
+}
+
+FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds) {
+  if (!(speeds.grid() == grid_)) throw Error("travel time field: update with a different grid");
+  std::vector<std::size_t> changed;
+  const std::vector<double>& sp = speeds.speeds();
+  for (int y = 0; y < grid_.height; ++y) {
+    for (int x = 0; x < grid_.width; ++x) {
+      const std::size_t idx = static_cast<std::size_t>(y) * grid_.width + x;
+      const double old = palette_speed_[speed_class_[padded({x, y})]];
+      if (std::max(sp[idx], 0.0) != old) changed.push_back(idx);
+    }
+  }
+  return update(speeds, changed);
+}
+
+FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
+                                         const std::vector<std::size_t>& changed) {
+  if (!(speeds.grid() == grid_)) throw Error("travel time field: update with a different grid");
+  FieldUpdateStats stats;
+  if (options_.order == 2) {
+    // The second-order stencil is not monotone, so the fixed-point argument behind the
+    // incremental update does not hold: solve afresh.
+    *this = TravelTimeField(speeds, std::move(sources_), std::move(options_));
+    stats.changed_cells = changed.size();
+    stats.fresh_solve = true;
+    return stats;
+  }
+  // Old times of reached cells (frozen or band), inf elsewhere.
+  auto old_value = [&](std::int32_t i) {
+    return (state_[i] == kFrozen || state_[i] == kBand) ? t_[i] : kInf;
+  };
+  std::vector<std::int32_t> slower, faster;
+  std::vector<std::uint8_t> new_class;
+  for (std::size_t idx : changed) {
+    const std::int32_t i = padded(grid_.cell_at(idx));
+    const std::uint8_t k = speed_class(speeds.speed_mps(idx));
+    const double s_new = palette_[k], s_old = slowness(i);
+    if (s_new == s_old) continue;
+    ++stats.changed_cells;
+    if (!is_source(i)) (s_new > s_old ? slower : faster).push_back(i);
+  }
+  const double floor_s = frozen_max_s_;
+  const std::int32_t off[4] = {1, -1, stride_, -stride_};
+  // 1. Invalidate: cells reachable from slower cells along strictly increasing old times (a
+  // superset of the cells whose upwind solve used them, transitively). Marked cells keep their
+  // old time in t_ until the reset below.
+  std::vector<std::int32_t> invalid;
+  auto mark = [&](std::int32_t i) {
+    if (state_[i] == kBand) --band_cells_;
+    state_[i] = kMarked;
+    invalid.push_back(i);
+  };
+  for (std::int32_t i : slower) {
+    if (state_[i] == kFrozen || state_[i] == kBand) mark(i);
+  }
+  for (std::size_t k = 0; k < invalid.size(); ++k) {
+    const std::int32_t u = invalid[k];
+    const double tu = t_[u];
+    for (std::int32_t o : off) {
+      const std::int32_t n = u + o;
+      if (!(old_value(n) > tu) || !std::isfinite(old_value(n)) || is_source(n)) continue;
+      mark(n);
+    }
+  }
+  stats.invalidated_cells = invalid.size();
+  // 2. New speeds; invalid cells back to Unknown (or Blocked); stale heap entries are skipped.
+  for (std::size_t idx : changed) {
+    const std::int32_t i = padded(grid_.cell_at(idx));
+    speed_class_[i] = speed_class(speeds.speed_mps(idx));
+    if (is_source(i)) continue;
+    if (speed_class_[i] == 0) {
+      if (state_[i] == kBand) --band_cells_;  // reached blocked cells are marked already
+      if (state_[i] != kMarked) {
+        state_[i] = kBlocked;
+        t_[i] = kInf;
+      }
+    } else if (state_[i] == kBlocked) {
+      state_[i] = kUnknown;
+    }
+  }
+  for (std::int32_t i : invalid) {
+    t_[i] = kInf;
+    state_[i] = speed_class_[i] != 0 ? kUnknown : kBlocked;
+  }
+  // 3. Seeds: the invalidated region's border with the valid region, and the faster cells
+  // (re-opened if their frozen time would drop).
+  auto reseed = [&](std::int32_t i) {
+    const std::uint8_t st = state_[i];
+    if (st == kBlocked || is_source(i)) return;
+    const double cand = solve_cell(i);
+    if (st == kFrozen) {
+      if (cand < t_[i] - kReopenTolerance * (1.0 + t_[i])) {
+        t_[i] = kInf;
+        state_[i] = kUnknown;
+        push_or_decrease(i, cand);
+        ++stats.reopened_cells;
+      }
+      return;
+    }
+    push_or_decrease(i, cand);
+  };
+  for (std::int32_t i : invalid) reseed(i);
+  for (std::int32_t i : faster) reseed(i);
+  // 4. March with re-opening until the band passes the level reached before the change.
+  const std::size_t reopened_before = reopened_count_;
+  march(true, floor_s);
+  stats.reopened_cells += reopened_count_ - reopened_before;
+  return stats;
+}
+
+double TravelTimeField::time_at(const Cell& c) const {
+  if (!grid_.contains(c)) return kInf;
+  const std::int32_t i = padded(c);
+  return state_[i] == kFrozen ? t_[i] : kInf;
+}
+
+double TravelTimeField::time_at(const Eigen::Vector2d& p) const {
+  const Cell own = grid_.cell_of(p);
+  const double t_own = time_at(own);
+  if (!(t_own < kInf)) return kInf;
+  const double u = (p.x() - grid_.origin_x) / grid_.resolution - 0.5;
+  const double v = (p.y() - grid_.origin_y) / grid_.resolution - 0.5;
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  const double fx = u - x0, fy = v - y0;
+  double sum = 0.0, wsum = 0.0;
+  for (int dy = 0; dy <= 1; ++dy) {
+    for (int dx = 0; dx <= 1; ++dx) {
+      const double w = (dx ? fx : 1.0 - fx) * (dy ? fy : 1.0 - fy);
+      const double t = time_at(Cell{x0 + dx, y0 + dy});
+      if (w > 0.0 && t < kInf) {
+        sum += w * t;
+        wsum += w;
+      }
+    }
+  }
+  return wsum > 0.0 ? sum / wsum : t_own;
+}
+
+std::vector<double> TravelTimeField::times() const {
+  std::vector<double> out(grid_.size(), kInf);
+  for (int y = 0; y < grid_.height; ++y) {
+    std::int32_t pi = padded({0, y});
+    double* row = out.data() + static_cast<std::size_t>(y) * grid_.width;
+    for (int x = 0; x < grid_.width; ++x, ++pi) {
+      if (state_[pi] == kFrozen) row[x] = t_[pi];
+    }
+  }
+  return out;
+}
+
+std::size_t TravelTimeField::reachable_cells() const {
+  std::size_t n = 0;
+  for (int y = 0; y < grid_.height; ++y) {
+    std::int32_t pi = padded({0, y});
+    for (int x = 0; x < grid_.width; ++x, ++pi) n += state_[pi] == kFrozen ? 1 : 0;
+  }
+  return n;
+}
+
+std::optional<std::vector<Eigen::Vector2d>> TravelTimeField::path_from(
+    const Eigen::Vector2d& p) const {
+  const Cell start = grid_.cell_of(p);
+  if (!(time_at(start) < kInf)) return std::nullopt;
+  // Discrete steepest descent: every reached non-source cell has a 4-neighbour with a smaller
+  // time (the one its upwind solve used), so this ends at a source.
+  std::vector<Cell> cells{start};
+  std::int32_t i = padded(start);
+  const double kDiag = std::sqrt(2.0);
+  while (!is_source(i)) {
+    std::int32_t best = -1;
+    double best_slope = 0.0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const std::int32_t n = i + dx + dy * stride_;
+        if (state_[n] != kFrozen) continue;
+        if (dx != 0 && dy != 0) {
+          // No corner cutting: both orthogonal cells must be passable (or sources).
+          const std::int32_t a = i + dx, b = i + dy * stride_;
+          if (state_[a] == kBlocked || state_[b] == kBlocked) continue;
+          if (speed_class_[a] == 0 && !is_source(a)) continue;
+          if (speed_class_[b] == 0 && !is_source(b)) continue;
+        }
+        const double slope = (t_[n] - t_[i]) / ((dx != 0 && dy != 0) ? kDiag : 1.0);
+        if (slope < best_slope) {
+          best_slope = slope;
+          best = n;
+        }
+      }
+    }
+    if (best < 0) break;  // a local minimum can only be a source; guard anyway
+    i = best;
+    cells.push_back(unpadded(i));
+  }
+  // End point: the source point in the last cell, else that cell's centre.
+  Eigen::Vector2d end = grid_.center_of(cells.back());
+  for (const Eigen::Vector2d& sp : sources_.points) {
+    if (grid_.cell_of(sp) == cells.back()) end = sp;
+  }
+  std::vector<Eigen::Vector2d> raw;
+  raw.push_back(p);
+  for (std::size_t k = 1; k + 1 < cells.size(); ++k) raw.push_back(grid_.center_of(cells[k]));
+  raw.push_back(end);
+  // Shorten: keep the farthest point reachable by a straight segment through passable cells
+  // (sources allowed at the end of the path).
+  auto clear = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    for (const Cell& c : cells_on_segment(grid_, a, b)) {
+      if (!grid_.contains(c)) return false;
+      const std::int32_t k = padded(c);
+      if (speed_class_[k] == 0 && !is_source(k)) return false;
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector2d> out{raw.front()};
+  std::size_t k = 0;
+  while (k + 1 < raw.size()) {
+    std::size_t next = k + 1;
+    while (next + 1 < raw.size() && clear(raw[k], raw[next + 1])) ++next;
+    out.push_back(raw[next]);
+    k = next;
+  }
+  return out;
+}
+
+}  // namespace coseek::geometry
