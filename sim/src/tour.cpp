@@ -16,7 +16,6 @@
 #include <functional>
 #include <limits>
 #include <queue>
-#include <set>
 #include <sstream>
 #include <tuple>
 
