@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <ctime>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -42,6 +43,13 @@ double now_ms() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+// CPU time of this thread: what the work costs, without the waits of a shared machine.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -113,25 +121,43 @@ nlohmann::json bench_voxel_section(const sim::Scene& scene, int frame_count, int
   const std::vector<Frame> frames = render_frames(scene, frame_count);
   const mapping::VoxelMapOptions options;
 
-  // One frame, the fullest of the tour, into an empty map each repetition.
-  const Frame& frame = *std::max_element(
-      frames.begin(), frames.end(),
-      [](const auto& a, const auto& b) { return a.points.size() < b.points.size(); });
+  // One frame into an empty map each repetition: the tour's frame with the most distinct
+  // endpoint voxels (the most work for our integration; a close-up of a desk has few).
+  mapping::VoxelMap timed(options);  // long-lived, as in the pipeline: cleared between runs
+  std::size_t frame_index = 0, most_rays = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    timed.clear();
+    const std::size_t rays = timed.integrate(frames[i].points, frames[i].origin).rays_cast;
+    if (rays > most_rays) {
+      most_rays = rays;
+      frame_index = i;
+    }
+  }
+  const Frame& frame = frames[frame_index];
   const octomap::Pointcloud frame_pc = to_octomap(frame.points);
-  std::vector<double> ours, plain, discretize;
+  std::vector<double> ours, plain, discretize, ours_cpu, plain_cpu, discretize_cpu;
   for (int r = 0; r < repetitions; ++r) {
     {
-      mapping::VoxelMap map(options);
-      const double t0 = now_ms();
-      (void)map.integrate(frame.points, frame.origin);
+      timed.clear();
+      const double c0 = thread_cpu_ms(), t0 = now_ms();
+      const mapping::IntegrationStats st = timed.integrate(frame.points, frame.origin);
       ours.push_back(now_ms() - t0);
+      ours_cpu.push_back(thread_cpu_ms() - c0);
+      if (r == 0) {
+        coseek::app::detail("frame: " + std::to_string(st.points_in) + " points, " +
+                            std::to_string(st.beyond_max_range) + " beyond max range, " +
+                            std::to_string(st.rays_cast) + " rays, " +
+                            std::to_string(st.free_updates) + " free and " +
+                            std::to_string(st.occupied_updates) + " occupied updates");
+      }
     }
     for (const bool discrete : {false, true}) {
       octomap::OcTree tree(options.resolution_m);
-      const double t0 = now_ms();
+      const double c0 = thread_cpu_ms(), t0 = now_ms();
       tree.insertPointCloud(frame_pc, to_point3d(frame.origin), options.max_range_m, false,
                             discrete);
       (discrete ? discretize : plain).push_back(now_ms() - t0);
+      (discrete ? discretize_cpu : plain_cpu).push_back(thread_cpu_ms() - c0);
     }
   }
 
@@ -163,7 +189,11 @@ nlohmann::json bench_voxel_section(const sim::Scene& scene, int frame_count, int
       {"speedup_vs_plain", ours_ms > 0.0 ? plain_ms / ours_ms : 0.0},
       {"occupied_agreement", agreement.occupied_jaccard},
       {"free_agreement", agreement.free_jaccard},
+      {"ours_cpu_ms", median(ours_cpu)},
+      {"plain_cpu_ms", median(plain_cpu)},
+      {"discretize_cpu_ms", median(discretize_cpu)},
       {"frame_points", frame.points.size()},
+      {"frame_index", frame_index},
       {"frames", frames.size()},
       {"occupied_voxels", agreement.occupied_a},
       {"free_voxels", agreement.free_a},

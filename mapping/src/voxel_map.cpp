@@ -157,7 +157,7 @@ struct VoxelMap::Scratch {
   FlatKeySet truncated;
   std::vector<octomap::OcTreeKey> occupied_keys;
   std::vector<octomap::OcTreeKey> free_keys;
-  std::vector<std::pair<const Endpoint*, bool>> rays;
+  std::vector<Endpoint> rays;  // the endpoints to cast a ray to
   std::vector<Code> codes;
   std::vector<Code> buffer;
 };
@@ -276,8 +276,36 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   const double max_range = options_.max_range_m;
   const bool per_point = options_.ray_casting == RayCasting::kPerPoint;
 
-  // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
+  // Distinct voxels are marked in dense flags over the frame's key box, or in hash sets when that
+  // box is huge (unlimited range with far points). With a range limit the box is known up front
+  // (the origin's voxel +- the range, plus spare keys for rays that overshoot by rounding) and the
+  // points are marked in one pass; otherwise they are collected first to find the box.
+  bool dense = false;
+  bool single_pass = false;
   int lo[3], hi[3];
+  if (origin_ok && max_range >= 0.0) {
+    const int reach = static_cast<int>(std::ceil(max_range / tree_->getResolution())) + 3;
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = key_origin[i] - reach;
+      hi[i] = key_origin[i] + reach;
+    }
+    single_pass = dense = s.grid.reset(lo, hi);
+  }
+  auto mark = [&](const Endpoint& e) {
+    bool first;
+    if (dense) {
+      std::uint8_t& f = s.grid.at(e.key);
+      const std::uint8_t bit = e.truncated ? FrameGrid::kTruncated : FrameGrid::kOccupied;
+      first = (f & bit) == 0;
+      f |= bit;
+    } else {
+      first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
+    }
+    if (first && !e.truncated) s.occupied_keys.push_back(e.key);
+    if (first || per_point) s.rays.push_back(e);
+  };
+
+  // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
   for (int i = 0; i < 3; ++i) lo[i] = hi[i] = origin_ok ? key_origin[i] : 0;
   octomap::OcTreeKey key;
   for (const Eigen::Vector3f& q : points_world) {
@@ -292,52 +320,41 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
       e.target = origin + (p - origin).normalized() * static_cast<float>(max_range);
       e.truncated = true;
     }
-    if (!tree_->coordToKeyChecked(e.target, key)) {
+    if (!tree_->coordToKeyChecked(e.target, key) || (single_pass && !s.grid.contains(key))) {
       ++stats.dropped_outside_map;
       continue;
     }
     e.key = key;
+    if (single_pass) {
+      mark(e);
+      continue;
+    }
     for (int i = 0; i < 3; ++i) {
       lo[i] = std::min(lo[i], static_cast<int>(key[i]));
       hi[i] = std::max(hi[i], static_cast<int>(key[i]));
     }
     s.endpoints.push_back(e);
   }
-  if (s.endpoints.empty()) return stats;
-
-  // Distinct voxels: dense flags over the frame's key box (one spare key around it for rays that
-  // overshoot by rounding), or hash sets when that box is huge (unlimited range, far points).
-  for (int i = 0; i < 3; ++i) {
-    lo[i] -= 2;
-    hi[i] += 2;
-  }
-  const bool dense = s.grid.reset(lo, hi);
-  if (!dense) {
-    s.occupied.clear();
-    s.free.clear();
-    s.truncated.clear();
-  }
-  for (const Endpoint& e : s.endpoints) {
-    bool first;
-    if (dense) {
-      std::uint8_t& f = s.grid.at(e.key);
-      const std::uint8_t bit = e.truncated ? FrameGrid::kTruncated : FrameGrid::kOccupied;
-      first = (f & bit) == 0;
-      f |= bit;
-    } else {
-      first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
+  if (!single_pass) {
+    for (int i = 0; i < 3; ++i) {
+      lo[i] -= 2;
+      hi[i] += 2;
     }
-    if (first && !e.truncated) s.occupied_keys.push_back(e.key);
-    if (first || per_point) s.rays.push_back({&e, e.truncated});
+    dense = !s.endpoints.empty() && s.grid.reset(lo, hi);
+    if (!dense) {
+      s.occupied.clear();
+      s.free.clear();
+      s.truncated.clear();
+    }
+    for (const Endpoint& e : s.endpoints) mark(e);
   }
 
   // Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
   if (origin_ok) {
-    for (const auto& [e, truncated] : s.rays) {
-      (void)truncated;
+    for (const Endpoint& e : s.rays) {
       ++stats.rays_cast;
       if (dense) {
-        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+        cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
           if (!s.grid.contains(k)) return;
           std::uint8_t& f = s.grid.at(k);
           if (f & (FrameGrid::kOccupied | FrameGrid::kFree)) return;
@@ -345,7 +362,7 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
           s.free_keys.push_back(k);
         });
       } else {
-        cast_ray(*tree_, origin, key_origin, e->target, e->key, [&](const octomap::OcTreeKey& k) {
+        cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
           const std::uint64_t packed = detail::pack(k);
           if (!s.occupied.contains(packed) && s.free.insert(packed)) s.free_keys.push_back(k);
         });
@@ -374,6 +391,11 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   if (begin != end) BatchUpdater(*tree_, changes_).apply(tree_->getRoot(), false, 0, begin, end);
   stats.state_changes = changes_.size();
   return stats;
+}
+
+void VoxelMap::clear() {
+  tree_->clear();
+  changes_.clear();
 }
 
 VoxelState VoxelMap::state(const octomap::OcTreeKey& key) const {

@@ -73,6 +73,9 @@ class VoxelMap {
   IntegrationStats integrate(const std::vector<Eigen::Vector3f>& points_world,
                              const Eigen::Vector3d& sensor_origin_world);
 
+  // Empties the map (keeps the options and the per-frame working memory).
+  void clear();
+
   // Writes `.bt` (binary occupancy, as octovis opens) or `.ot` (full log-odds) by the extension,
   // atomically. Throws coseek::Error for another extension or an unwritable path.
   void save(const std::filesystem::path& path) const;
