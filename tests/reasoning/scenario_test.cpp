@@ -117,6 +117,10 @@ TEST(ReasonCommand, Figure33ScenarioConfirmsTheTwoDeskRoute) {
   EXPECT_EQ(stop_ids(c[0]), (std::vector<int>{1, 2}));
   EXPECT_DOUBLE_EQ(c[0]["travel_time_s"].get<double>(), 11.5);
   EXPECT_TRUE(c[1]["through_unknown"].get<bool>());
+  EXPECT_EQ(c[1]["steps"], json::parse(R"([{"passage": [1, 2]}])"));
+  EXPECT_EQ(c[0]["steps"], json::parse(R"([{"desk": 1}, {"desk": 2}])"));
+  EXPECT_EQ(j["estimation"]["reason"]["thesis_section"], "3.3.1");
+  EXPECT_EQ(j["prediction"]["reason"]["rule"], "branch-within-window");
   EXPECT_DOUBLE_EQ(c[1]["stay_time_s"].get<double>(), 3.0);
   EXPECT_EQ(j["question"]["about"], "estimation");
   EXPECT_EQ(j["question"]["question"]["text"], "Did you search here?");
@@ -155,6 +159,15 @@ TEST(ReasonCommand, NeverPolicyAsksNothing) {
   EXPECT_EQ(j["estimation"]["candidates"].size(), 2u);
   EXPECT_TRUE(j["question"]["question"].is_null());
   EXPECT_TRUE(j["answer"]["selection"].is_null());
+}
+
+TEST(ReasonCommand, NodeBoundIsReported) {
+  const CommandRun r = run("reason --scenario " + shipped("open_office_bounded.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["estimation"]["cut"], "node-limit");
+  EXPECT_EQ(j["estimation"]["nodes_visited"], 2000);
+  EXPECT_FALSE(j["estimation"]["candidates"].empty());
 }
 
 TEST(ReasonCommand, BadInputExitsTwoWithoutOutput) {
