@@ -502,7 +502,8 @@ Scene generate_scene(const GeneratorOptions& options) {
     Rng rng(geometry::derive_seed(options.seed, "scene-generator",
                                   static_cast<std::uint64_t>(attempt)));
     // Every few failed attempts the floor grows by 10 %.
-    const double scale = std::pow(1.1, attempt / 3);
+    double scale = 1.0;  // by multiplication, not pow(): the same bits with every libm
+    for (int k = 0; k < attempt / 3; ++k) scale *= 1.1;
     std::optional<Scene> scene = try_layout(options, rng, scale);
     if (!scene) continue;
     scene->name = name;

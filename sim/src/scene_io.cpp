@@ -1,11 +1,7 @@
 // Scene files: YAML reading with FILE:LINE:COLUMN errors, validation, writing, shipped scenes and
 // target placement. The format is documented in docs/scenes.md.
 
-// GCC 12 reports a false dangling-pointer warning inside yaml-cpp 0.7's node iterators.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wdangling-pointer"
 #include <yaml-cpp/yaml.h>
-#pragma GCC diagnostic pop
 
 #include <algorithm>
 #include <cmath>
@@ -171,7 +167,9 @@ class MapView {
       : reader_(reader), node_(node), what_(std::move(what)), known_(std::move(known)) {
     if (!node.IsMap()) reader.fail(node, what_ + " must be a mapping of keys to values");
     for (auto it = node.begin(); it != node.end(); ++it) {
-      const YAML::Node& key = it->first;
+      // Copies: yaml-cpp's iterator hands out a temporary proxy.
+      const YAML::Node key = it->first;
+      const YAML::Node value = it->second;
       if (!key.IsScalar()) reader.fail(key, "keys of " + what_ + " must be plain words");
       const std::string k = key.Scalar();
       if (std::find(known_.begin(), known_.end(), k) == known_.end()) {
@@ -191,7 +189,7 @@ class MapView {
                              std::to_string(where(keys_.at(k).Mark()).line) + ")");
       }
       keys_.emplace(k, key);
-      values_.emplace(k, it->second);
+      values_.emplace(k, value);
     }
   }
 
