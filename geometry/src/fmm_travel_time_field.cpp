@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <utility>
 
 #include "coseek/geometry/error.hpp"
@@ -69,11 +70,11 @@ std::uint8_t TravelTimeField::speed_class(double speed_mps) {
   return static_cast<std::uint8_t>(palette_.size() - 1);
 }
 
-bool TravelTimeField::is_source(std::int32_t i) const {
+double TravelTimeField::source_time(std::int32_t i) const {
   const auto it = std::lower_bound(
       source_list_.begin(), source_list_.end(), i,
       [](const std::pair<std::int32_t, double>& e, std::int32_t v) { return e.first < v; });
-  return it != source_list_.end() && it->first == i;
+  return (it != source_list_.end() && it->first == i) ? it->second : kInf;
 }
 
 void TravelTimeField::initialise() {
@@ -109,18 +110,11 @@ void TravelTimeField::seed_sources() {
   for (const auto& s : seeds) {
     if (source_list_.empty() || source_list_.back().first != s.first) source_list_.push_back(s);
   }
-  // Sources are frozen from the start and never change; their neighbours enter the band.
+  // Sources enter the band at their initial time (passable or not); a source cell's time is the
+  // smaller of that and what the wave from other sources brings.
   for (const auto& [i, t] : source_list_) {
-    t_[i] = t;
-    state_[i] = kFrozen;
-    frozen_max_s_ = std::max(frozen_max_s_, t);
-  }
-  const std::int32_t off[4] = {1, -1, stride_, -stride_};
-  for (const auto& src : source_list_) {
-    for (std::int32_t o : off) {
-      const std::int32_t n = src.first + o;
-      if (state_[n] == kUnknown || state_[n] == kBand) push_or_decrease(n, solve_cell(n));
-    }
+    if (state_[i] == kBlocked) state_[i] = kUnknown;
+    push_or_decrease(i, t);
   }
 }
 
@@ -205,6 +199,7 @@ void TravelTimeField::heap_push(std::int32_t i, double t) {
     ++ring_entries_;
   } else {
     overflow_.push_back({t, i});
+    overflow_min_bucket_ = std::min(overflow_min_bucket_, b);
   }
 }
 
@@ -220,15 +215,18 @@ bool TravelTimeField::heap_top(HeapEntry* top) {
     }
     if (ring_entries_ == 0) {
       if (overflow_.empty()) return false;
-      // Jump to the earliest overflow time and move what fits on the ring.
-      double min_t = kInf;
-      for (const HeapEntry& e : overflow_) min_t = std::min(min_t, e.t);
-      current_bucket_ = static_cast<std::int64_t>(min_t / bucket_s_) - 1;
+      // Jump to the earliest overflow time.
+      current_bucket_ = std::max(current_bucket_, overflow_min_bucket_ - 1);
+    }
+    if (!overflow_.empty() && current_bucket_ + kBuckets > overflow_min_bucket_) {
+      // The ring reaches the earliest overflow entries: move what fits onto it.
       std::vector<HeapEntry> rest;
       rest.swap(overflow_);
+      overflow_min_bucket_ = std::numeric_limits<std::int64_t>::max();
       for (const HeapEntry& e : rest) {
         if (state_[e.i] == kBand && t_[e.i] == e.t) heap_push(e.i, e.t);
       }
+      continue;
     }
     ++current_bucket_;
     std::vector<HeapEntry>& b =
@@ -276,12 +274,31 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     --band_cells_;
     if (ti > frozen_max_s_) frozen_max_s_ = ti;
     if (!target_flag_.empty() && target_flag_[i] && targets_left_ > 0) --targets_left_;
+    if (!reopen) {
+      // Fresh march: a neighbour at or below ti is frozen (a band time equal to ti cannot drop);
+      // blocked cells solve to inf and are never pushed, so no state is read here.
+      for (std::int32_t o : off) {
+        const std::int32_t n = i + o;
+        const double tn = t_[n];
+        if (tn <= ti) continue;
+        const double cand = solve_cell(n);
+        if (cand < tn) {
+          if (tn == kInf) {
+            state_[n] = kBand;
+            ++band_cells_;
+          }
+          t_[n] = cand;
+          heap_push(n, cand);
+        }
+      }
+      continue;
+    }
     for (std::int32_t o : off) {
       const std::int32_t n = i + o;
       const std::uint8_t st = state_[n];
       if (st == kBlocked) continue;
       if (st == kFrozen) {
-        if (!reopen || is_source(n)) continue;
+        if (!reopen) continue;
         const double cand = solve_cell(n);
         if (cand < t_[n] - kReopenTolerance * (1.0 + t_[n])) {
           t_[n] = kInf;
@@ -354,7 +371,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
     const double s_new = palette_[k], s_old = slowness(i);
     if (s_new == s_old) continue;
     ++stats.changed_cells;
-    if (!is_source(i)) (s_new > s_old ? slower : faster).push_back(i);
+    (s_new > s_old ? slower : faster).push_back(i);
   }
   const double floor_s = frozen_max_s_;
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
@@ -375,7 +392,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
     const double tu = t_[u];
     for (std::int32_t o : off) {
       const std::int32_t n = u + o;
-      if (!(old_value(n) > tu) || !std::isfinite(old_value(n)) || is_source(n)) continue;
+      if (!(old_value(n) > tu) || !std::isfinite(old_value(n))) continue;
       mark(n);
     }
   }
@@ -384,7 +401,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
   for (std::size_t idx : changed) {
     const std::int32_t i = padded(grid_.cell_at(idx));
     speed_class_[i] = speed_class(speeds.speed_mps(idx));
-    if (is_source(i)) continue;
+    if (is_source(i)) continue;  // sources stay in the march whatever their speed
     if (speed_class_[i] == 0) {
       if (state_[i] == kBand) --band_cells_;  // reached blocked cells are marked already
       if (state_[i] != kMarked) {
@@ -397,14 +414,14 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
   }
   for (std::int32_t i : invalid) {
     t_[i] = kInf;
-    state_[i] = speed_class_[i] != 0 ? kUnknown : kBlocked;
+    state_[i] = (speed_class_[i] != 0 || is_source(i)) ? kUnknown : kBlocked;
   }
   // 3. Seeds: the invalidated region's border with the valid region, and the faster cells
   // (re-opened if their frozen time would drop).
   auto reseed = [&](std::int32_t i) {
     const std::uint8_t st = state_[i];
-    if (st == kBlocked || is_source(i)) return;
-    const double cand = solve_cell(i);
+    if (st == kBlocked) return;
+    const double cand = std::min(solve_cell(i), source_time(i));
     if (st == kFrozen) {
       if (cand < t_[i] - kReopenTolerance * (1.0 + t_[i])) {
         t_[i] = kInf;

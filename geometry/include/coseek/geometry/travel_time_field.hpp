@@ -162,7 +162,8 @@ class TravelTimeField {
   [[nodiscard]] Cell unpadded(std::int32_t i) const {
     return {static_cast<int>(i % stride_) - kPad, static_cast<int>(i / stride_) - kPad};
   }
-  [[nodiscard]] bool is_source(std::int32_t i) const;
+  [[nodiscard]] double source_time(std::int32_t i) const;  // initial time, inf if no source
+  [[nodiscard]] bool is_source(std::int32_t i) const { return source_time(i) < kInfiniteTime; }
 
   static constexpr int kPad = 2;
 
@@ -192,6 +193,7 @@ class TravelTimeField {
   std::vector<HeapEntry> current_;
   std::vector<HeapEntry> overflow_;
   std::int64_t current_bucket_ = 0;
+  std::int64_t overflow_min_bucket_ = std::numeric_limits<std::int64_t>::max();
   std::size_t ring_entries_ = 0;  // entries in buckets_ (not current_, not overflow_)
   double bucket_s_ = 0.0;
   std::vector<std::int32_t> targets_;      // padded indices of stop_at_cells
