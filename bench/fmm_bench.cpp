@@ -1,0 +1,54 @@
+// Fast Marching micro-benchmarks: fresh solves on the benchmark grids and the incremental update
+// after revealing a 2 m x 2 m patch at the frontier (docs/fmm.md).
+
+#include <benchmark/benchmark.h>
+
+#include "coseek/geometry/fmm_benchmark.hpp"
+#include "coseek/geometry/travel_time_field.hpp"
+
+namespace {
+namespace g = coseek::geometry;
+
+void BM_FmmSolve(benchmark::State& state, const char* name) {
+  const g::FmmBenchmarkGrid b = g::fmm_benchmark_grid(name, static_cast<int>(state.range(0)));
+  const g::SpeedMap speeds(b.grid, b.occupancy);
+  const g::FieldSources src{{b.grid.center_of(b.source)}, {}};
+  for (auto _ : state) {
+    g::TravelTimeField f(speeds, src);
+    benchmark::DoNotOptimize(f.reachable_cells());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(b.grid.size()));
+}
+BENCHMARK_CAPTURE(BM_FmmSolve, empty, "empty")->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FmmSolve, maze, "maze")->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_FmmSolve, random, "random")->Arg(1000)->Unit(benchmark::kMillisecond);
+
+void BM_FmmIncrementalReveal(benchmark::State& state) {
+  const g::FmmIncrementalScenario s = g::fmm_incremental_scenario(800);
+  const g::SpeedMap before(s.grid, s.occupancy);
+  const g::FieldSources src{{s.grid.center_of(s.source)}, {}};
+  const g::TravelTimeField base(before, src);
+  for (auto _ : state) {
+    state.PauseTiming();
+    g::SpeedMap speeds = before;
+    g::TravelTimeField field = base;
+    state.ResumeTiming();
+    field.update(speeds, speeds.apply(s.reveal));
+    benchmark::DoNotOptimize(field.reachable_cells());
+  }
+}
+BENCHMARK(BM_FmmIncrementalReveal)->Unit(benchmark::kMicrosecond);
+
+void BM_FmmFreshAfterReveal(benchmark::State& state) {
+  const g::FmmIncrementalScenario s = g::fmm_incremental_scenario(800);
+  g::SpeedMap speeds(s.grid, s.occupancy);
+  (void)speeds.apply(s.reveal);
+  const g::FieldSources src{{s.grid.center_of(s.source)}, {}};
+  for (auto _ : state) {
+    g::TravelTimeField f(speeds, src);
+    benchmark::DoNotOptimize(f.reachable_cells());
+  }
+}
+BENCHMARK(BM_FmmFreshAfterReveal)->Unit(benchmark::kMillisecond);
+
+}  // namespace
