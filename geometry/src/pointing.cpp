@@ -181,6 +181,16 @@ std::optional<RayHit> first_desk_hit(const Eigen::Vector2d& origin, double yaw_r
       consider(k, origin);
       continue;
     }
+    // A corner the ray passes within kGrazeM of counts (the direction's cos/sin are rounded).
+    constexpr double kGrazeM = 1e-9;
+    const Eigen::Vector2d dir(std::cos(yaw_rad), std::sin(yaw_rad));
+    for (const Eigen::Vector2d& v : poly) {
+      const Eigen::Vector2d rel = v - origin;
+      const double along = rel.dot(dir);
+      if (along >= 0.0 && std::abs(dir.x() * rel.y() - dir.y() * rel.x()) <= kGrazeM) {
+        consider(k, v);
+      }
+    }
     for (std::size_t i = 0; i < poly.size(); ++i) {
       const K::Segment_2 seg(to_cgal(poly[i]), to_cgal(poly[(i + 1) % poly.size()]));
       if (!CGAL::do_intersect(ray, seg)) continue;  // exact predicate: corners count

@@ -69,7 +69,9 @@ TEST(TravelTimeCache, UpdatesOnlyWhatChangedAndMatchesFresh) {
   const auto a = f->times(), b = fresh.times();
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(std::isfinite(a[i]), std::isfinite(b[i]));
-    if (std::isfinite(a[i])) ASSERT_NEAR(a[i], b[i], 1e-9);
+    if (std::isfinite(a[i])) {
+      ASSERT_NEAR(a[i], b[i], 1e-9);
+    }
   }
   EXPECT_EQ(cache.field({SourceKind::kFrontier, 9}), nullptr);
 }

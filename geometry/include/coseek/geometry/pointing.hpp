@@ -83,8 +83,8 @@ struct RayHit {
 };
 
 // The first desk polygon the ray from `origin` along `yaw_rad` meets within max_range_m (a ray
-// that only touches a corner or runs along an edge meets it). A desk containing the origin is
-// met at distance 0.
+// that only touches a corner, within 1e-9 m, or runs along an edge meets it). A desk containing
+// the origin is met at distance 0.
 [[nodiscard]] std::optional<RayHit> first_desk_hit(const Eigen::Vector2d& origin, double yaw_rad,
                                                    const std::vector<Polygon2>& desks,
                                                    double max_range_m = 1e9);
