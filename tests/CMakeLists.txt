@@ -19,7 +19,9 @@ foreach(suite ${suites})
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${exe} PRIVATE coseek::sim coseek::datasets coseek::reasoning
     coseek::perception coseek::mapping coseek::geometry GTest::gtest GTest::gmock GTest::gtest_main
-    nlohmann_json::nlohmann_json yaml-cpp)
+    nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgcodecs ${PCL_LIBRARIES})
+  # Tests may check outputs with OpenCV (PNG) and PCL (clouds) directly.
+  target_include_directories(${exe} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(${exe} PRIVATE
     COSEEK_BIN="$<TARGET_FILE:coseek>"
     COSEEK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
