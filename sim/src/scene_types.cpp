@@ -22,39 +22,34 @@ std::array<Eigen::Vector2d, 4> Box::corners() const {
   return rectangle_corners(center, size_m.x(), size_m.y(), yaw_rad);
 }
 
+// Visits every point (with a padding radius) that the scene's bounds must contain.
+template <typename Visit>
+void for_each_extent_point(const Scene& scene, Visit&& visit) {
+  for (const Wall& w : scene.walls) {
+    visit(w.from, w.thickness_m / 2);
+    visit(w.to, w.thickness_m / 2);
+  }
+  for (const Desk& d : scene.desks)
+    for (const auto& c : d.corners()) visit(c, 0.0);
+  for (const Box& b : scene.boxes)
+    for (const auto& c : b.corners()) visit(c, 0.0);
+  visit(scene.robot_start.position(), 0.5);
+  visit(scene.person_start.position(), 0.5);
+}
+
 Eigen::Vector2d Scene::min_corner() const {
   Eigen::Vector2d m = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-  auto add = [&m](const Eigen::Vector2d& p, double pad) {
+  for_each_extent_point(*this, [&m](const Eigen::Vector2d& p, double pad) {
     m = m.cwiseMin(p - Eigen::Vector2d::Constant(pad));
-  };
-  for (const Wall& w : walls) {
-    add(w.from, w.thickness_m / 2);
-    add(w.to, w.thickness_m / 2);
-  }
-  for (const Desk& d : desks)
-    for (const auto& c : d.corners()) add(c, 0);
-  for (const Box& b : boxes)
-    for (const auto& c : b.corners()) add(c, 0);
-  add(robot_start.position(), 0.5);
-  add(person_start.position(), 0.5);
+  });
   return m;
 }
 
 Eigen::Vector2d Scene::max_corner() const {
   Eigen::Vector2d m = Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity());
-  auto add = [&m](const Eigen::Vector2d& p, double pad) {
+  for_each_extent_point(*this, [&m](const Eigen::Vector2d& p, double pad) {
     m = m.cwiseMax(p + Eigen::Vector2d::Constant(pad));
-  };
-  for (const Wall& w : walls) {
-    add(w.from, w.thickness_m / 2);
-    add(w.to, w.thickness_m / 2);
-  }
-  for (const Desk& d : desks)
-    for (const auto& c : d.corners()) add(c, 0);
-  for (const Box& b : boxes)
-    for (const auto& c : b.corners()) add(c, 0);
-  add(robot_start.position(), 0.5);
-  add(person_start.position(), 0.5);
+  });
   return m;
 }
 
