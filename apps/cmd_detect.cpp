@@ -1,0 +1,103 @@
+// coseek detect: tabletop planes, desk polygons and the objects on them in a single capture.
+// The input is one option of a mutually exclusive group (today --cloud; a recorded sequence will
+// join it as another member).
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli.hpp"
+#include "coseek/datasets/pcd_sequence.hpp"
+#include "coseek/geometry/atomic_file.hpp"
+#include "coseek/geometry/error.hpp"
+#include "coseek/perception/tabletop.hpp"
+
+namespace {
+using coseek::Error;
+namespace fs = std::filesystem;
+namespace perception = coseek::perception;
+
+std::string format(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+
+int detect_cloud(const std::string& file, const std::string& out,
+                 const perception::TabletopOptions& options) {
+  perception::validate(options);
+  const auto start = std::chrono::steady_clock::now();
+  const coseek::datasets::PcdCloud pcd = coseek::datasets::read_pcd(file);
+  if (pcd.points.empty()) throw Error::in_file(file, "the cloud has no points");
+  if (pcd.valid_count() == 0)
+    throw Error::in_file(file, "no valid point: all " + std::to_string(pcd.points.size()) +
+                                   " points are NaN or infinite");
+  perception::Cloud cloud;
+  cloud.points = pcd.points;
+  cloud.colors = pcd.rgb;
+  const perception::TabletopResult result =
+      perception::detect_tabletops(cloud, pcd.organized(), pcd.width, pcd.height, options);
+  const double detect_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  const std::string json =
+      perception::tabletops_to_json(result, fs::path(file).filename().string());
+  const std::string png = perception::render_tabletop_overlay_png(cloud, pcd.organized(), pcd.width,
+                                                                  pcd.height, result);
+  coseek::StagedDirectory dir(out);
+  coseek::write_bytes_atomically(dir.staging_path() / "desks.json", json);
+  coseek::write_bytes_atomically(dir.staging_path() / "overlay.png", png);
+  dir.commit();
+
+  coseek::app::detail(std::to_string(pcd.valid_count()) + " valid points (" +
+                      std::to_string(pcd.nan_count) + " NaN), " +
+                      std::to_string(result.points_used) + " after the voxel grid, " +
+                      std::to_string(result.planes.size()) + " planes");
+  if (result.floor_plane_sensor) {
+    coseek::app::info("floor: camera " + format("%.2f m", *result.camera_height_m) + " above it");
+  } else {
+    coseek::app::info("floor: not visible (" + result.floor_reason + "); up from the " +
+                      result.up_source);
+  }
+  for (const auto& t : result.tables) {
+    coseek::app::info(
+        "desk " + std::to_string(t.id) + ": " + format("%.2f m^2", t.area_m2) + ", top " +
+        (t.top_height_m ? format("%.3f m above the floor", *t.top_height_m) : "height unknown") +
+        ", " + std::to_string(t.objects.size()) + " object(s)");
+  }
+  for (const auto& reason : result.reasons) coseek::app::info(reason);
+  coseek::app::info("wrote " + (fs::path(out) / "desks.json").string() + " and overlay.png in " +
+                    format("%.2f s", detect_s));
+  return 0;
+}
+
+const coseek::app::CommandRegistration kDetect{
+    "detect",
+    "Detect desks (tabletop planes, polygons, objects on them) in a single point cloud without "
+    "a pose",
+    [](CLI::App& sub) -> coseek::app::RunFn {
+      struct Args {
+        std::string cloud;
+        std::string out;
+        perception::TabletopOptions options;
+      };
+      auto a = std::make_shared<Args>();
+      auto* input = sub.add_option_group("input", "what to detect in (exactly one)");
+      input->add_option("--cloud", a->cloud, "a single capture (PCD, sensor/optical frame)");
+      input->require_option(1);
+      sub.add_option("--out,-o", a->out, "output directory (desks.json, overlay.png)")->required();
+      sub.add_option("--voxel", a->options.voxel_leaf_m,
+                     "voxel-grid leaf before the plane search, m (default 0.02; 0 = none)");
+      sub.add_option("--max-range", a->options.max_range_m,
+                     "ignore points farther than this from the camera, m (default 6)");
+      sub.add_option("--min-height", a->options.min_table_height_m,
+                     "lowest desk top above the floor, m (default 0.4)");
+      sub.add_option("--max-height", a->options.max_table_height_m,
+                     "highest desk top above the floor, m (default 1.1)");
+      sub.add_option("--min-area", a->options.min_table_area_m2,
+                     "smallest desk top, m^2 (default 0.08)");
+      return [a] { return detect_cloud(a->cloud, a->out, a->options); };
+    }};
+
+}  // namespace
