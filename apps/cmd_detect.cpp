@@ -96,7 +96,7 @@ const coseek::app::CommandRegistration kDetect{
       sub.add_option("--max-height", a->options.max_table_height_m,
                      "highest desk top above the floor, m (default 1.1)");
       sub.add_option("--min-area", a->options.min_table_area_m2,
-                     "smallest desk top, m^2 (default 0.08)");
+                     "smallest desk top, m^2 (default 0.15)");
       return [a] { return detect_cloud(a->cloud, a->out, a->options); };
     }};
 

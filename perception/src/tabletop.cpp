@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <Eigen/Eigenvalues>
+
 #include <pcl/ModelCoefficients.h>
 #include <pcl/PointIndices.h>
 #include <pcl/filters/voxel_grid.h>
@@ -170,6 +172,23 @@ double polygon_area(const std::vector<Eigen::Vector2d>& poly) {
 }
 
 Eigen::Vector3d to3(const PointT& p) { return Eigen::Vector3d(p.x, p.y, p.z); }
+
+// Least-squares plane through cloud[indices] (smallest principal axis), normal towards `towards`.
+Eigen::Vector4d fit_least_squares(const PclCloud& cloud, const std::vector<int>& indices,
+                                  const Eigen::Vector3d& towards) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int j : indices) mean += to3(cloud[j]);
+  mean /= static_cast<double>(indices.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int j : indices) {
+    const Eigen::Vector3d d = to3(cloud[j]) - mean;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d n = eig.eigenvectors().col(0).normalized();
+  if (n.dot(towards) < 0.0) n = -n;
+  return Eigen::Vector4d(n.x(), n.y(), n.z(), -n.dot(mean));
+}
 
 }  // namespace
 
@@ -353,16 +372,29 @@ TabletopResult detect_tabletops(const Cloud& sensor_cloud, bool organized, int w
   int rejected_area = 0;
   for (std::size_t i = 0; i < fits.size(); ++i) {
     if (floor_fit && i == *floor_fit) continue;
-    const Eigen::Vector4d& pl = fits[i].plane;
-    const double tilt = angle_deg(pl.head<3>(), up);
-    if (tilt > o.max_tilt_deg) continue;
+    if (angle_deg(fits[i].plane.head<3>(), up) > o.max_tilt_deg) continue;
     for (auto& seg :
          euclidean_clusters(ccloud, fits[i].indices, o.segment_tolerance_m, o.min_plane_points)) {
       ++horizontal_candidates;
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (int j : seg) c += to3((*cloud)[j]);
-      c /= static_cast<double>(seg.size());
-      const double h_ref = signed_distance(reference_plane, c);
+      // A RANSAC plane within the tilt tolerance may slice through several surfaces: keep the
+      // segment's points within plane_distance_m of its median height above the reference
+      // plane, then refit the plane to them (least squares).
+      std::vector<double> heights;
+      heights.reserve(seg.size());
+      for (int j : seg) heights.push_back(signed_distance(reference_plane, to3((*cloud)[j])));
+      std::vector<double> sorted_heights = heights;
+      std::nth_element(sorted_heights.begin(),
+                       sorted_heights.begin() + static_cast<long>(sorted_heights.size() / 2),
+                       sorted_heights.end());
+      const double h_ref = sorted_heights[sorted_heights.size() / 2];
+      std::vector<int> level;
+      for (std::size_t k = 0; k < seg.size(); ++k)
+        if (std::abs(heights[k] - h_ref) <= o.plane_distance_m) level.push_back(seg[k]);
+      if (static_cast<int>(level.size()) < o.min_plane_points) continue;
+      seg = std::move(level);
+      Eigen::Vector4d pl = fit_least_squares(*cloud, seg, up);
+      const double tilt = angle_deg(pl.head<3>(), up);
+      if (tilt > o.max_tilt_deg) continue;
       const double below_camera = signed_distance(pl, Eigen::Vector3d::Zero());
       if (floor_fit) {
         if (h_ref < o.min_table_height_m || h_ref > o.max_table_height_m) {
@@ -408,10 +440,7 @@ TabletopResult detect_tabletops(const Cloud& sensor_cloud, bool organized, int w
         ++rejected_area;
         continue;
       }
-      Eigen::Vector3d pc = Eigen::Vector3d::Zero();
-      for (const auto& v : t.polygon_sensor) pc += v;
-      pc /= static_cast<double>(t.polygon_sensor.size());
-      t.height_above_reference_m = signed_distance(reference_plane, pc);
+      t.height_above_reference_m = h_ref;
       if (floor_fit) {
         t.top_height_m = t.height_above_reference_m;
       } else {
@@ -419,6 +448,7 @@ TabletopResult detect_tabletops(const Cloud& sensor_cloud, bool organized, int w
       }
       tables.push_back(std::move(t));
       table_inliers.push_back(std::move(seg));
+      roles[i] = "table";
     }
   }
   // Largest first (ties: nearer the camera's foot first) for stable ids.
@@ -435,11 +465,6 @@ TabletopResult detect_tabletops(const Cloud& sensor_cloud, bool organized, int w
     std::vector<std::vector<int>> sorted_inliers;
     for (std::size_t k : order) sorted_inliers.push_back(std::move(table_inliers[k]));
     table_inliers = std::move(sorted_inliers);
-  }
-  for (std::size_t i = 0; i < fits.size(); ++i) {
-    if (roles[i] != "other") continue;
-    for (const auto& t : r.tables)
-      if (t.plane_sensor == fits[i].plane) roles[i] = "table";
   }
   for (std::size_t i = 0; i < fits.size(); ++i) r.planes[i].role = roles[i];
 

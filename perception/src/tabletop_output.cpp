@@ -18,7 +18,11 @@ namespace {
 
 using nlohmann::json;
 
-double round_to(double v, double step) { return std::round(v / step) * step; }
+// Rounded to a decimal step (1e-4, 1e-6, 0.01): k / 10^n is the nearest double, printed short.
+double round_to(double v, double step) {
+  const double inv = std::round(1.0 / step);
+  return std::round(v * inv) / inv;
+}
 double mm(double v) { return round_to(v, 1e-4); }
 
 json vec(const Eigen::Vector3d& v, double step = 1e-4) {

@@ -51,7 +51,7 @@ struct TabletopOptions {
   double max_tilt_deg = 10.0;
   double min_table_height_m = 0.4;
   double max_table_height_m = 1.1;
-  double min_table_area_m2 = 0.08;
+  double min_table_area_m2 = 0.15;
   // Without a floor: a table must lie at least this far below the camera.
   double min_table_below_camera_m = 0.2;
   // Objects: points 1-30 cm above a table inside its polygon, clustered.
