@@ -1,0 +1,322 @@
+#include "coseek/perception/color_detector.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "coseek/geometry/error.hpp"
+#include "coseek/geometry/random.hpp"
+
+namespace coseek::perception {
+namespace {
+
+void check_range(const HsvRange& r, const char* name) {
+  const std::string n(name);
+  if (r.hue_min < 0 || r.hue_min > 179 || r.hue_max < 0 || r.hue_max > 179) {
+    throw Error("ColorDetectorOptions." + n + ": hue bounds must lie in [0, 179]");
+  }
+  if (r.saturation_min < 0 || r.saturation_min > 255 || r.value_min < 0 || r.value_min > 255) {
+    throw Error("ColorDetectorOptions." + n +
+                ": saturation and value minimums must lie in [0, 255]");
+  }
+}
+
+void check_probability(double p, const char* name) {
+  if (!(p >= 0.0 && p <= 1.0)) {
+    throw Error(std::string("ColorDetectorOptions.") + name + " must lie in [0, 1]");
+  }
+}
+
+// Binary mask (255 inside) of the pixels in `range`, hue wrapping around 0 when min > max.
+cv::Mat in_hsv_range(const cv::Mat& hsv, const HsvRange& range) {
+  cv::Mat mask;
+  if (range.hue_min <= range.hue_max) {
+    cv::inRange(hsv, cv::Scalar(range.hue_min, range.saturation_min, range.value_min),
+                cv::Scalar(range.hue_max, 255, 255), mask);
+  } else {
+    cv::Mat high;
+    cv::inRange(hsv, cv::Scalar(range.hue_min, range.saturation_min, range.value_min),
+                cv::Scalar(179, 255, 255), high);
+    cv::inRange(hsv, cv::Scalar(0, range.saturation_min, range.value_min),
+                cv::Scalar(range.hue_max, 255, 255), mask);
+    mask |= high;
+  }
+  return mask;
+}
+
+[[nodiscard]] bool valid_depth(float z) { return std::isfinite(z) && z > 0.0f; }
+
+// One connected component and what the depth image says about it.
+struct Region {
+  PixelBox bbox;
+  Eigen::Vector2d centroid_px = Eigen::Vector2d::Zero();
+  int pixel_count = 0;
+  std::vector<std::uint32_t> pixels;
+  std::vector<float> depths;                            // valid depths (target)
+  Eigen::Vector3d world_sum = Eigen::Vector3d::Zero();  // sum of back-projected points (person)
+  int valid = 0;
+};
+
+// The components of `mask` with at least `min_area` pixels, in label (raster) order.
+std::vector<Region> regions_of(const cv::Mat& mask, int min_area, const RgbdFrame& frame,
+                               bool person, bool keep_pixels) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<Region> out;
+  const bool has_depth = !frame.depth_m.empty();
+  const CameraIntrinsics& k = frame.intrinsics;
+  for (int i = 1; i < n; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < min_area) continue;
+    Region r;
+    r.bbox.u_min = stats.at<int>(i, cv::CC_STAT_LEFT);
+    r.bbox.v_min = stats.at<int>(i, cv::CC_STAT_TOP);
+    r.bbox.u_max = r.bbox.u_min + stats.at<int>(i, cv::CC_STAT_WIDTH) - 1;
+    r.bbox.v_max = r.bbox.v_min + stats.at<int>(i, cv::CC_STAT_HEIGHT) - 1;
+    r.centroid_px = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
+    r.pixel_count = area;
+    if (keep_pixels) r.pixels.reserve(static_cast<std::size_t>(area));
+    for (int v = r.bbox.v_min; v <= r.bbox.v_max; ++v) {
+      const int* row = labels.ptr<int>(v);
+      for (int u = r.bbox.u_min; u <= r.bbox.u_max; ++u) {
+        if (row[u] != i) continue;
+        const std::size_t idx = frame.pixel(u, v);
+        if (keep_pixels) r.pixels.push_back(static_cast<std::uint32_t>(idx));
+        if (!has_depth) continue;
+        const float z = frame.depth_m[idx];
+        if (!valid_depth(z)) continue;
+        ++r.valid;
+        if (person) {
+          r.world_sum += frame.world_T_camera * k.back_project(u, v, z);
+        } else {
+          r.depths.push_back(z);
+        }
+      }
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+double confidence_of(int pixel_count, int min_area) {
+  const double n = pixel_count;
+  return n / (n + std::max(1, min_area));
+}
+
+Detection to_detection(Region&& r, DetectionKind kind, int min_area, bool keep_pixels) {
+  Detection d;
+  d.kind = kind;
+  d.bbox = r.bbox;
+  d.centroid_px = r.centroid_px;
+  d.pixel_count = r.pixel_count;
+  d.valid_depth_pixels = r.valid;
+  d.confidence = confidence_of(r.pixel_count, min_area);
+  if (keep_pixels) d.pixels = std::move(r.pixels);
+  return d;
+}
+
+}  // namespace
+
+std::string_view to_string(DetectionKind kind) {
+  switch (kind) {
+    case DetectionKind::kTarget:
+      return "target";
+    case DetectionKind::kPerson:
+      return "person";
+  }
+  return "unknown";
+}
+
+ColorDetector::ColorDetector(ColorDetectorOptions options) : options_(std::move(options)) {
+  check_range(options_.target, "target");
+  check_range(options_.person, "person");
+  check_probability(options_.target_miss_probability, "target_miss_probability");
+  check_probability(options_.person_miss_probability, "person_miss_probability");
+  if (options_.target_min_area_px < 1 || options_.person_min_area_px < 1) {
+    throw Error("ColorDetectorOptions: minimum areas must be at least 1 pixel");
+  }
+  if (!(options_.person_merge_distance_m >= 0.0) ||
+      !std::isfinite(options_.person_center_offset_m)) {
+    throw Error(
+        "ColorDetectorOptions: person_merge_distance_m must be >= 0 and "
+        "person_center_offset_m finite");
+  }
+}
+
+std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
+  const int w = frame.intrinsics.width, h = frame.intrinsics.height;
+  if (w <= 0 || h <= 0) throw Error("detect: the frame has no pixels");
+  const std::size_t n_px = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  if (frame.rgb.size() != 3 * n_px) {
+    throw Error("detect: colour image has " + std::to_string(frame.rgb.size()) +
+                " bytes, expected " + std::to_string(3 * n_px) + " for " + std::to_string(w) +
+                " x " + std::to_string(h));
+  }
+  if (!frame.depth_m.empty() && frame.depth_m.size() != n_px) {
+    throw Error("detect: depth image has " + std::to_string(frame.depth_m.size()) +
+                " pixels, expected " + std::to_string(n_px));
+  }
+
+  // OpenCV only reads the buffer here.
+  const cv::Mat rgb(h, w, CV_8UC3, const_cast<std::uint8_t*>(frame.rgb.data()));
+  cv::Mat hsv;
+  cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  cv::Mat target_mask = in_hsv_range(hsv, options_.target);
+  cv::Mat person_mask = in_hsv_range(hsv, options_.person);
+  if (options_.opening_kernel_px > 1) {
+    const cv::Mat kernel = cv::getStructuringElement(
+        cv::MORPH_RECT, cv::Size(options_.opening_kernel_px, options_.opening_kernel_px));
+    cv::morphologyEx(target_mask, target_mask, cv::MORPH_OPEN, kernel);
+    cv::morphologyEx(person_mask, person_mask, cv::MORPH_OPEN, kernel);
+  }
+
+  std::vector<Detection> out;
+  // Targets: the centroid pixel at the median depth of the region (robust to rim pixels).
+  for (Region& r : regions_of(target_mask, options_.target_min_area_px, frame, false,
+                              options_.keep_region_pixels)) {
+    std::optional<Eigen::Vector3d> world;
+    if (!r.depths.empty()) {
+      auto mid = r.depths.begin() + static_cast<std::ptrdiff_t>(r.depths.size() / 2);
+      std::nth_element(r.depths.begin(), mid, r.depths.end());
+      const double z = *mid;
+      world = frame.world_T_camera *
+              frame.intrinsics.back_project(r.centroid_px.x(), r.centroid_px.y(), z);
+    }
+    Detection d = to_detection(std::move(r), DetectionKind::kTarget, options_.target_min_area_px,
+                               options_.keep_region_pixels);
+    d.world_point = world;
+    out.push_back(std::move(d));
+  }
+
+  // Person: regions in clothing colour; pieces whose mean points are close are one person. Merged
+  // largest first, so the result does not depend on where a piece lies in the image.
+  std::vector<Region> pieces = regions_of(person_mask, options_.person_min_area_px, frame, true,
+                                          options_.keep_region_pixels);
+  std::stable_sort(pieces.begin(), pieces.end(),
+                   [](const Region& a, const Region& b) { return a.pixel_count > b.pixel_count; });
+  std::vector<Region> people;
+  const double merge2 = options_.person_merge_distance_m * options_.person_merge_distance_m;
+  for (Region& piece : pieces) {
+    Region* into = nullptr;
+    if (piece.valid > 0) {
+      const Eigen::Vector2d p = (piece.world_sum / piece.valid).head<2>();
+      for (Region& person : people) {
+        if (person.valid == 0) continue;
+        const Eigen::Vector2d q = (person.world_sum / person.valid).head<2>();
+        if ((p - q).squaredNorm() <= merge2) {
+          into = &person;
+          break;
+        }
+      }
+    }
+    if (into == nullptr) {
+      people.push_back(std::move(piece));
+      continue;
+    }
+    const double total = into->pixel_count + piece.pixel_count;
+    into->centroid_px =
+        (into->centroid_px * into->pixel_count + piece.centroid_px * piece.pixel_count) / total;
+    into->bbox.u_min = std::min(into->bbox.u_min, piece.bbox.u_min);
+    into->bbox.v_min = std::min(into->bbox.v_min, piece.bbox.v_min);
+    into->bbox.u_max = std::max(into->bbox.u_max, piece.bbox.u_max);
+    into->bbox.v_max = std::max(into->bbox.v_max, piece.bbox.v_max);
+    into->pixel_count += piece.pixel_count;
+    into->valid += piece.valid;
+    into->world_sum += piece.world_sum;
+    into->pixels.insert(into->pixels.end(), piece.pixels.begin(), piece.pixels.end());
+  }
+  const Eigen::Vector2d camera_xy = frame.world_T_camera.translation().head<2>();
+  for (Region& r : people) {
+    std::optional<Eigen::Vector3d> world;
+    if (r.valid > 0) {
+      Eigen::Vector2d xy = (r.world_sum / r.valid).head<2>();
+      const Eigen::Vector2d away = xy - camera_xy;
+      if (away.norm() > 1e-9) xy += options_.person_center_offset_m * away.normalized();
+      world = Eigen::Vector3d(xy.x(), xy.y(), 0.0);
+    }
+    if (options_.keep_region_pixels) std::sort(r.pixels.begin(), r.pixels.end());
+    Detection d = to_detection(std::move(r), DetectionKind::kPerson, options_.person_min_area_px,
+                               options_.keep_region_pixels);
+    d.world_point = world;
+    out.push_back(std::move(d));
+  }
+
+  // Simulated misses: one uniform draw per detection, in output order, from a stream keyed by the
+  // frame's timestamp (microseconds).
+  if (options_.target_miss_probability > 0.0 || options_.person_miss_probability > 0.0) {
+    const auto key = static_cast<std::uint64_t>(std::llround(frame.timestamp_s * 1e6));
+    geometry::Rng rng(geometry::derive_seed(options_.miss_seed, "detector-miss", key));
+    std::vector<Detection> kept;
+    kept.reserve(out.size());
+    for (Detection& d : out) {
+      const double p = d.kind == DetectionKind::kTarget ? options_.target_miss_probability
+                                                        : options_.person_miss_probability;
+      if (geometry::uniform01(rng) >= p) kept.push_back(std::move(d));
+    }
+    out = std::move(kept);
+  }
+  return out;
+}
+
+namespace {
+
+// Squared distance from p to segment ab.
+double segment_distance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                         const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).squaredNorm();
+}
+
+// Even-odd rule (either orientation).
+bool inside_polygon(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& poly) {
+  bool inside = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
+}  // namespace
+
+std::optional<int> assign_to_desk(const Eigen::Vector3d& world_point,
+                                  const std::vector<DeskSurface>& desks,
+                                  const DeskAssignmentOptions& options) {
+  if (!world_point.allFinite()) return std::nullopt;
+  const Eigen::Vector2d p = world_point.head<2>();
+  std::optional<int> best;
+  double best_outside = std::numeric_limits<double>::infinity();
+  double best_dz = std::numeric_limits<double>::infinity();
+  for (const DeskSurface& desk : desks) {
+    if (desk.polygon.size() < 3) continue;
+    const double dz = std::abs(world_point.z() - (desk.top_height_m + options.target_radius_m));
+    if (dz > options.height_tolerance_m) continue;
+    double outside = 0.0;  // distance outside the polygon, 0 inside
+    if (!inside_polygon(p, desk.polygon)) {
+      double d2 = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0, j = desk.polygon.size() - 1; i < desk.polygon.size(); j = i++) {
+        d2 = std::min(d2, segment_distance2(p, desk.polygon[j], desk.polygon[i]));
+      }
+      outside = std::sqrt(d2);
+      if (outside > options.margin_m) continue;
+    }
+    if (outside < best_outside || (outside == best_outside && dz < best_dz)) {
+      best = desk.id;
+      best_outside = outside;
+      best_dz = dz;
+    }
+  }
+  return best;
+}
+
+}  // namespace coseek::perception
