@@ -139,11 +139,9 @@ ColorDetector::ColorDetector(ColorDetectorOptions options) : options_(std::move(
   if (options_.target_min_area_px < 1 || options_.person_min_area_px < 1) {
     throw Error("ColorDetectorOptions: minimum areas must be at least 1 pixel");
   }
-  if (!(options_.person_merge_distance_m >= 0.0) ||
-      !std::isfinite(options_.person_center_offset_m)) {
+  if (!(options_.person_merge_distance_m >= 0.0) || !(options_.person_body_radius_m >= 0.0)) {
     throw Error(
-        "ColorDetectorOptions: person_merge_distance_m must be >= 0 and "
-        "person_center_offset_m finite");
+        "ColorDetectorOptions: person_merge_distance_m and person_body_radius_m must be >= 0");
   }
 }
 
@@ -235,7 +233,8 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
     if (r.valid > 0) {
       Eigen::Vector2d xy = (r.world_sum / r.valid).head<2>();
       const Eigen::Vector2d away = xy - camera_xy;
-      if (away.norm() > 1e-9) xy += options_.person_center_offset_m * away.normalized();
+      constexpr double kQuarterPi = 0.78539816339744830962;
+      if (away.norm() > 1e-9) xy += kQuarterPi * options_.person_body_radius_m * away.normalized();
       world = Eigen::Vector3d(xy.x(), xy.y(), 0.0);
     }
     if (options_.keep_region_pixels) std::sort(r.pixels.begin(), r.pixels.end());

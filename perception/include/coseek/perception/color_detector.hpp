@@ -30,9 +30,10 @@ struct ColorDetectorOptions {
   // Person regions whose floor points lie closer than this are one person (a desk leg or a chair
   // in front of the body splits it).
   double person_merge_distance_m = 0.6;
-  // The visible surface of the body lies in front of its axis: the floor point is pushed this far
-  // away from the camera. A cylinder of radius r seen from afar: r (1 - pi / 4) = 0.047 m for 0.22.
-  double person_center_offset_m = 0.047;
+  // The body is taken as a vertical cylinder of this radius: the centroid of its visible surface
+  // lies pi r / 4 in front of the axis (pixels are spread evenly across its width), so the floor
+  // point is pushed that far away from the camera. 0 keeps the surface centroid.
+  double person_body_radius_m = 0.22;
   // Simulated misses for experiments: each detection is dropped with this probability, drawn from
   // derive_seed(miss_seed, "detector-miss", frame key) where the frame key is the timestamp in
   // microseconds, so the outcome depends on the frame only, never on call order or threads.
