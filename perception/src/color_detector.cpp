@@ -31,21 +31,27 @@ void check_probability(double p, const char* name) {
   }
 }
 
+// Buffers reused across calls on one thread (no allocation and page faults per frame).
+struct Workspace {
+  cv::Mat hsv, mask, high, opened, labels, stats, centroids;
+};
+Workspace& workspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
 // Binary mask (255 inside) of the pixels in `range`, hue wrapping around 0 when min > max.
-cv::Mat in_hsv_range(const cv::Mat& hsv, const HsvRange& range) {
-  cv::Mat mask;
+void in_hsv_range(const cv::Mat& hsv, const HsvRange& range, cv::Mat& mask, cv::Mat& high) {
   if (range.hue_min <= range.hue_max) {
     cv::inRange(hsv, cv::Scalar(range.hue_min, range.saturation_min, range.value_min),
                 cv::Scalar(range.hue_max, 255, 255), mask);
   } else {
-    cv::Mat high;
     cv::inRange(hsv, cv::Scalar(range.hue_min, range.saturation_min, range.value_min),
                 cv::Scalar(179, 255, 255), high);
     cv::inRange(hsv, cv::Scalar(0, range.saturation_min, range.value_min),
                 cv::Scalar(range.hue_max, 255, 255), mask);
-    mask |= high;
+    cv::bitwise_or(mask, high, mask);
   }
-  return mask;
 }
 
 [[nodiscard]] bool valid_depth(float z) { return std::isfinite(z) && z > 0.0f; }
@@ -61,11 +67,34 @@ struct Region {
   int valid = 0;
 };
 
-// The components of `mask` with at least `min_area` pixels, in label (raster) order.
-std::vector<Region> regions_of(const cv::Mat& mask, int min_area, const RgbdFrame& frame,
-                               bool person, bool keep_pixels) {
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+// The components of the pixels in `range`, opened, with at least `min_area` pixels, in label
+// (raster) order. Opening and labelling run only on the bounding box of the mask (padded by the
+// kernel), which gives the same result as on the whole image.
+std::vector<Region> regions_of(const cv::Mat& hsv, const HsvRange& range, int kernel_px,
+                               int min_area, const RgbdFrame& frame, bool person,
+                               bool keep_pixels) {
+  Workspace& ws = workspace();
+  in_hsv_range(hsv, range, ws.mask, ws.high);
+  if (cv::countNonZero(ws.mask) < min_area) return {};
+  cv::Rect roi = cv::boundingRect(ws.mask);
+  const int pad = std::max(kernel_px, 1);
+  roi.x -= pad;
+  roi.y -= pad;
+  roi.width += 2 * pad;
+  roi.height += 2 * pad;
+  roi &= cv::Rect(0, 0, ws.mask.cols, ws.mask.rows);
+  const cv::Mat sub = ws.mask(roi);
+  const cv::Mat* mask = &sub;
+  if (kernel_px > 1) {
+    const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kernel_px, kernel_px));
+    cv::morphologyEx(sub, ws.opened, cv::MORPH_OPEN, kernel);
+    mask = &ws.opened;
+  }
+  cv::Mat& labels = ws.labels;
+  cv::Mat& stats = ws.stats;
+  cv::Mat& centroids = ws.centroids;
+  const int n = cv::connectedComponentsWithStats(*mask, labels, stats, centroids, 8, CV_32S);
   std::vector<Region> out;
   const bool has_depth = !frame.depth_m.empty();
   const CameraIntrinsics& k = frame.intrinsics;
@@ -73,17 +102,18 @@ std::vector<Region> regions_of(const cv::Mat& mask, int min_area, const RgbdFram
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < min_area) continue;
     Region r;
-    r.bbox.u_min = stats.at<int>(i, cv::CC_STAT_LEFT);
-    r.bbox.v_min = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int left = stats.at<int>(i, cv::CC_STAT_LEFT), top = stats.at<int>(i, cv::CC_STAT_TOP);
+    r.bbox.u_min = roi.x + left;
+    r.bbox.v_min = roi.y + top;
     r.bbox.u_max = r.bbox.u_min + stats.at<int>(i, cv::CC_STAT_WIDTH) - 1;
     r.bbox.v_max = r.bbox.v_min + stats.at<int>(i, cv::CC_STAT_HEIGHT) - 1;
-    r.centroid_px = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
+    r.centroid_px = {roi.x + centroids.at<double>(i, 0), roi.y + centroids.at<double>(i, 1)};
     r.pixel_count = area;
     if (keep_pixels) r.pixels.reserve(static_cast<std::size_t>(area));
     for (int v = r.bbox.v_min; v <= r.bbox.v_max; ++v) {
-      const int* row = labels.ptr<int>(v);
+      const int* row = labels.ptr<int>(v - roi.y);
       for (int u = r.bbox.u_min; u <= r.bbox.u_max; ++u) {
-        if (row[u] != i) continue;
+        if (row[u - roi.x] != i) continue;
         const std::size_t idx = frame.pixel(u, v);
         if (keep_pixels) r.pixels.push_back(static_cast<std::uint32_t>(idx));
         if (!has_depth) continue;
@@ -161,21 +191,14 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
 
   // OpenCV only reads the buffer here.
   const cv::Mat rgb(h, w, CV_8UC3, const_cast<std::uint8_t*>(frame.rgb.data()));
-  cv::Mat hsv;
+  cv::Mat& hsv = workspace().hsv;
   cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
-  cv::Mat target_mask = in_hsv_range(hsv, options_.target);
-  cv::Mat person_mask = in_hsv_range(hsv, options_.person);
-  if (options_.opening_kernel_px > 1) {
-    const cv::Mat kernel = cv::getStructuringElement(
-        cv::MORPH_RECT, cv::Size(options_.opening_kernel_px, options_.opening_kernel_px));
-    cv::morphologyEx(target_mask, target_mask, cv::MORPH_OPEN, kernel);
-    cv::morphologyEx(person_mask, person_mask, cv::MORPH_OPEN, kernel);
-  }
 
   std::vector<Detection> out;
   // Targets: the centroid pixel at the median depth of the region (robust to rim pixels).
-  for (Region& r : regions_of(target_mask, options_.target_min_area_px, frame, false,
-                              options_.keep_region_pixels)) {
+  for (Region& r :
+       regions_of(hsv, options_.target, options_.opening_kernel_px, options_.target_min_area_px,
+                  frame, false, options_.keep_region_pixels)) {
     std::optional<Eigen::Vector3d> world;
     if (!r.depths.empty()) {
       auto mid = r.depths.begin() + static_cast<std::ptrdiff_t>(r.depths.size() / 2);
@@ -192,8 +215,9 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
 
   // Person: regions in clothing colour; pieces whose mean points are close are one person. Merged
   // largest first, so the result does not depend on where a piece lies in the image.
-  std::vector<Region> pieces = regions_of(person_mask, options_.person_min_area_px, frame, true,
-                                          options_.keep_region_pixels);
+  std::vector<Region> pieces =
+      regions_of(hsv, options_.person, options_.opening_kernel_px, options_.person_min_area_px,
+                 frame, true, options_.keep_region_pixels);
   std::stable_sort(pieces.begin(), pieces.end(),
                    [](const Region& a, const Region& b) { return a.pixel_count > b.pixel_count; });
   std::vector<Region> people;
