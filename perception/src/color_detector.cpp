@@ -271,7 +271,10 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
   // Simulated misses: one uniform draw per detection, in output order, from a stream keyed by the
   // frame's timestamp (microseconds).
   if (options_.target_miss_probability > 0.0 || options_.person_miss_probability > 0.0) {
-    const auto key = static_cast<std::uint64_t>(std::llround(frame.timestamp_s * 1e6));
+    const double t_us = frame.timestamp_s * 1e6;
+    const auto key = std::isfinite(t_us) && std::abs(t_us) < 9.0e18
+                         ? static_cast<std::uint64_t>(std::llround(t_us))
+                         : std::uint64_t{0};
     geometry::Rng rng(geometry::derive_seed(options_.miss_seed, "detector-miss", key));
     std::vector<Detection> kept;
     kept.reserve(out.size());

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "coseek/geometry/error.hpp"
@@ -398,6 +399,35 @@ TEST(ColorDetector, WorldPointsFromDepth) {
   for (const Detection& d : detector.detect(frame)) EXPECT_FALSE(d.world_point.has_value());
 }
 
+// One const detector used from several threads at once gives what it gives on one thread.
+TEST(ColorDetector, SameResultsFromConcurrentThreads) {
+  ColorDetectorOptions o;
+  o.keep_region_pixels = true;
+  o.target_miss_probability = 0.5;
+  o.miss_seed = 3;
+  const ColorDetector detector(o);
+  RgbdFrame small = synthetic_frame();
+  RgbdFrame wide = synthetic_frame();  // the same pixels as 160 x 30: buffers get resized
+  wide.intrinsics = CameraIntrinsics::from_fov(160, 30, 58.0, 45.0);
+  auto signature = [&](int thread) {
+    std::vector<std::vector<std::uint32_t>> out;
+    for (int k = 0; k < 200; ++k) {
+      RgbdFrame& f = (k + thread) % 2 == 0 ? small : wide;
+      RgbdFrame copy = f;
+      copy.timestamp_s = 0.1 * k;
+      for (const Detection& d : detector.detect(copy)) out.push_back(d.pixels);
+      out.emplace_back();  // frame separator
+    }
+    return out;
+  };
+  const auto alone = signature(0);
+  std::vector<std::vector<std::vector<std::uint32_t>>> results(4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) threads.emplace_back([&, t] { results[t] = signature(2 * t); });
+  for (std::thread& t : threads) t.join();
+  for (const auto& r : results) EXPECT_EQ(r, alone);
+}
+
 TEST(ColorDetector, SmallSpecksAreIgnored) {
   RgbdFrame frame = synthetic_frame();
   // A 2 x 2 red speck (removed by the opening) and a 5 x 5 red square (below the minimum area).
@@ -412,6 +442,29 @@ TEST(ColorDetector, SmallSpecksAreIgnored) {
   paint(35, 5, 5);
   const std::vector<Detection> ds = ColorDetector().detect(frame);
   EXPECT_EQ(count_kind(ds, DetectionKind::kTarget), 1);
+}
+
+// Regions touching the image border keep their border pixels (the opening does not erode from
+// outside the image) and are measured in full-image coordinates.
+TEST(ColorDetector, RegionsAtTheImageBorder) {
+  RgbdFrame frame = synthetic_frame();
+  const int w = frame.intrinsics.width, h = frame.intrinsics.height;
+  for (int v = h - 8; v < h; ++v) {
+    for (int u = w - 6; u < w; ++u) {
+      const std::size_t i = 3 * frame.pixel(u, v);
+      frame.rgb[i] = 180, frame.rgb[i + 1] = 18, frame.rgb[i + 2] = 18;
+    }
+  }
+  const std::vector<Detection> ds = ColorDetector().detect(frame);
+  ASSERT_EQ(count_kind(ds, DetectionKind::kTarget), 2);
+  const Detection& corner = ds[1];  // raster order: the disc's first row comes earlier
+  EXPECT_EQ(corner.pixel_count, 48);
+  EXPECT_EQ(corner.bbox.u_min, w - 6);
+  EXPECT_EQ(corner.bbox.v_min, h - 8);
+  EXPECT_EQ(corner.bbox.u_max, w - 1);
+  EXPECT_EQ(corner.bbox.v_max, h - 1);
+  EXPECT_NEAR(corner.centroid_px.x(), w - 3.5, 1e-9);
+  EXPECT_NEAR(corner.centroid_px.y(), h - 4.5, 1e-9);
 }
 
 TEST(ColorDetector, BadInput) {
