@@ -264,6 +264,14 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     if (state_[i] == kUnknown || state_[i] == kBand) ++targets_left_;
   }
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
+  // One passable speed (the common case, and the benchmarks'): a specialised fresh march.
+  bool uniform = !reopen && options_.order == 1 && palette_.size() == 2;
+  for (const auto& s : source_list_) uniform = uniform && speed_class_[s.first] != 0;
+  const double h = palette_.size() > 1 ? palette_[1] : kInf;
+  const double two_h2 = 2.0 * h * h;
+  double* t = t_.data();
+  std::uint8_t* state = state_.data();
+  const std::int32_t stride = stride_;
   HeapEntry top;
   while (heap_top(&top)) {
     const std::int32_t i = top.i;
@@ -274,6 +282,30 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     --band_cells_;
     if (ti > frozen_max_s_) frozen_max_s_ = ti;
     if (!target_flag_.empty() && target_flag_[i] && targets_left_ > 0) --targets_left_;
+    if (uniform) {
+      // Fresh march with one passable speed and order 1: the upwind solve of solve_cell()
+      // inlined with a constant slowness (the same arithmetic, so the same bits); blocked cells
+      // are told by their state, sources are all passable here.
+      for (std::int32_t o : off) {
+        const std::int32_t n = i + o;
+        const double tn = t[n];
+        if (tn <= ti || state[n] == kBlocked) continue;
+        const double ax = std::min(t[n - 1], t[n + 1]);
+        const double ay = std::min(t[n - stride], t[n + stride]);
+        const double a = std::min(ax, ay), b = std::max(ax, ay);
+        const double d = b - a;
+        const double cand = d < h ? 0.5 * (a + b + std::sqrt(two_h2 - d * d)) : a + h;
+        if (cand < tn) {
+          if (tn == kInf) {
+            state[n] = kBand;
+            ++band_cells_;
+          }
+          t[n] = cand;
+          heap_push(n, cand);
+        }
+      }
+      continue;
+    }
     if (!reopen) {
       // Fresh march: a neighbour at or below ti is frozen (a band time equal to ti cannot drop);
       // blocked cells solve to inf and are never pushed, so no state is read here.
