@@ -294,7 +294,8 @@ void TravelTimeField::march(bool reopen, double floor_s) {
         const double ay = std::min(t[n - stride], t[n + stride]);
         const double a = std::min(ax, ay), b = std::max(ax, ay);
         const double d = b - a;
-        const double cand = d < h ? 0.5 * (a + b + std::sqrt(two_h2 - d * d)) : a + h;
+        const double two_sided = 0.5 * (a + b + std::sqrt(std::max(two_h2 - d * d, 0.0)));
+        const double cand = d < h ? two_sided : a + h;  // a select, not a branch
         if (cand < tn) {
           if (tn == kInf) {
             state[n] = kBand;
