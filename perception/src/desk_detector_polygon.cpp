@@ -1,0 +1,120 @@
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/convex_hull_2.h>
+#include <CGAL/min_quadrilateral_2.h>
+
+#include "desk_polygon.hpp"
+
+namespace coseek::perception {
+
+namespace {
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_2;
+}  // namespace
+
+bool inside_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& c) {
+  bool inside = false;
+  for (std::size_t i = 0, n = polygon.size(), j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d& p = polygon[i];
+    const Eigen::Vector2d& q = polygon[j];
+    if ((p.y() > c.y()) != (q.y() > c.y()) &&
+        c.x() < (q.x() - p.x()) * (c.y() - p.y()) / (q.y() - p.y()) + p.x()) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
+double signed_area(const std::vector<Eigen::Vector2d>& polygon) {
+  double a = 0.0;
+  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
+    const Eigen::Vector2d& p = polygon[i];
+    const Eigen::Vector2d& q = polygon[(i + 1) % n];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * a;
+}
+
+RegionPolygon fit_region_polygon(const geometry::Grid2& grid,
+                                 const std::vector<std::uint32_t>& cells, double min_fill) {
+  RegionPolygon out;
+  if (cells.empty()) return out;
+  // The hull of the cell squares is the hull of each row's outermost corners. Cell units, relative
+  // to the region's first row and column (small, exact numbers).
+  std::vector<int> row_min, row_max;
+  int y0 = std::numeric_limits<int>::max(), y1 = std::numeric_limits<int>::min();
+  int x_ref = std::numeric_limits<int>::max();
+  for (std::uint32_t i : cells) {
+    const geometry::Cell c = grid.cell_at(i);
+    y0 = std::min(y0, c.y);
+    y1 = std::max(y1, c.y);
+    x_ref = std::min(x_ref, c.x);
+  }
+  row_min.assign(y1 - y0 + 1, std::numeric_limits<int>::max());
+  row_max.assign(y1 - y0 + 1, std::numeric_limits<int>::min());
+  for (std::uint32_t i : cells) {
+    const geometry::Cell c = grid.cell_at(i);
+    row_min[c.y - y0] = std::min(row_min[c.y - y0], c.x - x_ref);
+    row_max[c.y - y0] = std::max(row_max[c.y - y0], c.x - x_ref);
+  }
+  std::vector<Point> corners;
+  for (int r = 0; r <= y1 - y0; ++r) {
+    if (row_min[r] > row_max[r]) continue;
+    for (int dy = 0; dy <= 1; ++dy) {
+      corners.emplace_back(row_min[r], r + dy);
+      corners.emplace_back(row_max[r] + 1, r + dy);
+    }
+  }
+  std::vector<Point> hull;
+  CGAL::convex_hull_2(corners.begin(), corners.end(), std::back_inserter(hull));
+  const double res = grid.resolution;
+  const double ox = grid.origin_x + x_ref * res, oy = grid.origin_y + y0 * res;
+  auto to_world = [&](const Point& p) {
+    return Eigen::Vector2d(ox + p.x() * res, oy + p.y() * res);
+  };
+  std::vector<Eigen::Vector2d> hull_world;
+  for (const Point& p : hull) hull_world.push_back(to_world(p));
+  const double cell_area = res * res;
+  const double region_area = static_cast<double>(cells.size()) * cell_area;
+
+  std::vector<Point> rect;
+  if (hull.size() >= 3) {
+    CGAL::min_rectangle_2(hull.begin(), hull.end(), std::back_inserter(rect));
+  }
+  std::vector<Eigen::Vector2d> rect_world;
+  for (const Point& p : rect) rect_world.push_back(to_world(p));
+  const double rect_area = rect_world.size() == 4 ? std::abs(signed_area(rect_world)) : 0.0;
+  if (rect_area > 0.0 && region_area >= min_fill * rect_area) {
+    out.polygon = std::move(rect_world);
+    out.rectangle = true;
+  } else {
+    out.polygon = std::move(hull_world);
+  }
+  if (signed_area(out.polygon) < 0.0) std::reverse(out.polygon.begin(), out.polygon.end());
+  out.area_m2 = std::abs(signed_area(out.polygon));
+  return out;
+}
+
+void rasterize_polygon(const geometry::Grid2& grid, const std::vector<Eigen::Vector2d>& polygon,
+                       const std::function<void(const geometry::Cell&)>& fn) {
+  if (polygon.size() < 3 || grid.size() == 0) return;
+  Eigen::Vector2d lo = polygon.front(), hi = polygon.front();
+  for (const Eigen::Vector2d& p : polygon) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const geometry::Cell a = grid.cell_of(lo), b = grid.cell_of(hi);
+  const int x0 = std::max(0, a.x), y0 = std::max(0, a.y);
+  const int x1 = std::min(grid.width - 1, b.x), y1 = std::min(grid.height - 1, b.y);
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      if (inside_polygon(polygon, grid.center_of({x, y}))) fn({x, y});
+    }
+  }
+}
+
+}  // namespace coseek::perception

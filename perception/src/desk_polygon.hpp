@@ -1,0 +1,37 @@
+#pragma once
+// Polygons of slice regions (CGAL convex hull and minimum-area rectangle) and their rasterisation.
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coseek/geometry/grid2.hpp"
+
+namespace coseek::perception {
+
+struct RegionPolygon {
+  std::vector<Eigen::Vector2d> polygon;  // counter-clockwise, world metres
+  double area_m2 = 0.0;                  // of the polygon
+  bool rectangle = false;                // the oriented rectangle (else the convex hull)
+};
+
+// The polygon of a region given by its cells (Grid2 indices): the convex hull of the cell
+// squares, or their minimum-area enclosing rectangle when the cells fill at least `min_fill` of it.
+[[nodiscard]] RegionPolygon fit_region_polygon(const geometry::Grid2& grid,
+                                               const std::vector<std::uint32_t>& cells,
+                                               double min_fill);
+
+// Calls `fn` for every cell of `grid` whose centre lies inside `polygon`.
+void rasterize_polygon(const geometry::Grid2& grid, const std::vector<Eigen::Vector2d>& polygon,
+                       const std::function<void(const geometry::Cell&)>& fn);
+
+// True when p lies inside the polygon (crossing number).
+[[nodiscard]] bool inside_polygon(const std::vector<Eigen::Vector2d>& polygon,
+                                  const Eigen::Vector2d& p);
+
+// Signed area (positive when counter-clockwise).
+[[nodiscard]] double signed_area(const std::vector<Eigen::Vector2d>& polygon);
+
+}  // namespace coseek::perception
