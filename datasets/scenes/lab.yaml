@@ -22,25 +22,26 @@ walls:
   - {from: [6, 4.06], to: [6, 7]}
 
 desks:
-  # Lab (west room): an island of four benches (1.6 m x 0.8 m, 0.9 m high), back to back.
-  - {id: 1, center: [2.2, 3.1], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
-  - {id: 2, center: [3.82, 3.1], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
-  - {id: 3, center: [2.2, 3.92], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
-  - {id: 4, center: [3.82, 3.92], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  # Lab (west room): an island of four benches (1.6 m x 0.8 m, 0.9 m high), back to back,
+  # 0.2 m apart (as every pair of neighbouring desks in this file).
+  - {id: 1, center: [2.1, 3.0], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  - {id: 2, center: [3.9, 3.0], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  - {id: 3, center: [2.1, 4.0], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  - {id: 4, center: [3.9, 4.0], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
   # Lab: two benches along the south wall.
-  - {id: 5, center: [1.4, 0.52], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
-  - {id: 6, center: [3.4, 0.52], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  - {id: 5, center: [1.4, 0.62], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
+  - {id: 6, center: [3.4, 0.62], size: [1.6, 0.8], top_height: 0.9, color: [200, 200, 205]}
   # Office (east room): a block of 2 x 3 desks and a block of 2 x 2 desks.
-  - {id: 7, center: [7.8, 2.0]}
-  - {id: 8, center: [9.0, 2.0]}
-  - {id: 9, center: [10.2, 2.0]}
-  - {id: 10, center: [7.8, 2.72]}
-  - {id: 11, center: [9.0, 2.72]}
-  - {id: 12, center: [10.2, 2.72]}
-  - {id: 13, center: [7.8, 4.8]}
-  - {id: 14, center: [9.0, 4.8]}
-  - {id: 15, center: [7.8, 5.52]}
-  - {id: 16, center: [9.0, 5.52]}
+  - {id: 7, center: [7.7, 1.9]}
+  - {id: 8, center: [9.1, 1.9]}
+  - {id: 9, center: [10.5, 1.9]}
+  - {id: 10, center: [7.7, 2.8]}
+  - {id: 11, center: [9.1, 2.8]}
+  - {id: 12, center: [10.5, 2.8]}
+  - {id: 13, center: [7.7, 4.7]}
+  - {id: 14, center: [9.1, 4.7]}
+  - {id: 15, center: [7.7, 5.6]}
+  - {id: 16, center: [9.1, 5.6]}
 
 boxes:
   # Lab furniture along the walls.
@@ -52,11 +53,11 @@ boxes:
   - {name: shelf_office_north, kind: shelf, center: [10.8, 6.74], size: [1.8, 0.4, 1.8]}
 
 chairs:
-  - {center: [7.8, 1.5], yaw_deg: 90}
-  - {center: [10.2, 1.5], yaw_deg: 90}
-  - {center: [9.0, 3.22], yaw_deg: -90}
-  - {center: [7.8, 6.02], yaw_deg: -90}
-  - {center: [9.0, 4.3], yaw_deg: 90}
+  - {center: [7.7, 1.4], yaw_deg: 90}
+  - {center: [10.5, 1.4], yaw_deg: 90}
+  - {center: [9.1, 3.3], yaw_deg: -90}
+  - {center: [7.7, 6.1], yaw_deg: -90}
+  - {center: [9.1, 4.2], yaw_deg: 90}
 
 targets: {count: 3, radius: 0.04}
 

@@ -18,26 +18,26 @@ walls:
   - {from: [14, 10], to: [0, 10]}
   - {from: [0, 10], to: [0, 0]}
 
-# Desks: width along the desk's x (1.2 m), depth along its y (0.7 m). Back-to-back pairs touch
-# along their long edge; every desk front faces an aisle of at least 1 m.
+# Desks: width along the desk's x (1.2 m), depth along its y (0.7 m). Neighbouring desks of a
+# block stand 0.2 m apart; every desk front faces an aisle of at least 1 m.
 desks:
   # West block A: 2 rows x 3 desks, south row faces south, north row faces north.
-  - {id: 1, center: [2.0, 2.0]}
-  - {id: 2, center: [3.2, 2.0]}
-  - {id: 3, center: [4.4, 2.0]}
-  - {id: 4, center: [2.0, 2.7]}
-  - {id: 5, center: [3.2, 2.7]}
-  - {id: 6, center: [4.4, 2.7]}
-  # West block B: 2 rows x 2 desks, 1.8 m north of block A.
+  - {id: 1, center: [1.8, 1.9]}
+  - {id: 2, center: [3.2, 1.9]}
+  - {id: 3, center: [4.6, 1.9]}
+  - {id: 4, center: [1.8, 2.8]}
+  - {id: 5, center: [3.2, 2.8]}
+  - {id: 6, center: [4.6, 2.8]}
+  # West block B: 2 rows x 2 desks, 1.7 m north of block A.
   - {id: 7, center: [2.6, 5.2]}
-  - {id: 8, center: [3.8, 5.2]}
-  - {id: 9, center: [2.6, 5.9]}
-  - {id: 10, center: [3.8, 5.9]}
+  - {id: 8, center: [4.0, 5.2]}
+  - {id: 9, center: [2.6, 6.1]}
+  - {id: 10, center: [4.0, 6.1]}
   # East block behind the partition: 2 rows x 2 desks.
-  - {id: 11, center: [8.2, 2.0]}
-  - {id: 12, center: [9.4, 2.0]}
-  - {id: 13, center: [8.2, 2.7]}
-  - {id: 14, center: [9.4, 2.7]}
+  - {id: 11, center: [8.1, 1.9]}
+  - {id: 12, center: [9.5, 1.9]}
+  - {id: 13, center: [8.1, 2.8]}
+  - {id: 14, center: [9.5, 2.8]}
   # Meeting table in the north-east.
   - {id: 15, center: [10.0, 7.0], size: [2.0, 1.0], color: [175, 140, 95]}
 
@@ -55,14 +55,14 @@ boxes:
 
 # Office chairs (seat 0.45 m square); yaw is the direction the sitter faces.
 chairs:
-  - {center: [2.0, 1.5], yaw_deg: 90}
-  - {center: [3.2, 1.5], yaw_deg: 90}
-  - {center: [4.4, 1.5], yaw_deg: 90}
-  - {center: [2.0, 3.2], yaw_deg: -90}
-  - {center: [4.4, 3.2], yaw_deg: -90}
-  - {center: [2.6, 6.4], yaw_deg: -90}
-  - {center: [8.2, 1.5], yaw_deg: 90}
-  - {center: [9.4, 3.2], yaw_deg: -90}
+  - {center: [1.8, 1.4], yaw_deg: 90}
+  - {center: [3.2, 1.4], yaw_deg: 90}
+  - {center: [4.6, 1.4], yaw_deg: 90}
+  - {center: [1.8, 3.3], yaw_deg: -90}
+  - {center: [4.6, 3.3], yaw_deg: -90}
+  - {center: [2.6, 6.6], yaw_deg: -90}
+  - {center: [8.1, 1.4], yaw_deg: 90}
+  - {center: [9.5, 3.3], yaw_deg: -90}
   - {center: [9.4, 6.25], yaw_deg: 90}
   - {center: [10.6, 6.25], yaw_deg: 90}
   - {center: [9.4, 7.75], yaw_deg: -90}

@@ -22,62 +22,63 @@ walls:
   - {from: [18, 13], to: [18, 14.94], thickness: 0.12}
   - {from: [18, 16.06], to: [18, 20], thickness: 0.12}
 
-# Desks 1.2 m x 0.7 m; in each block the south row faces south and the north row faces north.
+# Desks 1.2 m x 0.7 m, neighbours in a block 0.2 m apart; in each block the south row faces south
+# and the north row faces north.
 desks:
   # South band, block at x = 4.
-  - {id: 1, center: [2.78, 3]}
-  - {id: 2, center: [4, 3]}
-  - {id: 3, center: [5.22, 3]}
-  - {id: 4, center: [2.78, 3.72]}
-  - {id: 5, center: [4, 3.72]}
-  - {id: 6, center: [5.22, 3.72]}
+  - {id: 1, center: [2.6, 2.9]}
+  - {id: 2, center: [4, 2.9]}
+  - {id: 3, center: [5.4, 2.9]}
+  - {id: 4, center: [2.6, 3.8]}
+  - {id: 5, center: [4, 3.8]}
+  - {id: 6, center: [5.4, 3.8]}
   # South band, block at x = 10.
-  - {id: 7, center: [8.78, 3]}
-  - {id: 8, center: [10, 3]}
-  - {id: 9, center: [11.22, 3]}
-  - {id: 10, center: [8.78, 3.72]}
-  - {id: 11, center: [10, 3.72]}
-  - {id: 12, center: [11.22, 3.72]}
+  - {id: 7, center: [8.6, 2.9]}
+  - {id: 8, center: [10, 2.9]}
+  - {id: 9, center: [11.4, 2.9]}
+  - {id: 10, center: [8.6, 3.8]}
+  - {id: 11, center: [10, 3.8]}
+  - {id: 12, center: [11.4, 3.8]}
   # South band, block at x = 16.
-  - {id: 13, center: [14.78, 3]}
-  - {id: 14, center: [16, 3]}
-  - {id: 15, center: [17.22, 3]}
-  - {id: 16, center: [14.78, 3.72]}
-  - {id: 17, center: [16, 3.72]}
-  - {id: 18, center: [17.22, 3.72]}
+  - {id: 13, center: [14.6, 2.9]}
+  - {id: 14, center: [16, 2.9]}
+  - {id: 15, center: [17.4, 2.9]}
+  - {id: 16, center: [14.6, 3.8]}
+  - {id: 17, center: [16, 3.8]}
+  - {id: 18, center: [17.4, 3.8]}
   # Middle band, block at x = 4.
-  - {id: 19, center: [2.78, 8]}
-  - {id: 20, center: [4, 8]}
-  - {id: 21, center: [5.22, 8]}
-  - {id: 22, center: [2.78, 8.72]}
-  - {id: 23, center: [4, 8.72]}
-  - {id: 24, center: [5.22, 8.72]}
+  - {id: 19, center: [2.6, 7.9]}
+  - {id: 20, center: [4, 7.9]}
+  - {id: 21, center: [5.4, 7.9]}
+  - {id: 22, center: [2.6, 8.8]}
+  - {id: 23, center: [4, 8.8]}
+  - {id: 24, center: [5.4, 8.8]}
   # Middle band, block at x = 10.
-  - {id: 25, center: [8.78, 8]}
-  - {id: 26, center: [10, 8]}
-  - {id: 27, center: [11.22, 8]}
-  - {id: 28, center: [8.78, 8.72]}
-  - {id: 29, center: [10, 8.72]}
-  - {id: 30, center: [11.22, 8.72]}
+  - {id: 25, center: [8.6, 7.9]}
+  - {id: 26, center: [10, 7.9]}
+  - {id: 27, center: [11.4, 7.9]}
+  - {id: 28, center: [8.6, 8.8]}
+  - {id: 29, center: [10, 8.8]}
+  - {id: 30, center: [11.4, 8.8]}
   # Middle band, block at x = 16.
-  - {id: 31, center: [14.78, 8]}
-  - {id: 32, center: [16, 8]}
-  - {id: 33, center: [17.22, 8]}
-  - {id: 34, center: [14.78, 8.72]}
-  - {id: 35, center: [16, 8.72]}
-  - {id: 36, center: [17.22, 8.72]}
+  - {id: 31, center: [14.6, 7.9]}
+  - {id: 32, center: [16, 7.9]}
+  - {id: 33, center: [17.4, 7.9]}
+  - {id: 34, center: [14.6, 8.8]}
+  - {id: 35, center: [16, 8.8]}
+  - {id: 36, center: [17.4, 8.8]}
   # North band, block at x = 10.
-  - {id: 37, center: [8.78, 13]}
-  - {id: 38, center: [10, 13]}
-  - {id: 39, center: [11.22, 13]}
-  - {id: 40, center: [8.78, 13.72]}
-  - {id: 41, center: [10, 13.72]}
-  - {id: 42, center: [11.22, 13.72]}
+  - {id: 37, center: [8.6, 12.9]}
+  - {id: 38, center: [10, 12.9]}
+  - {id: 39, center: [11.4, 12.9]}
+  - {id: 40, center: [8.6, 13.8]}
+  - {id: 41, center: [10, 13.8]}
+  - {id: 42, center: [11.4, 13.8]}
   # North-west: two pairs of desks turned 90 degrees (their width runs along y).
-  - {id: 43, center: [2, 14], yaw_deg: 90}
-  - {id: 44, center: [2, 15.22], yaw_deg: 90}
-  - {id: 45, center: [2.72, 14], yaw_deg: 90}
-  - {id: 46, center: [2.72, 15.22], yaw_deg: 90}
+  - {id: 43, center: [1.9, 13.9], yaw_deg: 90}
+  - {id: 44, center: [1.9, 15.3], yaw_deg: 90}
+  - {id: 45, center: [2.8, 13.9], yaw_deg: 90}
+  - {id: 46, center: [2.8, 15.3], yaw_deg: 90}
   # Meeting room table.
   - {id: 47, center: [21.5, 16.5], size: [2.4, 1.2], color: [175, 140, 95]}
 
@@ -105,26 +106,26 @@ boxes:
 
 # Chairs (yaw: the direction the sitter faces).
 chairs:
-  - {center: [4, 2.5], yaw_deg: 90}
-  - {center: [4, 4.22], yaw_deg: -90}
-  - {center: [8.78, 2.5], yaw_deg: 90}
-  - {center: [11.22, 2.5], yaw_deg: 90}
-  - {center: [8.78, 4.22], yaw_deg: -90}
-  - {center: [11.22, 4.22], yaw_deg: -90}
-  - {center: [16, 2.5], yaw_deg: 90}
-  - {center: [16, 4.22], yaw_deg: -90}
-  - {center: [4, 7.5], yaw_deg: 90}
-  - {center: [4, 9.22], yaw_deg: -90}
-  - {center: [8.78, 7.5], yaw_deg: 90}
-  - {center: [11.22, 7.5], yaw_deg: 90}
-  - {center: [8.78, 9.22], yaw_deg: -90}
-  - {center: [11.22, 9.22], yaw_deg: -90}
-  - {center: [16, 7.5], yaw_deg: 90}
-  - {center: [16, 9.22], yaw_deg: -90}
-  - {center: [10, 12.5], yaw_deg: 90}
-  - {center: [10, 14.22], yaw_deg: -90}
-  - {center: [1.5, 14], yaw_deg: 0}
-  - {center: [3.22, 15.22], yaw_deg: 180}
+  - {center: [4, 2.4], yaw_deg: 90}
+  - {center: [4, 4.3], yaw_deg: -90}
+  - {center: [8.6, 2.4], yaw_deg: 90}
+  - {center: [11.4, 2.4], yaw_deg: 90}
+  - {center: [8.6, 4.3], yaw_deg: -90}
+  - {center: [11.4, 4.3], yaw_deg: -90}
+  - {center: [16, 2.4], yaw_deg: 90}
+  - {center: [16, 4.3], yaw_deg: -90}
+  - {center: [4, 7.4], yaw_deg: 90}
+  - {center: [4, 9.3], yaw_deg: -90}
+  - {center: [8.6, 7.4], yaw_deg: 90}
+  - {center: [11.4, 7.4], yaw_deg: 90}
+  - {center: [8.6, 9.3], yaw_deg: -90}
+  - {center: [11.4, 9.3], yaw_deg: -90}
+  - {center: [16, 7.4], yaw_deg: 90}
+  - {center: [16, 9.3], yaw_deg: -90}
+  - {center: [10, 12.4], yaw_deg: 90}
+  - {center: [10, 14.3], yaw_deg: -90}
+  - {center: [1.4, 13.9], yaw_deg: 0}
+  - {center: [3.3, 15.3], yaw_deg: 180}
   - {center: [20.8, 15.75], yaw_deg: 90}
   - {center: [20.8, 17.25], yaw_deg: -90}
   - {center: [22.2, 15.75], yaw_deg: 90}

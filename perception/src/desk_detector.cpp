@@ -111,9 +111,9 @@ struct DeskTracker::Impl {
     radius_cells = kernel_cells / 2;
     kz_band_min = slice.band_key_min();
     kz_band_max = slice.band_key_max();
-    kz_top_max = std::max(kz_band_max, key_at_or_below(slice.options().max_z_m +
-                                                           options.top_search_above_m,
-                                                       voxel_res));
+    kz_top_max =
+        std::max(kz_band_max,
+                 key_at_or_below(slice.options().max_z_m + options.top_search_above_m, voxel_res));
     kz_col_min = key_at_or_above(options.column_min_z_m, voxel_res);
     kz_col_max = key_at_or_below(options.column_max_z_m, voxel_res);
     layers = std::max(0, kz_top_max - kz_band_min + 1);
@@ -164,7 +164,8 @@ struct DeskTracker::Impl {
           std::size_t i = 0;
           if (!cell_of_column(kx, ky, i)) continue;
           for (int kz = std::max(kz0, kz_lo); kz <= std::min(kz0 + span - 1, kz_hi); ++kz) {
-            apply_voxel(i, kz, VoxelState::kUnknown, occ ? VoxelState::kOccupied : VoxelState::kFree);
+            apply_voxel(i, kz, VoxelState::kUnknown,
+                        occ ? VoxelState::kOccupied : VoxelState::kFree);
           }
         }
       }
@@ -324,17 +325,18 @@ struct DeskTracker::Impl {
     desk.top_height_m = (kz_band_min + top_layer - kKeyOffset + 0.5) * voxel_res;
 
     const RegionPolygon poly = fit_region_polygon(grid, reg.cells, options.rectangle_min_fill);
+    if (poly.polygon.empty() || poly.width_m < options.min_width_m) return false;
     desk.polygon = poly.polygon;
     // The top surface: the region and the taken-out top cells (legs) inside its polygon.
     std::size_t legs = 0;
     for (std::uint32_t j : ring) {
-      if (band_occupied[j] && blocked(j) && inside_polygon(desk.polygon, grid.center_of(grid.cell_at(j)))) {
+      if (band_occupied[j] && blocked(j) &&
+          near_polygon(desk.polygon, grid.center_of(grid.cell_at(j)), 0.5 * grid.resolution)) {
         ++legs;
       }
     }
     desk.area_m2 = area + static_cast<double>(legs) * cell_area;
-    const double fill = poly.area_m2 > 0.0 ? std::min(1.0, area / poly.area_m2) : 0.0;
-    desk.confidence = fill * (1.0 - blocked_fraction);
+    desk.confidence = std::min(1.0, poly.fill) * (1.0 - blocked_fraction);
     return true;
   }
 
@@ -432,8 +434,7 @@ struct DeskTracker::Impl {
     for (const Region& reg : regions) {
       if (reg.alive && reg.desk_id != 0) desks.push_back(reg.desk);
     }
-    std::sort(desks.begin(), desks.end(),
-              [](const Desk& a, const Desk& b) { return a.id < b.id; });
+    std::sort(desks.begin(), desks.end(), [](const Desk& a, const Desk& b) { return a.id < b.id; });
   }
 
   void full(const mapping::HeightSlice& slice, const octomap::OcTree& tree) {
@@ -470,7 +471,8 @@ struct DeskTracker::Impl {
     std::vector<int> examined;
     std::vector<std::uint32_t> stack;
     for (std::size_t i = 0; i < n; ++i) {
-      if (mask[i] && label[i] < 0) examined.push_back(fill_region(static_cast<std::uint32_t>(i), stack));
+      if (mask[i] && label[i] < 0)
+        examined.push_back(fill_region(static_cast<std::uint32_t>(i), stack));
     }
     // Every previous desk id is given up and claimed afresh: pass its cells as destroyed.
     std::vector<std::pair<std::vector<std::uint32_t>, int>> all_old;
@@ -578,9 +580,8 @@ struct DeskTracker::Impl {
       }
     }
     for (std::uint32_t i : dirty) dirty_flag[i] = 0;
-    std::sort(examined.begin(), examined.end(), [&](int a, int b) {
-      return regions[a].cells.front() < regions[b].cells.front();
-    });
+    std::sort(examined.begin(), examined.end(),
+              [&](int a, int b) { return regions[a].cells.front() < regions[b].cells.front(); });
     track(examined, old);
     collect_desks();
     stats.regions_examined = examined.size();

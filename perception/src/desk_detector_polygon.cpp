@@ -29,6 +29,19 @@ bool inside_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Ve
   return inside;
 }
 
+bool near_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p,
+                  double distance_m) {
+  if (inside_polygon(polygon, p)) return true;
+  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d ab = polygon[(i + 1) % n] - a;
+    const double len2 = ab.squaredNorm();
+    const double s = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    if ((a + s * ab - p).norm() <= distance_m + 1e-9) return true;
+  }
+  return false;
+}
+
 double signed_area(const std::vector<Eigen::Vector2d>& polygon) {
   double a = 0.0;
   for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
@@ -61,38 +74,39 @@ RegionPolygon fit_region_polygon(const geometry::Grid2& grid,
     row_min[c.y - y0] = std::min(row_min[c.y - y0], c.x - x_ref);
     row_max[c.y - y0] = std::max(row_max[c.y - y0], c.x - x_ref);
   }
-  std::vector<Point> corners;
+  // Cell centres: the true edge lies within half a cell of the outermost centre, so their hull
+  // is the unbiased outline (a cell is occupied when any surface point falls into it).
+  std::vector<Point> centres;
   for (int r = 0; r <= y1 - y0; ++r) {
     if (row_min[r] > row_max[r]) continue;
-    for (int dy = 0; dy <= 1; ++dy) {
-      corners.emplace_back(row_min[r], r + dy);
-      corners.emplace_back(row_max[r] + 1, r + dy);
-    }
+    centres.emplace_back(row_min[r] + 0.5, r + 0.5);
+    if (row_max[r] != row_min[r]) centres.emplace_back(row_max[r] + 0.5, r + 0.5);
   }
   std::vector<Point> hull;
-  CGAL::convex_hull_2(corners.begin(), corners.end(), std::back_inserter(hull));
+  CGAL::convex_hull_2(centres.begin(), centres.end(), std::back_inserter(hull));
+  if (hull.size() < 3) return out;  // a line of cells: no outline
   const double res = grid.resolution;
   const double ox = grid.origin_x + x_ref * res, oy = grid.origin_y + y0 * res;
   auto to_world = [&](const Point& p) {
     return Eigen::Vector2d(ox + p.x() * res, oy + p.y() * res);
   };
-  std::vector<Eigen::Vector2d> hull_world;
-  for (const Point& p : hull) hull_world.push_back(to_world(p));
-  const double cell_area = res * res;
-  const double region_area = static_cast<double>(cells.size()) * cell_area;
-
   std::vector<Point> rect;
-  if (hull.size() >= 3) {
-    CGAL::min_rectangle_2(hull.begin(), hull.end(), std::back_inserter(rect));
-  }
+  CGAL::min_rectangle_2(hull.begin(), hull.end(), std::back_inserter(rect));
   std::vector<Eigen::Vector2d> rect_world;
   for (const Point& p : rect) rect_world.push_back(to_world(p));
-  const double rect_area = rect_world.size() == 4 ? std::abs(signed_area(rect_world)) : 0.0;
-  if (rect_area > 0.0 && region_area >= min_fill * rect_area) {
+  if (rect_world.size() != 4) return out;
+  const double side_a = (rect_world[1] - rect_world[0]).norm();
+  const double side_b = (rect_world[2] - rect_world[1]).norm();
+  // Extent of the cells themselves: half a cell beyond the centres on every side.
+  out.width_m = std::min(side_a, side_b) + res;
+  out.length_m = std::max(side_a, side_b) + res;
+  const double region_area = static_cast<double>(cells.size()) * res * res;
+  out.fill = region_area / (out.width_m * out.length_m);
+  if (out.fill >= min_fill) {
     out.polygon = std::move(rect_world);
     out.rectangle = true;
   } else {
-    out.polygon = std::move(hull_world);
+    for (const Point& p : hull) out.polygon.push_back(to_world(p));
   }
   if (signed_area(out.polygon) < 0.0) std::reverse(out.polygon.begin(), out.polygon.end());
   out.area_m2 = std::abs(signed_area(out.polygon));

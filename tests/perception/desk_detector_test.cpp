@@ -128,19 +128,19 @@ class World {
 
 Grid2 room() { return Grid2::covering({0.0, 0.0}, {8.0, 6.0}, kRes); }
 
-double sampled_iou(const std::vector<Eigen::Vector2d>& a, const Footprint& truth) {
-  auto inside = [](const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-    bool in = false;
-    for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-      if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-          p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) /
-                          (poly[j].y() - poly[i].y()) +
-                      poly[i].x()) {
-        in = !in;
-      }
+bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
+        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
+                    poly[i].x()) {
+      in = !in;
     }
-    return in;
-  };
+  }
+  return in;
+}
+
+double sampled_iou(const std::vector<Eigen::Vector2d>& a, const Footprint& truth) {
   const double r = 0.5 * truth.size.norm() + 0.3;
   int both = 0, either = 0;
   for (double x = truth.center.x() - r; x <= truth.center.x() + r; x += 0.005) {
@@ -184,10 +184,8 @@ void expect_polygon_near(const std::vector<Eigen::Vector2d>& poly, const Footpri
 TEST(DeskDetector, FindsAxisAlignedAndRotatedDesksOfDifferentSizes) {
   World w(room());
   const std::vector<std::pair<Footprint, double>> truth = {
-      {{{1.5, 1.5}, {1.2, 0.7}, 0.0}, 0.72},
-      {{{4.0, 1.5}, {1.6, 0.8}, 0.0}, 0.90 - 0.02},
-      {{{1.8, 4.0}, {1.4, 0.7}, 0.5}, 0.74},
-      {{{5.5, 4.2}, {2.0, 1.0}, -1.1}, 0.70},
+      {{{1.5, 1.5}, {1.2, 0.7}, 0.0}, 0.72}, {{{4.0, 1.5}, {1.6, 0.8}, 0.0}, 0.90 - 0.02},
+      {{{1.8, 4.0}, {1.4, 0.7}, 0.5}, 0.74}, {{{5.5, 4.2}, {2.0, 1.0}, -1.1}, 0.70},
       {{{6.8, 1.6}, {0.8, 0.6}, 0.3}, 0.62},
   };
   for (const auto& [f, h] : truth) w.desk(f, h);
@@ -207,7 +205,8 @@ TEST(DeskDetector, FindsAxisAlignedAndRotatedDesksOfDifferentSizes) {
       // Grid-aligned edges: the region is exactly the top.
       expect_polygon_near(found->polygon, f);
       EXPECT_NEAR(found->area_m2, f.size.prod(), 1e-9);
-      EXPECT_GT(sampled_iou(found->polygon, f), 0.97);
+      // Through the cell centres: half a cell inside the top's edges.
+      EXPECT_GT(sampled_iou(found->polygon, f), 0.88);
     } else {
       expect_polygon_near(found->polygon, f);
       EXPECT_GT(sampled_iou(found->polygon, f), f.size.minCoeff() < 0.7 ? 0.8 : 0.85);
@@ -280,12 +279,12 @@ TEST(DeskDetector, RejectsRegionsBelowTheMinimumArea) {
 TEST(DeskDetector, ClosingFillsSmallHolesInTheTop) {
   World w(room());
   const Footprint f{{3.0, 3.0}, {1.2, 0.7}, 0.0};
-  // The top with a few single unseen cells inside.
+  // The top with two single unseen cells inside.
   const double top_centre = w.tree().keyToCoord(w.tree().coordToKey(0.72 - 1e-3));
   w.fill(f, 0.0, top_centre, top_centre, VoxelState::kOccupied, [&](const Eigen::Vector2d& p) {
     const Eigen::Vector2d l = f.local(p);
-    return !(std::abs(l.x() - 0.2) < 0.03 && std::abs(l.y()) < 0.03) &&
-           !(std::abs(l.x() + 0.3) < 0.03 && std::abs(l.y() - 0.1) < 0.03);
+    return !(std::abs(l.x() - 0.225) < 0.01 && std::abs(l.y() - 0.025) < 0.01) &&
+           !(std::abs(l.x() + 0.275) < 0.01 && std::abs(l.y() - 0.125) < 0.01);
   });
   w.commit();
   const std::vector<Desk> desks = detect_desks(w.slice(), w.tree());
@@ -300,11 +299,10 @@ TEST(DeskTracking, ADeskSeenInHalvesKeepsOneIdAfterTheHalvesJoin) {
   const Footprint desk{{3.0, 3.0}, {1.6, 0.8}, 0.0};
   const double top_centre = w.tree().keyToCoord(w.tree().coordToKey(0.72 - 1e-3));
   auto part = [&](double lx0, double lx1) {
-    w.fill(desk, 0.0, top_centre, top_centre, VoxelState::kOccupied,
-           [&](const Eigen::Vector2d& p) {
-             const double lx = desk.local(p).x();
-             return lx >= lx0 && lx <= lx1;
-           });
+    w.fill(desk, 0.0, top_centre, top_centre, VoxelState::kOccupied, [&](const Eigen::Vector2d& p) {
+      const double lx = desk.local(p).x();
+      return lx >= lx0 && lx <= lx1;
+    });
   };
   tracker.update(w.slice(), w.tree(), w.commit());  // empty map
   EXPECT_TRUE(tracker.desks().empty());
@@ -391,8 +389,13 @@ TEST(DeskTracking, WritesIdsIntoTheLabelMap) {
     if (!a.contains(p, 0.1) && !b.contains(p, 0.1)) {
       EXPECT_EQ(id, 0) << p.transpose();
     }
+    // Exactly the cells whose centre lies inside a desk polygon.
+    const int expected = inside(tracker.desks()[0].polygon, p)   ? tracker.desks()[0].id
+                         : inside(tracker.desks()[1].polygon, p) ? tracker.desks()[1].id
+                                                                 : 0;
+    EXPECT_EQ(id, expected) << p.transpose();
   }
-  EXPECT_NEAR(marked * 0.01, a.size.prod() + b.size.prod(), 0.15);
+  EXPECT_GT(marked, 100);
   // The tracker's own layer: the region cells.
   const auto& layer = tracker.desk_id_layer();
   const Grid2& sg = tracker.grid();

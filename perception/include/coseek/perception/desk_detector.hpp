@@ -4,8 +4,9 @@
 // an occupied voxel (legs, cabinet and shelf fronts, walls), are closed morphologically; each
 // 8-connected region of at least min_area_m2 is a desk candidate. A candidate is rejected as a
 // cabinet or shelf when, among the observed columns in and around it, most are occupied below the
-// band (a desk has free space below its top; unseen space is no evidence either way). Its polygon
-// is the oriented minimum-area rectangle when the region fills it, else the convex hull.
+// band (a desk has free space below its top; unseen space is no evidence either way). Its polygon,
+// through the cell centres (the true edge lies within half a cell of the outermost centre), is
+// the oriented minimum-area rectangle when the region fills it, else the convex hull.
 //
 // Tracking: a region keeps the id of the previous desk it overlaps most; a region overlapping
 // several previous desks takes the smallest (oldest) of their ids and the others are recorded as
@@ -32,6 +33,9 @@ struct DeskDetectorOptions {
   double closing_kernel_m = 0.10;
   // Smallest desk: occupied, supported cells of the region.
   double min_area_m2 = 0.3;
+  // Narrowest desk: the shorter side of the region's minimum-area rectangle (wall and partition
+  // remnants are thinner).
+  double min_width_m = 0.25;
   // The oriented rectangle is the polygon when region area / rectangle area reaches this; else
   // the convex hull.
   double rectangle_min_fill = 0.8;
@@ -54,10 +58,10 @@ struct DeskMerge {
 };
 
 struct DeskUpdateStats {
-  bool full = false;                  // a full recomputation
-  std::size_t dirty_cells = 0;        // cells whose inputs changed
-  std::size_t cells_relabelled = 0;   // cells whose region was recomputed
-  std::size_t regions_examined = 0;   // regions whose desk test ran
+  bool full = false;                 // a full recomputation
+  std::size_t dirty_cells = 0;       // cells whose inputs changed
+  std::size_t cells_relabelled = 0;  // cells whose region was recomputed
+  std::size_t regions_examined = 0;  // regions whose desk test ran
 };
 
 class DeskTracker {
