@@ -186,7 +186,9 @@ std::vector<Slot> room_slots(const Rect& room, double wall_margin, Rng& rng, int
   const double width = (uniform_int(rng, 0, 2) == 0) ? 1.4 : 1.2;
   const double depth = (uniform_int(rng, 0, 3) == 0) ? 0.8 : 0.7;
   const int run = uniform_int(rng, 2, 4);
-  const double gap = 0.02;  // between neighbouring desks of a group
+  // Between neighbouring desks of a group: wide enough (4 cells at 0.05 m) that the height slice
+  // keeps them apart, as in the shipped scenes.
+  const double gap = 0.2;
   const double cross_aisle = round_to(uniform(rng, 1.1, 1.5), 0.05);
   const double aisle = round_to(uniform(rng, 1.4, 1.8), 0.05);
 
