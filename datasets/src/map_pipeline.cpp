@@ -1,0 +1,283 @@
+#include "coseek/datasets/map_pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <limits>
+#include <utility>
+
+#include "coseek/geometry/error.hpp"
+
+namespace coseek::datasets {
+namespace {
+
+mapping::VoxelMapOptions voxel_options(const MapPipelineOptions& o) {
+  mapping::VoxelMapOptions v;
+  v.resolution_m = o.voxel_resolution_m;
+  v.max_range_m = o.max_range_m;
+  return v;
+}
+
+mapping::OccupancyGridOptions grid_options(const MapPipelineOptions& o) {
+  mapping::OccupancyGridOptions g;
+  g.resolution_m = o.grid_resolution_m;
+  g.grow_on_demand = true;
+  g.grow_margin_m = o.grow_margin_m;
+  return g;
+}
+
+mapping::FrontierOptions frontier_options(const MapPipelineOptions& o) {
+  mapping::FrontierOptions f;
+  f.min_length_m = o.frontier_min_length_m;
+  return f;
+}
+
+void validate(const MapPipelineOptions& o) {
+  if (!(o.voxel_resolution_m > 0.0) || !(o.grid_resolution_m > 0.0))
+    throw Error("map: resolutions must be positive");
+  if (!(o.max_range_m > 0.0)) throw Error("map: max range must be positive");
+  if (o.depth_stride < 1) throw Error("map: depth stride must be at least 1");
+  if (o.frame_stride < 1) throw Error("map: frame stride must be at least 1");
+  if (!(o.slice.min_z_m <= o.slice.max_z_m)) throw Error("map: slice band min above max");
+  if (!(o.projected_min_z_m <= o.projected_max_z_m))
+    throw Error("map: projected band min above max");
+  perception::validate(o.filter);
+}
+
+// CellState of a projected column.
+mapping::CellState projected_state(mapping::VoxelState s) {
+  switch (s) {
+    case mapping::VoxelState::kOccupied:
+      return mapping::CellState::kOccupied;
+    case mapping::VoxelState::kFree:
+      return mapping::CellState::kFree;
+    default:
+      return mapping::CellState::kUnknown;
+  }
+}
+
+}  // namespace
+
+void count_voxels(const octomap::OcTree& tree, std::size_t& occupied, std::size_t& free) {
+  occupied = 0;
+  free = 0;
+  const unsigned max_depth = tree.getTreeDepth();
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const unsigned levels = max_depth - it.getDepth();
+    const std::size_t n = std::size_t{1} << (3 * levels);
+    if (tree.isNodeOccupied(*it))
+      occupied += n;
+    else
+      free += n;
+  }
+}
+
+MapPipeline::MapPipeline(const MapPipelineOptions& options)
+    : options_(options),
+      voxels_((validate(options), voxel_options(options))),
+      grid_(grid_options(options)),
+      frontiers_(frontier_options(options)) {
+  projected_mode_ = !options_.use_scans;
+  stats_.occupancy_source =
+      projected_mode_ ? OccupancySource::kProjectedVoxels : OccupancySource::kLaserScans;
+}
+
+MapPipeline::~MapPipeline() = default;
+
+void MapPipeline::set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vector2d& max_world) {
+  if (grid_.grid().size() != 0) throw Error("map: bounds must be set before the first frame");
+  // Grid2::covering floors the origin to a multiple of the resolution: cells align with voxels.
+  grid_ = mapping::OccupancyGrid(
+      geometry::Grid2::covering(min_world, max_world, options_.grid_resolution_m),
+      grid_options(options_));
+  ensure_slices();
+}
+
+void MapPipeline::ensure_slices() {
+  if (slice_ || grid_.grid().size() == 0) return;
+  slice_ =
+      std::make_unique<mapping::HeightSlice>(grid_.grid(), voxels_.resolution_m(), options_.slice);
+  if (projected_mode_)
+    projected_ = std::make_unique<mapping::HeightSlice>(grid_.grid(), voxels_.resolution_m(),
+                                                        projected_band(options_));
+}
+
+// After the occupancy grid grew: the slices take the new grid and recount from the tree; without
+// scans the occupancy states and frontiers are rebuilt from the projected slice.
+void MapPipeline::follow_grid() {
+  ++stats_.grid_growths;
+  if (!slice_) {
+    ensure_slices();
+    slice_->recompute(voxels_.tree());
+    if (projected_) projected_->recompute(voxels_.tree());
+  } else {
+    slice_->set_grid(grid_.grid(), voxels_.tree());
+    if (projected_) projected_->set_grid(grid_.grid(), voxels_.tree());
+  }
+  if (projected_mode_) {
+    const geometry::Grid2& g = grid_.grid();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const geometry::Cell c = g.cell_at(i);
+      grid_.set_state(c, projected_state(projected_->state(c)));
+    }
+    frontiers_.recompute(g, grid_.states());
+  }
+}
+
+bool MapPipeline::cover(const Eigen::Vector2d& min_world, const Eigen::Vector2d& max_world) {
+  const geometry::Grid2& g = grid_.grid();
+  if (g.size() != 0) {
+    const Eigen::Vector2d lo = g.min_corner(), hi = g.max_corner();
+    if (min_world.x() >= lo.x() && min_world.y() >= lo.y() && max_world.x() < hi.x() &&
+        max_world.y() < hi.y())
+      return false;
+  }
+  if (!grid_.grow_to_cover(min_world, max_world, options_.grow_margin_m)) return false;
+  follow_grid();
+  return true;
+}
+
+void MapPipeline::integrate_frame(const perception::RgbdFrame& frame) {
+  perception::DepthToCloudOptions depth;
+  depth.max_depth_m = std::min(options_.max_range_m, frame.intrinsics.max_depth_m);
+  depth.stride = options_.depth_stride;
+  perception::CloudStats cs;
+  const perception::Cloud camera_cloud = perception::depth_to_camera_cloud(frame, depth, &cs);
+  stats_.points_in += cs.points_in;
+  stats_.dropped_invalid += cs.dropped_invalid;
+  stats_.dropped_out_of_range += cs.dropped_out_of_range;
+
+  perception::FilterStats fs;
+  const perception::Cloud world =
+      perception::filter_cloud(camera_cloud, frame.world_T_camera, options_.filter, &fs);
+  stats_.dropped_filter += fs.dropped_nonfinite + fs.dropped_range;
+  stats_.merged_voxel += fs.merged_voxel;
+  stats_.dropped_outliers += fs.dropped_outliers;
+  stats_.points_filtered += world.size();
+
+  const Eigen::Vector3d origin = frame.world_T_camera.translation();
+  // The columns this frame can change: its points and the rays to them from the origin.
+  Eigen::Vector2d lo = origin.head<2>(), hi = origin.head<2>();
+  for (const Eigen::Vector3f& p : world.points) {
+    lo = lo.cwiseMin(p.head<2>().cast<double>());
+    hi = hi.cwiseMax(p.head<2>().cast<double>());
+  }
+  cover(lo, hi);
+  ensure_slices();
+
+  voxels_.integrate(world.points, origin);
+  slice_->update(voxels_.last_changes());
+  if (projected_mode_) {
+    path_.push_back(origin.head<2>());
+    projected_->update(voxels_.last_changes());
+    update_projected();
+  }
+  ++stats_.frames;
+}
+
+void MapPipeline::update_projected() {
+  const geometry::Grid2& g = grid_.grid();
+  std::vector<std::uint32_t> changed;
+  changed.reserve(projected_->last_changed_cells().size());
+  for (const geometry::Cell& c : projected_->last_changed_cells()) {
+    grid_.set_state(c, projected_state(projected_->state(c)));
+    changed.push_back(static_cast<std::uint32_t>(g.index(c)));
+  }
+  std::sort(changed.begin(), changed.end());
+  frontiers_.update(g, grid_.states(), changed);
+}
+
+void MapPipeline::integrate_scan(const mapping::LaserScan& scan) {
+  if (projected_mode_) return;
+  const mapping::ScanUpdate u = grid_.integrate(scan);
+  if (u.grew) follow_grid();
+  ensure_slices();
+  frontiers_.update(grid_);
+  path_.push_back(scan.world_T_laser.position());
+  ++stats_.scans;
+}
+
+void MapPipeline::run(const std::filesystem::path& dir, const MapProgress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TumSequence seq = TumSequence::open(dir);
+  stats_.frames_in_sequence = seq.size();
+
+  const std::filesystem::path truth_path = dir / "scene_truth.json";
+  if (std::filesystem::exists(truth_path)) truth_ = read_scene_truth(truth_path);
+  if (options_.bounds_from_truth && truth_ && grid_.grid().size() == 0) {
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector2d hi = -lo;
+    auto add = [&](const std::vector<Eigen::Vector2d>& poly) {
+      for (const Eigen::Vector2d& p : poly) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+    };
+    for (const DeskTruth& d : truth_->desks) add(d.polygon);
+    for (const ObstacleTruth& o : truth_->obstacles) add(o.footprint);
+    if (lo.x() <= hi.x() && lo.y() <= hi.y()) {
+      const Eigen::Vector2d m = Eigen::Vector2d::Constant(options_.bounds_margin_m);
+      set_bounds(lo - m, hi + m);
+      stats_.bounds_from_truth = true;
+    }
+  }
+
+  std::vector<mapping::LaserScan> scans;
+  if (options_.use_scans && seq.has_scans()) scans = read_scans(seq.scans_path());
+  if (scans.empty()) projected_mode_ = true;
+  stats_.occupancy_source =
+      projected_mode_ ? OccupancySource::kProjectedVoxels : OccupancySource::kLaserScans;
+  if (projected_mode_ && slice_ && !projected_)
+    projected_ = std::make_unique<mapping::HeightSlice>(grid_.grid(), voxels_.resolution_m(),
+                                                        projected_band(options_));
+  // scans.txt need not be sorted: integrate in time order (stable for equal stamps).
+  std::stable_sort(scans.begin(), scans.end(),
+                   [](const mapping::LaserScan& a, const mapping::LaserScan& b) {
+                     return a.timestamp_s < b.timestamp_s;
+                   });
+
+  std::vector<std::size_t> chosen;
+  bool limited = false;  // with a frame limit, scans stop at the last frame used
+  for (std::size_t i = 0; i < seq.size(); i += options_.frame_stride) {
+    if (options_.max_frames > 0 && chosen.size() >= options_.max_frames) {
+      limited = true;
+      break;
+    }
+    chosen.push_back(i);
+  }
+  std::size_t next_scan = 0;
+  for (std::size_t n = 0; n < chosen.size(); ++n) {
+    const perception::RgbdFrame frame = seq.load(chosen[n]);
+    while (next_scan < scans.size() && scans[next_scan].timestamp_s <= frame.timestamp_s)
+      integrate_scan(scans[next_scan++]);
+    integrate_frame(frame);
+    if (progress) progress(n + 1, chosen.size());
+  }
+  if (!limited || chosen.empty())
+    while (next_scan < scans.size()) integrate_scan(scans[next_scan++]);
+  finish();
+  stats_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void MapPipeline::finish() {
+  count_voxels(voxels_.tree(), stats_.occupied_voxels, stats_.free_voxels);
+  stats_.frontiers = frontiers_.frontiers().size();
+  labels_ = mapping::LabelMap(grid_.grid());
+  if (grid_.grid().size() == 0) return;
+  labels_.update_occupancy(grid_);
+  labels_.set_frontiers(frontiers_.frontiers());
+  stats_.slice_cells = 0;
+  if (slice_) {
+    const geometry::Grid2& g = grid_.grid();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const geometry::Cell c = g.cell_at(i);
+      if (slice_->occupied(c)) {
+        labels_.add_coverage(c, mapping::kSeenByRobot);
+        ++stats_.slice_cells;
+      }
+    }
+  }
+  labels_.mark_path(path_, mapping::kRobotPath);
+}
+
+}  // namespace coseek::datasets
