@@ -226,11 +226,11 @@ TEST(MapPipeline, SameInputGivesTheSameMaps) {
 TEST(MapPipeline, BadOptionsAreRejected) {
   MapPipelineOptions o;
   o.frame_stride = 0;
-  EXPECT_THROW(MapPipeline{o}, Error);
+  EXPECT_THROW(MapPipeline{o}, coseek::Error);
   o = {};
   o.slice.min_z_m = 1.0;
   o.slice.max_z_m = 0.5;
-  EXPECT_THROW(MapPipeline{o}, Error);
+  EXPECT_THROW(MapPipeline{o}, coseek::Error);
 }
 
 }  // namespace
