@@ -207,7 +207,9 @@ TEST(MapCli, OutputOverAForeignDirectoryIsRefused) {
 TEST(MapCli, BrokenMapFilesAreExitTwoNamingTheFile) {
   const fs::path root = scratch("map_cli_broken");
   const fs::path out = root / "maps";
-  ASSERT_EQ(run("-q map --dataset " + sequence().string() + " --out " + out.string()).exit_code, 0);
+  ASSERT_EQ(run("-q map --frames 2 --dataset " + sequence().string() + " --out " + out.string())
+                .exit_code,
+            0);
 
   // A PGM with a wrong header (magic P6), read through its YAML and directly.
   std::string pgm = bytes_of(out / "occupancy.pgm");

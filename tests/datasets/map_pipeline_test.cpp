@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "coseek/geometry/error.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/recorder.hpp"
 #include "coseek/sim/scene.hpp"
