@@ -25,8 +25,10 @@ sim::Scene office() {
   return sim::load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/office.yaml");
 }
 
-// The whole office tour, recorded once for the suite: noise-free 320x240 depth at 1 Hz (every
-// viewpoint is held for 2 s, so each desk is seen from its viewpoint), laser at 2 Hz.
+// The whole office tour, recorded once for the suite: noise-free 640x480 depth at 1 Hz (every
+// viewpoint is held for 2 s, so each desk is seen from its viewpoint), laser at 2 Hz. At 320x240
+// the far half of a 2 m desk seen at a grazing angle gets too few hits per 5 cm voxel against the
+// misses of rays passing just above it, and the slice loses some of its cells.
 const fs::path& office_tour() {
   static const fs::path dir = [] {
     const fs::path root = test::scratch_dir("map_pipeline");
@@ -36,7 +38,7 @@ const fs::path& office_tour() {
     o.noise = false;
     o.rgbd_hz = 1.0;
     o.laser_hz = 2.0;
-    o.camera.intrinsics = perception::CameraIntrinsics::from_fov(320, 240, 58.0, 45.0);
+    o.camera.intrinsics = perception::CameraIntrinsics::xtion();
     (void)sim::record_sequence(scene, plan.trajectory, o, root / "office_tour");
     return root / "office_tour";
   }();
