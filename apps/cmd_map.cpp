@@ -145,6 +145,7 @@ const coseek::app::CommandRegistration kMap{
         mapping::write_label_map_png(dir / "labelmap.png", pipeline.label_map());
         mapping::write_frontiers_json(dir / "frontiers.json", pipeline.occupancy().grid(),
                                       pipeline.frontiers().frontiers());
+        if (g_interrupted) throw std::runtime_error("interrupted; nothing was written");
         staged.commit();
 
         const datasets::MapPipelineStats& s = pipeline.stats();
