@@ -25,8 +25,9 @@ sim::Scene office() {
   return sim::load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/office.yaml");
 }
 
-// The whole office tour, recorded once for the suite: noise-free 640x480 depth at 1 Hz (every
-// viewpoint is held for 2 s, so each desk is seen from its viewpoint), laser at 2 Hz. At 320x240
+// The whole office tour, recorded once for the suite: noise-free 480x360 depth at 1 Hz (every
+// viewpoint is held for 2 s, so each desk is seen from its viewpoint), laser at 2 Hz; the
+// smallest desk coverage is then 98.6 % (640x480: 100 %). At 320x240
 // the far half of a 2 m desk seen at a grazing angle gets too few hits per 5 cm voxel against the
 // misses of rays passing just above it, and the slice loses some of its cells.
 const fs::path& office_tour() {
@@ -38,7 +39,7 @@ const fs::path& office_tour() {
     o.noise = false;
     o.rgbd_hz = 1.0;
     o.laser_hz = 2.0;
-    o.camera.intrinsics = perception::CameraIntrinsics::xtion();
+    o.camera.intrinsics = perception::CameraIntrinsics::from_fov(480, 360, 58.0, 45.0);
     (void)sim::record_sequence(scene, plan.trajectory, o, root / "office_tour");
     return root / "office_tour";
   }();
