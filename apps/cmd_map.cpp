@@ -140,8 +140,10 @@ const coseek::app::CommandRegistration kMap{
         const fs::path dir = staged.staging_path();
         mapping::write_map(dir / "occupancy.yaml", pipeline.occupancy().to_map_file());
         pipeline.voxel_map().save(dir / "octomap.bt");
-        // Desk detection (issue C) plugs in here: detect desks on pipeline.slice(), write
-        // desks.json and set_desk_id() on pipeline.label_map() before the picture is drawn.
+        // Desk detection (issue C, perception/desk_detector.hpp, not on main yet) plugs in here:
+        // perception::detect_desks(*pipeline.slice(), pipeline.voxel_map().tree()) (or a
+        // DeskTracker updated per frame), desks.json into `dir`, and the desk ids written into
+        // pipeline.label_map() before the picture is drawn.
         mapping::write_label_map_png(dir / "labelmap.png", pipeline.label_map());
         mapping::write_frontiers_json(dir / "frontiers.json", pipeline.occupancy().grid(),
                                       pipeline.frontiers().frontiers());
