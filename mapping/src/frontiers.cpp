@@ -42,7 +42,11 @@ bool is_frontier_cell(const geometry::Grid2& grid, const std::vector<std::uint8_
   return false;
 }
 
-FrontierMap::FrontierMap(const FrontierOptions& options) : options_(options) {}
+FrontierMap::FrontierMap(const FrontierOptions& options) : options_(options) {
+  if (!(options.id_match_radius_m >= 0.0) || !std::isfinite(options.id_match_radius_m)) {
+    throw Error("frontiers: id_match_radius_m must be a finite non-negative distance");
+  }
+}
 
 const Frontier* FrontierMap::find(int id) const {
   for (const Frontier& f : frontiers_) {
@@ -257,9 +261,13 @@ void FrontierMap::flood_and_assign(std::vector<std::uint32_t>& seeds,
   }
   auto first_cell = [&](int slot) { return comps_[static_cast<std::size_t>(slot)].cells.front(); };
   std::sort(kept.begin(), kept.end(), [&](int a, int b) { return first_cell(a) < first_cell(b); });
+  std::vector<Frontier> fresh;
+  fresh.reserve(kept.size());
+  for (const int slot : kept)
+    fresh.push_back(make_frontier(comps_[static_cast<std::size_t>(slot)]));
 
-  // Overlaps with the dissolved frontiers: (shared cells, previous id, order of the new one).
-  std::vector<std::tuple<std::size_t, int, std::size_t>> pairs;
+  // Shared cells with the dissolved frontiers, per new frontier: (previous id, count), by id.
+  std::vector<std::vector<std::pair<int, std::size_t>>> shared(kept.size());
   std::vector<int> ids;
   for (std::size_t k = 0; k < kept.size(); ++k) {
     ids.clear();
@@ -270,18 +278,37 @@ void FrontierMap::flood_and_assign(std::vector<std::uint32_t>& seeds,
     for (std::size_t a = 0; a < ids.size();) {
       std::size_t b = a;
       while (b < ids.size() && ids[b] == ids[a]) ++b;
-      pairs.emplace_back(b - a, ids[a], k);
+      shared[k].emplace_back(ids[a], b - a);
       a = b;
+    }
+  }
+  std::sort(dissolved_ids.begin(), dissolved_ids.end());
+  auto dissolved = [&](int id) {
+    return std::binary_search(dissolved_ids.begin(), dissolved_ids.end(), id);
+  };
+  // Candidate pairs: (shared, near, previous id, order of the new one), near > 0.
+  std::vector<std::tuple<std::size_t, std::size_t, int, std::size_t>> pairs;
+  std::vector<std::size_t> near;
+  for (const Frontier& prev : frontiers_) {
+    if (!dissolved(prev.id)) continue;
+    count_near(prev, fresh, near);
+    for (std::size_t k = 0; k < fresh.size(); ++k) {
+      if (near[k] == 0) continue;
+      const auto& sk = shared[k];
+      const auto it =
+          std::lower_bound(sk.begin(), sk.end(), std::make_pair(prev.id, std::size_t{0}));
+      const std::size_t common = it != sk.end() && it->first == prev.id ? it->second : 0;
+      pairs.emplace_back(common, near[k], prev.id, k);
     }
   }
   std::sort(pairs.begin(), pairs.end(), [](const auto& p, const auto& q) {
     if (std::get<0>(p) != std::get<0>(q)) return std::get<0>(p) > std::get<0>(q);
-    if (std::get<1>(p) != std::get<1>(q)) return std::get<1>(p) < std::get<1>(q);
-    return std::get<2>(p) < std::get<2>(q);
+    if (std::get<1>(p) != std::get<1>(q)) return std::get<1>(p) > std::get<1>(q);
+    if (std::get<2>(p) != std::get<2>(q)) return std::get<2>(p) < std::get<2>(q);
+    return std::get<3>(p) < std::get<3>(q);
   });
-  std::sort(dissolved_ids.begin(), dissolved_ids.end());
   std::vector<std::uint8_t> id_used(dissolved_ids.size(), 0);
-  for (const auto& [count, id, k] : pairs) {
+  for (const auto& [common, close, id, k] : pairs) {
     Component& comp = comps_[static_cast<std::size_t>(kept[k])];
     if (comp.id != 0) continue;
     const auto it = std::lower_bound(dissolved_ids.begin(), dissolved_ids.end(), id);
@@ -290,26 +317,66 @@ void FrontierMap::flood_and_assign(std::vector<std::uint32_t>& seeds,
     used = 1;
     comp.id = id;
   }
-  for (const int slot : kept) {
-    Component& comp = comps_[static_cast<std::size_t>(slot)];
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    Component& comp = comps_[static_cast<std::size_t>(kept[k])];
     if (comp.id == 0) comp.id = next_id_++;
+    fresh[k].id = comp.id;
   }
   // Clear the scratch layer of previous ids.
   for (Frontier& f : frontiers_) {
-    if (!std::binary_search(dissolved_ids.begin(), dissolved_ids.end(), f.id)) continue;
+    if (!dissolved(f.id)) continue;
     for (const geometry::Cell& c : f.cells) prev_id_[grid_.index(c)] = 0;
   }
   frontiers_.erase(std::remove_if(frontiers_.begin(), frontiers_.end(),
-                                  [&](const Frontier& f) {
-                                    return std::binary_search(dissolved_ids.begin(),
-                                                              dissolved_ids.end(), f.id);
-                                  }),
+                                  [&](const Frontier& f) { return dissolved(f.id); }),
                    frontiers_.end());
-  for (const int slot : kept)
-    frontiers_.push_back(make_frontier(comps_[static_cast<std::size_t>(slot)]));
+  for (Frontier& f : fresh) frontiers_.push_back(std::move(f));
   std::sort(frontiers_.begin(), frontiers_.end(), [&](const Frontier& a, const Frontier& b) {
     return grid_.index(a.cells.front()) < grid_.index(b.cells.front());
   });
+}
+
+void FrontierMap::count_near(const Frontier& prev, const std::vector<Frontier>& fresh,
+                             std::vector<std::size_t>& near) {
+  near.assign(fresh.size(), 0);
+  // Disc of radius r cells: offsets (dx, dy) with dx^2 + dy^2 <= r2.
+  const double q = options_.id_match_radius_m / grid_.resolution;
+  const long r2 = static_cast<long>(std::floor(q * q + 1e-6));
+  int r = 0;
+  while (static_cast<long>(r + 1) * (r + 1) <= r2) ++r;
+  const int x0 = prev.bbox.min_x - r, y0 = prev.bbox.min_y - r;
+  const int x1 = prev.bbox.max_x + r, y1 = prev.bbox.max_y + r;
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  bool any = false;
+  for (const Frontier& f : fresh) {
+    any =
+        any || !(f.bbox.max_x < x0 || f.bbox.min_x > x1 || f.bbox.max_y < y0 || f.bbox.min_y > y1);
+  }
+  if (!any) return;
+  dilated_.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), 0);
+  std::vector<int> half(static_cast<std::size_t>(2 * r + 1));
+  for (int dy = -r; dy <= r; ++dy) {
+    int hw = 0;
+    while (static_cast<long>(hw + 1) * (hw + 1) + static_cast<long>(dy) * dy <= r2) ++hw;
+    half[static_cast<std::size_t>(dy + r)] = hw;
+  }
+  for (const geometry::Cell& c : prev.cells) {
+    for (int dy = -r; dy <= r; ++dy) {
+      const int hw = half[static_cast<std::size_t>(dy + r)];
+      std::uint8_t* row = dilated_.data() + static_cast<std::size_t>(c.y + dy - y0) * bw;
+      std::fill(row + (c.x - hw - x0), row + (c.x + hw - x0) + 1, std::uint8_t{1});
+    }
+  }
+  for (std::size_t k = 0; k < fresh.size(); ++k) {
+    const Frontier& f = fresh[k];
+    if (f.bbox.max_x < x0 || f.bbox.min_x > x1 || f.bbox.max_y < y0 || f.bbox.min_y > y1) continue;
+    std::size_t n = 0;
+    for (const geometry::Cell& c : f.cells) {
+      if (c.x < x0 || c.x > x1 || c.y < y0 || c.y > y1) continue;
+      n += dilated_[static_cast<std::size_t>(c.y - y0) * bw + (c.x - x0)];
+    }
+    near[k] = n;
+  }
 }
 
 void FrontierMap::remap_to(const geometry::Grid2& grid) {

@@ -196,8 +196,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const double ux = (origin.x() - grid_.origin_x) * inv_res;
   const double uy = (origin.y() - grid_.origin_y) * inv_res;
   const geometry::Cell start = grid_.cell_of(origin);
-  PackedCell* const pc = cells_.data();
   std::uint8_t* const stamps = stamp_.data();
+  walks_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
@@ -218,51 +218,116 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     }
     // Both end cells inside: so is every cell between them. The same stepping rule as
     // traverse_ray (x first on ties), on cell indices, the end cell excluded.
+    const int left_x = std::abs(end.x - start.x), left_y = std::abs(end.y - start.y);
+    if (left_x + left_y == 0) continue;
     const double vx = (end_scratch_[i].x() - grid_.origin_x) * inv_res;
     const double vy = (end_scratch_[i].y() - grid_.origin_y) * inv_res;
     const double dx = vx - ux, dy = vy - uy;
-    int left_x = std::abs(end.x - start.x), left_y = std::abs(end.y - start.y);
-    const long step_x = end.x > start.x ? 1 : -1;
-    const long step_y = end.y > start.y ? static_cast<long>(w) : -static_cast<long>(w);
-    constexpr double kInf = std::numeric_limits<double>::infinity();
-    double t_max_x = kInf, t_max_y = kInf, t_delta_x = 0.0, t_delta_y = 0.0;
+    BeamWalk bw;
+    bw.left_x = left_x;
+    bw.left_y = left_y;
+    bw.step_x = end.x > start.x ? 1 : -1;
+    bw.step_y = end.y > start.y ? static_cast<long>(w) : -static_cast<long>(w);
     if (left_x > 0) {
-      t_delta_x = 1.0 / std::abs(dx);
-      t_max_x = (step_x > 0 ? (start.x + 1 - ux) : (ux - start.x)) * t_delta_x;
+      bw.t_delta_x = 1.0 / std::abs(dx);
+      bw.t_max_x = (bw.step_x > 0 ? (start.x + 1 - ux) : (ux - start.x)) * bw.t_delta_x;
     }
     if (left_y > 0) {
-      t_delta_y = 1.0 / std::abs(dy);
-      t_max_y = (step_y > 0 ? (start.y + 1 - uy) : (uy - start.y)) * t_delta_y;
+      bw.t_delta_y = 1.0 / std::abs(dy);
+      bw.t_max_y = (bw.step_y > 0 ? (start.y + 1 - uy) : (uy - start.y)) * bw.t_delta_y;
     }
-    long idx = static_cast<long>(start.y) * static_cast<long>(w) + start.x;
-    // Locals only in the loop: byte stores may alias members, locals they cannot.
-    const float miss = miss_, lo_min = min_, occ = occupied_;
-    for (int k = left_x + left_y; k > 0; --k) {
-      if (stamps[idx] != stamp) {
-        stamps[idx] = stamp;
-        PackedCell& c = pc[idx];
-        const std::uint8_t old = c.state;
-        float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
-        l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
-        c.log_odds = l;
-        const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
-        c.state = now;
-        if (now != old) record_change(static_cast<std::uint32_t>(idx));
-        ++updated;
-      }
-      // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
-      const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
-      const long mask = -static_cast<long>(sx);
-      idx += (step_x & mask) | (step_y & ~mask);
-      left_x -= sx;
-      left_y -= !sx;
-      t_max_x += sx ? t_delta_x : 0.0;
-      t_max_y += sx ? 0.0 : t_delta_y;
-    }
+    walks_.push_back(bw);
   }
+  const long start_idx = static_cast<long>(start.y) * static_cast<long>(w) + start.x;
+  updated += walk_misses(start_idx, stamp);
   result.changed = changed_box_;
   result.cells_updated = updated;
   return result;
+}
+
+// Misses along the prepared walks. Beams are traversed kLanes at a time, interleaved: one step
+// of a beam depends on its previous step (a chain of double compares and adds), so independent
+// beams side by side keep the core busy. A cell is updated by whichever beam reaches it first;
+// every update is the same miss, so the result does not depend on that order.
+std::size_t OccupancyGrid::walk_misses(long start_idx, std::uint8_t stamp) {
+  constexpr int kLanes = 4;
+  std::uint8_t* const stamps = stamp_.data();
+  PackedCell* const pc = cells_.data();
+  // Locals only in the loops: byte stores may alias members, locals they cannot.
+  const float miss = miss_, lo_min = min_, occ = occupied_;
+  std::size_t updated = 0;
+  auto visit = [&](long idx) {
+    if (stamps[idx] == stamp) return;
+    stamps[idx] = stamp;
+    PackedCell& c = pc[idx];
+    const std::uint8_t old = c.state;
+    float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+    l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+    c.log_odds = l;
+    const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+    c.state = now;
+    if (now != old) record_change(static_cast<std::uint32_t>(idx));
+    ++updated;
+  };
+  struct Lane {
+    long idx, step_x, step_y;
+    int left_x, left_y;
+    double t_max_x, t_max_y, t_delta_x, t_delta_y;
+  };
+  auto load = [&](Lane& lane, const BeamWalk& b) {
+    lane = Lane{start_idx, b.step_x,  b.step_y,    b.left_x,   b.left_y,
+                b.t_max_x, b.t_max_y, b.t_delta_x, b.t_delta_y};
+  };
+  // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
+  auto step = [](Lane& l) {
+    const bool sx = (l.left_y == 0) | ((l.left_x != 0) & (l.t_max_x <= l.t_max_y));
+    const long mask = -static_cast<long>(sx);
+    l.idx += (l.step_x & mask) | (l.step_y & ~mask);
+    l.left_x -= sx;
+    l.left_y -= !sx;
+    l.t_max_x += sx ? l.t_delta_x : 0.0;
+    l.t_max_y += sx ? 0.0 : l.t_delta_y;
+  };
+  const std::size_t count = walks_.size();
+  std::size_t next = 0;
+  Lane lanes[kLanes];
+  if (count >= static_cast<std::size_t>(kLanes)) {
+    for (int j = 0; j < kLanes; ++j) load(lanes[j], walks_[next++]);
+    for (;;) {
+      int m = lanes[0].left_x + lanes[0].left_y;
+      for (int j = 1; j < kLanes; ++j) m = std::min(m, lanes[j].left_x + lanes[j].left_y);
+      for (int s = 0; s < m; ++s) {
+        for (int j = 0; j < kLanes; ++j) {
+          visit(lanes[j].idx);
+          step(lanes[j]);
+        }
+      }
+      // Refill the lanes whose beam ended; stop when a lane finds no beam left.
+      bool refilled = true;
+      for (int j = 0; j < kLanes && refilled; ++j) {
+        if (lanes[j].left_x + lanes[j].left_y > 0) continue;
+        refilled = next < count;
+        if (refilled) load(lanes[j], walks_[next++]);
+      }
+      if (!refilled) break;
+    }
+    // Finish the lanes still walking, one at a time.
+    for (int j = 0; j < kLanes; ++j) {
+      for (int k = lanes[j].left_x + lanes[j].left_y; k > 0; --k) {
+        visit(lanes[j].idx);
+        step(lanes[j]);
+      }
+    }
+  }
+  for (; next < count; ++next) {
+    Lane lane;
+    load(lane, walks_[next]);
+    for (int k = lane.left_x + lane.left_y; k > 0; --k) {
+      visit(lane.idx);
+      step(lane);
+    }
+  }
+  return updated;
 }
 
 MapFile OccupancyGrid::to_map_file(const MapFileOptions& options) const {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "coseek/geometry/random.hpp"
@@ -80,24 +82,37 @@ std::vector<RefFrontier> reference_frontiers(const Grid2& g, const std::vector<s
   return out;
 }
 
+// The id rule, by brute force: for each (previous, current) pair, the shared cells and the
+// current cells within radius_m of some previous cell; greedy by (shared desc, near desc,
+// previous id asc, current order asc).
 void reference_assign_ids(const std::vector<RefFrontier>& prev, std::vector<RefFrontier>& cur,
-                          int& next_id) {
+                          int& next_id, double resolution_m, double radius_m = 0.5) {
   struct Pair {
     std::size_t shared;
+    std::size_t near;
     int prev_id;
     std::size_t cur_index;
   };
   std::vector<Pair> pairs;
   for (const RefFrontier& p : prev) {
     for (std::size_t j = 0; j < cur.size(); ++j) {
-      std::vector<std::pair<long, long>> common;
-      std::set_intersection(p.cells.begin(), p.cells.end(), cur[j].cells.begin(),
-                            cur[j].cells.end(), std::back_inserter(common));
-      if (!common.empty()) pairs.push_back({common.size(), p.id, j});
+      std::size_t shared = 0, near = 0;
+      for (const auto& c : cur[j].cells) {
+        bool is_near = false;
+        for (const auto& q : p.cells) {
+          if (q == c) ++shared;
+          const double dy = static_cast<double>(c.first - q.first);
+          const double dx = static_cast<double>(c.second - q.second);
+          if (std::hypot(dx, dy) * resolution_m <= radius_m + 1e-9) is_near = true;
+        }
+        if (is_near) ++near;
+      }
+      if (near > 0) pairs.push_back({shared, near, p.id, j});
     }
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
     if (a.shared != b.shared) return a.shared > b.shared;
+    if (a.near != b.near) return a.near > b.near;
     if (a.prev_id != b.prev_id) return a.prev_id < b.prev_id;
     return a.cur_index < b.cur_index;
   });
@@ -166,7 +181,7 @@ TEST(Frontiers, DetectionEqualsBruteForceOnRandomGrids) {
     fm.recompute(g, s);
     std::vector<RefFrontier> want = reference_frontiers(g, s, o.min_length_m);
     int next = 1;
-    reference_assign_ids({}, want, next);
+    reference_assign_ids({}, want, next, g.resolution);
     expect_same(g, fm.frontiers(), want, "trial " + std::to_string(trial));
     total += static_cast<int>(want.size());
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -287,7 +302,7 @@ void run_scan_sequences(bool grow, bool box_updates, std::uint64_t seed) {
       full.recompute(grid);
       std::vector<RefFrontier> cur =
           reference_frontiers(grid.grid(), grid.states(), fo.min_length_m);
-      reference_assign_ids(ref, cur, next_id);
+      reference_assign_ids(ref, cur, next_id, grid.grid().resolution);
       ref = cur;
       const std::string where = "sequence " + std::to_string(seq) + " scan " + std::to_string(k);
       expect_same(grid.grid(), inc.frontiers(), ref, where + " (incremental)");
@@ -348,6 +363,98 @@ TEST(Frontiers, IdRuleLargestOverlapFirstTiesToSmallerId) {
   ASSERT_EQ(fm.frontiers().size(), 2u);
   EXPECT_EQ(fm.frontiers()[0].id, 3);
   EXPECT_EQ(fm.frontiers()[1].id, 2);
+}
+
+// A robot drives down a straight corridor (1.8 m wide, closed 35 m along, open behind the start)
+// with a 360 degree laser of 4 m range: the frontier ahead is pushed forward scan after scan, the
+// one behind stays; at the end wall the one ahead is closed off.
+TEST(Frontiers, PushedFrontierKeepsItsIdAndRetiredIdsNeverReturn) {
+  Grid2 g;
+  g.resolution = 0.05;
+  g.origin_x = 0.0;
+  g.origin_y = -1.0;
+  g.width = 800;
+  g.height = 40;
+  std::vector<std::uint8_t> blocked(g.size(), 0);
+  for (int x = 0; x < g.width; ++x) {
+    for (int y : {0, 1, 38, 39}) blocked[g.index({x, y})] = 1;
+  }
+  for (int y = 0; y < g.height; ++y) {
+    for (int x : {700, 701}) blocked[g.index({x, y})] = 1;  // the end wall at 35 m
+  }
+  OccupancyGridOptions go;
+  go.grow_on_demand = false;
+  OccupancyGrid grid(g, go);
+  FrontierMap fm, shared_only([] {
+    FrontierOptions o;
+    o.id_match_radius_m = 0.0;  // the old rule: shared cells only
+    return o;
+  }());
+  FrontierMap full;
+  RasterScanOptions so;
+  so.beams = 1440;
+  so.fov_rad = 2.0 * M_PI;
+  so.range_max_m = 4.0;
+  int front_id = -1, rear_id = -1, shared_only_front_changes = 0, shared_only_front = -1;
+  std::set<int> alive, retired;
+  for (int k = 0;; ++k) {
+    const double x = 10.0 + 0.1 * k;
+    if (x > 33.0) break;
+    (void)grid.integrate(cast_scan(g, blocked, {x, 0.013, 0.0}, so));
+    fm.update(grid);
+    shared_only.update(grid);
+    full.recompute(grid);
+    const std::string where = "x " + std::to_string(x);
+    ASSERT_EQ(fm.frontiers().size(), full.frontiers().size()) << where;
+    for (std::size_t i = 0; i < fm.frontiers().size(); ++i) {
+      ASSERT_EQ(fm.frontiers()[i].id, full.frontiers()[i].id) << where;
+      ASSERT_EQ(fm.frontiers()[i].cells, full.frontiers()[i].cells) << where;
+    }
+    std::set<int> now;
+    for (const Frontier& f : fm.frontiers()) {
+      ASSERT_EQ(retired.count(f.id), 0u) << where << ": id " << f.id << " came back";
+      now.insert(f.id);
+    }
+    for (int id : alive) {
+      if (!now.count(id)) retired.insert(id);
+    }
+    alive = now;
+    if (x > 30.5) continue;  // the end wall comes into range
+    // Before the end wall: exactly one frontier ahead (across the corridor near x + 4 m) and
+    // one behind (near 6 m).
+    const Frontier *ahead = nullptr, *behind = nullptr;
+    for (const Frontier& f : fm.frontiers()) {
+      if (f.centroid_world.x() > x + 3.0) {
+        ASSERT_EQ(ahead, nullptr) << where;
+        ahead = &f;
+      } else if (f.centroid_world.x() < x - 3.0) {
+        ASSERT_EQ(behind, nullptr) << where;
+        behind = &f;
+      }
+    }
+    ASSERT_NE(ahead, nullptr) << where;
+    ASSERT_NE(behind, nullptr) << where;
+    EXPECT_GT(ahead->length_m, 1.5) << where;
+    if (k == 0) {
+      front_id = ahead->id;
+      rear_id = behind->id;
+      EXPECT_NE(front_id, rear_id);
+    }
+    ASSERT_EQ(ahead->id, front_id) << where;
+    ASSERT_EQ(behind->id, rear_id) << where;
+    // The same scans with shared cells only: the pushed frontier keeps losing its id.
+    for (const Frontier& f : shared_only.frontiers()) {
+      if (f.centroid_world.x() <= x + 3.0) continue;
+      if (shared_only_front != -1 && f.id != shared_only_front) ++shared_only_front_changes;
+      shared_only_front = f.id;
+    }
+  }
+  EXPECT_GT(shared_only_front_changes, 10);
+  // Closed off by the end wall: the frontier ahead is gone, its id retired; the one behind stays.
+  for (const Frontier& f : fm.frontiers()) EXPECT_LT(f.centroid_world.x(), 20.0);
+  EXPECT_EQ(fm.find(front_id), nullptr);
+  EXPECT_EQ(retired.count(front_id), 1u);
+  EXPECT_NE(fm.find(rear_id), nullptr);
 }
 
 }  // namespace

@@ -268,5 +268,89 @@ TEST(OccupancyGrid, GrowsOnDemandKeepingContentsAligned) {
   }
 }
 
+// The sensor model by plain per-scan sets over traverse_ray, in the same float arithmetic:
+// hits first, then misses of the cells no hit took, each cell once per scan.
+TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  std::vector<float> ref_l(g.size(), 0.f);
+  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
+  geometry::Rng rng(geometry::derive_seed(5, "grid-reference-scans"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  for (int k = 0; k < 40; ++k) {
+    LaserScan scan;
+    // Mostly inside the grid, some poses outside it (every beam then clipped).
+    scan.world_T_laser = {-6.0 + 12.0 * u01(), -6.0 + 12.0 * u01(), 6.283 * u01()};
+    scan.angle_min_rad = -2.3;
+    scan.angle_increment_rad = 4.6 / 360;
+    scan.range_max_m = 3.0 + 6.0 * u01();
+    scan.ranges_m.resize(361);
+    for (float& r : scan.ranges_m) {
+      const double u = u01();
+      r = static_cast<float>(0.02 + 9.0 * u01());  // some below range_min, some above max
+      if (u < 0.1) r = LaserScan::no_return();
+      if (u > 0.95) r = std::numeric_limits<float>::quiet_NaN();
+    }
+    // Some beams share their end cell (hits win over misses of other beams).
+    for (std::size_t i = 1; i < scan.ranges_m.size(); i += 7) {
+      scan.ranges_m[i] = scan.ranges_m[i - 1];
+    }
+    const Eigen::Vector2d origin = scan.world_T_laser.position();
+    const double cy = std::cos(scan.world_T_laser.yaw), sy = std::sin(scan.world_T_laser.yaw);
+    std::set<std::size_t> hits, misses;
+    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+      const float r = scan.ranges_m[i];
+      if (std::isnan(r) || r < scan.range_min_m) continue;
+      const bool ret = r <= scan.range_max_m;
+      const double range = ret ? r : scan.range_max_m;
+      const double c = std::cos(scan.bearing(i)), s = std::sin(scan.bearing(i));
+      const Eigen::Vector2d end(origin.x() + range * (cy * c - sy * s),
+                                origin.y() + range * (sy * c + cy * s));
+      const Cell e = g.cell_of(end);
+      if (ret && g.contains(e)) hits.insert(g.index(e));
+      traverse_ray(g, origin, end, [&](const Cell& cell) {
+        if (cell == e) return false;
+        if (g.contains(cell)) misses.insert(g.index(cell));
+        return true;
+      });
+    }
+    std::set<std::size_t> changed;
+    auto apply = [&](std::size_t i, float delta) {
+      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
+      l = std::min(std::max(l, lo), hi);
+      ref_l[i] = l;
+      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
+      if (now != ref_s[i]) changed.insert(i);
+      ref_s[i] = now;
+    };
+    for (std::size_t i : hits) apply(i, hit);
+    for (std::size_t i : misses) {
+      if (!hits.count(i)) apply(i, miss);
+    }
+    const ScanUpdate u = grid.integrate(scan);
+    std::size_t want_updates = hits.size();
+    for (std::size_t i : misses) want_updates += hits.count(i) ? 0 : 1;
+    EXPECT_EQ(u.cells_updated, want_updates) << "scan " << k;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
+      if (ref_s[i] != CellState::kUnknown) {
+        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
+      }
+    }
+    const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
+    EXPECT_EQ(got, changed) << "scan " << k;
+    EXPECT_EQ(grid.changed_cells().size(), changed.size()) << "scan " << k;
+    CellBox box;
+    for (std::size_t i : changed) box.add(g.cell_at(i));
+    EXPECT_EQ(u.changed, box) << "scan " << k;
+  }
+}
+
 }  // namespace
 }  // namespace coseek::mapping

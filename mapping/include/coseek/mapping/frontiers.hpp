@@ -6,12 +6,19 @@
 // clustered 8-connected; a cluster shorter than min_length_m (length = cells x resolution) is no
 // frontier.
 //
-// Ids persist while a frontier does. After each update: consider every pair (previous frontier
-// P, new frontier N) sharing at least one cell; take the pairs by decreasing shared-cell count,
-// then increasing id of P, then increasing first cell index of N, and give N the id of P when
-// neither is taken yet (so each previous id is used at most once). The new frontiers left over
+// Ids persist while a frontier does, also while the robot pushes it forward (a pushed frontier
+// often shares no cell with its old self). After each update, for every pair (previous frontier
+// P, new frontier N): shared = the cells of N that were cells of P; near = the cells of N whose
+// centre lies within id_match_radius_m of the centre of a cell of P (P dilated by a disc). Pairs
+// with near > 0 are taken by decreasing shared, then decreasing near, then increasing id of P,
+// then increasing first cell index of N, and N gets the id of P when neither is taken yet (so each
+// previous id is used at most once). Hence an unchanged frontier always keeps its id; when a
+// frontier splits, the part sharing the most cells (or, none sharing any, the part with the most
+// cells near it) keeps the id; when frontiers merge, the merged one keeps the id of the one it
+// shares most cells with (then is nearest to, then the smaller id). The new frontiers left over
 // get fresh ids (never used before, increasing from 1) in increasing order of their first cell
-// index. Frontiers are listed in increasing order of their first cell index (row-major).
+// index; an id whose frontier disappeared is never given again. Frontiers are listed in
+// increasing order of their first cell index (row-major).
 //
 // The incremental update looks only at the cells a scan changed, their neighbours and the
 // clusters touching them, and gives exactly the result of a full recomputation, ids included.
@@ -29,6 +36,8 @@ namespace coseek::mapping {
 struct FrontierOptions {
   double min_length_m = 0.3;
   bool grid_edge_is_unknown = true;
+  // Radius of the disc by which a previous frontier is dilated when matching ids (metres).
+  double id_match_radius_m = 0.5;
 };
 
 struct Frontier {
@@ -84,6 +93,10 @@ class FrontierMap {
   void dissolve(int slot, std::vector<std::uint32_t>& seeds);
   void flood_and_assign(std::vector<std::uint32_t>& seeds, std::vector<int>& dissolved_ids);
   [[nodiscard]] Frontier make_frontier(const Component& comp) const;
+  // Counts the cells of each new frontier near `prev` (within id_match_radius_m of one of its
+  // cells) into near[k] (0 when none).
+  void count_near(const Frontier& prev, const std::vector<Frontier>& fresh,
+                  std::vector<std::size_t>& near);
 
   FrontierOptions options_;
   geometry::Grid2 grid_;
@@ -98,6 +111,7 @@ class FrontierMap {
   int next_id_ = 1;
   std::size_t examined_ = 0;
   std::vector<std::uint32_t> stack_;
+  std::vector<std::uint8_t> dilated_;  // scratch bitmap over a dilated frontier's box
 };
 
 }  // namespace coseek::mapping

@@ -123,6 +123,7 @@ class OccupancyGrid {
   void update_cell(std::uint32_t index, float delta);
   void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
+  std::size_t walk_misses(long start_idx, std::uint8_t stamp);
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
@@ -145,6 +146,15 @@ class OccupancyGrid {
   double table_increment_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<Eigen::Vector2d> end_scratch_;
   std::vector<std::uint8_t> kind_scratch_;
+  // One beam's traversal inside the grid, from the sensor's cell (Amanatides-Woo state).
+  struct BeamWalk {
+    long step_x = 0, step_y = 0;  // index steps
+    int left_x = 0, left_y = 0;   // cell steps left on each axis
+    double t_max_x = std::numeric_limits<double>::infinity();
+    double t_max_y = std::numeric_limits<double>::infinity();
+    double t_delta_x = 0.0, t_delta_y = 0.0;
+  };
+  std::vector<BeamWalk> walks_;
 };
 
 }  // namespace coseek::mapping
