@@ -106,7 +106,9 @@ class OccupancyGrid {
   }
   // Per cell CellState values as bytes (grid order).
   [[nodiscard]] const std::vector<std::uint8_t>& states() const { return states_; }
-  [[nodiscard]] float log_odds(const geometry::Cell& c) const { return log_odds_[grid_.index(c)]; }
+  [[nodiscard]] float log_odds(const geometry::Cell& c) const {
+    return cells_[grid_.index(c)].log_odds;
+  }
   // Occupancy probability; 0.5 for unknown cells.
   [[nodiscard]] double probability(const geometry::Cell& c) const;
   // Indices of the cells whose state changed in the last integrate(), in update order.
@@ -121,18 +123,19 @@ class OccupancyGrid {
   void update_cell(std::uint32_t index, float delta);
   void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
-  std::size_t walk_misses(long start_idx, std::uint8_t stamp);
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
-  // Per cell: log-odds (meaningful when the state is not unknown), the state, and a visit byte:
-  // bit 0 set when the log-odds sit at the lower clamp (a miss changes nothing there, so such a
-  // visit needs no other array), bits 1-7 the scan counter of the last update in this scan
-  // (beams overlap near the sensor: most visits only check this byte).
-  std::vector<float> log_odds_;
-  std::vector<std::uint8_t> states_;  // CellState
-  std::vector<std::uint8_t> visit_;
-  std::uint8_t scan_counter_ = 0;  // 1..127
+  // What an update changes, in one place; the per-scan stamps apart, dense, since most visits
+  // only check them (beams overlap near the sensor).
+  struct PackedCell {
+    float log_odds = 0.f;
+    std::uint8_t state = 0;  // CellState
+  };
+  std::vector<PackedCell> cells_;
+  std::vector<std::uint8_t> stamp_;   // scan counter (mod 255) of the last update
+  std::vector<std::uint8_t> states_;  // copy of the states, written on change
+  std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
   CellBox changed_box_;
   float hit_ = 0.f, miss_ = 0.f, min_ = 0.f, max_ = 0.f, occupied_ = 0.f;
@@ -142,13 +145,6 @@ class OccupancyGrid {
   double table_increment_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<Eigen::Vector2d> end_scratch_;
   std::vector<std::uint8_t> kind_scratch_;
-  // One beam's traversal inside the grid, from the sensor's cell (Amanatides-Woo state).
-  struct BeamWalk {
-    long step_x = 0, step_y = 0;             // index steps
-    int left_x = 0, left_y = 0;              // cell steps left on each axis
-    std::int64_t e = 0, de_x = 0, de_y = 0;  // as RayWalk
-  };
-  std::vector<BeamWalk> walks_;
 };
 
 }  // namespace coseek::mapping
