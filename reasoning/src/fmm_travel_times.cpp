@@ -1,0 +1,227 @@
+#include "coseek/reasoning/fmm_travel_times.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "coseek/geometry/error.hpp"
+#include "coseek/geometry/grid_ray.hpp"
+
+namespace coseek::reasoning {
+
+using geometry::Cell;
+using geometry::Occupancy;
+using geometry::SourceKey;
+using geometry::SourceKind;
+using geometry::TravelTimeField;
+
+struct FmmTravelTimes::Impl {
+  geometry::Grid2 grid;
+  std::vector<Occupancy> occupancy;
+  geometry::TravelTimeOptions fmm;
+  double walking_speed_mps = 1.0;
+  double unknown_speed_mps = 1.0;
+  geometry::TravelTimeCache known;
+  std::optional<geometry::TravelTimeCache> unknown;  // rebuilt when the map or frontiers change
+  std::map<int, std::vector<Cell>> desks;
+  std::map<int, std::vector<Cell>> frontiers;
+
+  Impl(const geometry::Grid2& g, std::vector<Occupancy> occ, const FmmTravelTimeOptions& o)
+      : grid(g),
+        occupancy(std::move(occ)),
+        fmm(make_fmm(o)),
+        walking_speed_mps(o.walking_speed_mps),
+        unknown_speed_mps(o.unknown_speed_mps),
+        known(geometry::SpeedMap(g, occupancy, known_speed_options(o)), fmm) {}
+
+  static geometry::TravelTimeOptions make_fmm(const FmmTravelTimeOptions& o) {
+    geometry::TravelTimeOptions t;
+    t.order = o.fmm_order;
+    return t;
+  }
+  static geometry::SpeedOptions known_speed_options(const FmmTravelTimeOptions& o) {
+    geometry::SpeedOptions s;
+    s.nominal_speed_mps = o.walking_speed_mps;
+    s.unknown_passable = false;
+    return s;
+  }
+
+  [[nodiscard]] const std::vector<Cell>* cells_of(const Place& p) const {
+    const auto& m = p.kind == Place::Kind::kDesk       ? desks
+                    : p.kind == Place::Kind::kFrontier ? frontiers
+                                                       : desks;
+    if (p.kind == Place::Kind::kPoint) return nullptr;
+    auto it = m.find(p.id);
+    return it == m.end() || it->second.empty() ? nullptr : &it->second;
+  }
+
+  // The field whose sources are place p (registering point sources as needed).
+  const TravelTimeField* field_of(const Place& p) {
+    if (cells_of(p) != nullptr) {
+      return known.field(
+          {p.kind == Place::Kind::kDesk ? SourceKind::kDesk : SourceKind::kFrontier, p.id});
+    }
+    SourceKey key;
+    if (p.kind == Place::Kind::kPoint) {
+      key = {SourceKind::kAgent, p.id};
+    } else {
+      key = {SourceKind::kOther, 2 * p.id + (p.kind == Place::Kind::kFrontier ? 1 : 0)};
+    }
+    geometry::FieldSources s;
+    s.points.push_back(p.position_m);
+    known.set_source(key, s);  // unchanged sources keep the field
+    return known.field(key);
+  }
+
+  // Least time of the field to a cell set: a reached cell's time, or for an unreached (blocked)
+  // cell its cheapest reached 4-neighbour plus one cell at `speed`.
+  [[nodiscard]] double time_to_cells(const TravelTimeField& f, const std::vector<Cell>& cells,
+                                     double speed_mps, Cell* best_cell = nullptr) const {
+    double best = kUnreachable;
+    const double step_s = grid.resolution / speed_mps;
+    for (const Cell& c : cells) {
+      const double t = f.time_at(c);
+      if (t < best) {
+        best = t;
+        if (best_cell) *best_cell = c;
+      }
+      if (t < kUnreachable) continue;
+      for (const Cell& d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
+        const Cell n{c.x + d.x, c.y + d.y};
+        const double tn = f.time_at(n) + step_s;
+        if (tn < best) {
+          best = tn;
+          if (best_cell) *best_cell = n;
+        }
+      }
+    }
+    return best;
+  }
+
+  geometry::TravelTimeCache& unknown_cache() {
+    if (!unknown) {
+      std::vector<Occupancy> occ(occupancy.size(), Occupancy::kOccupied);
+      for (std::size_t i = 0; i < occ.size(); ++i) {
+        if (occupancy[i] == Occupancy::kUnknown) occ[i] = Occupancy::kFree;
+      }
+      for (const auto& [id, cells] : frontiers) {
+        for (const Cell& c : cells) {
+          if (grid.contains(c)) occ[grid.index(c)] = Occupancy::kFree;
+        }
+      }
+      geometry::SpeedOptions s;
+      s.nominal_speed_mps = unknown_speed_mps;
+      unknown.emplace(geometry::SpeedMap(grid, std::move(occ), s), fmm);
+      for (const auto& [id, cells] : frontiers) {
+        geometry::FieldSources src;
+        src.cells = cells;
+        unknown->set_source({SourceKind::kFrontier, id}, src);
+      }
+    }
+    return *unknown;
+  }
+};
+
+FmmTravelTimes::FmmTravelTimes(const geometry::Grid2& grid,
+                               std::vector<geometry::Occupancy> occupancy,
+                               const FmmTravelTimeOptions& options)
+    : grid_(grid), options_(options) {
+  if (occupancy.size() != grid.size()) {
+    throw Error("FMM travel times: occupancy has " + std::to_string(occupancy.size()) +
+                " cells, the grid " + std::to_string(grid.size()));
+  }
+  if (!(options.walking_speed_mps > 0.0) || !(options.unknown_speed_mps > 0.0)) {
+    throw Error("FMM travel times: speeds must be positive");
+  }
+  impl_ = std::make_unique<Impl>(grid, std::move(occupancy), options);
+}
+
+FmmTravelTimes::~FmmTravelTimes() = default;
+FmmTravelTimes::FmmTravelTimes(FmmTravelTimes&&) noexcept = default;
+FmmTravelTimes& FmmTravelTimes::operator=(FmmTravelTimes&&) noexcept = default;
+
+void FmmTravelTimes::set_desk(int id, const std::vector<geometry::Cell>& outline_cells) {
+  impl_->desks[id] = outline_cells;
+  geometry::FieldSources s;
+  s.cells = outline_cells;
+  impl_->known.set_source({SourceKind::kDesk, id}, s);
+}
+
+void FmmTravelTimes::set_frontier(int id, const std::vector<geometry::Cell>& cells) {
+  impl_->frontiers[id] = cells;
+  geometry::FieldSources s;
+  s.cells = cells;
+  impl_->known.set_source({SourceKind::kFrontier, id}, s);
+  impl_->unknown.reset();
+}
+
+void FmmTravelTimes::apply(const std::vector<geometry::SpeedMap::Change>& changes) {
+  impl_->known.apply(changes);
+  for (const auto& c : changes) {
+    if (grid_.contains(c.cell)) impl_->occupancy[grid_.index(c.cell)] = c.occupancy;
+  }
+  impl_->unknown.reset();
+}
+
+double FmmTravelTimes::time_s(const Place& from, const Place& to) const {
+  if (from.same_as(to)) return 0.0;
+  // The source is a registered desk or frontier when there is one (fields are then shared by
+  // every query about it); FMM times are symmetric up to discretisation.
+  const bool swap = impl_->cells_of(from) == nullptr && impl_->cells_of(to) != nullptr;
+  const Place& src = swap ? to : from;
+  const Place& dst = swap ? from : to;
+  const TravelTimeField* f = impl_->field_of(src);
+  if (f == nullptr) return kUnreachable;
+  if (const auto* cells = impl_->cells_of(dst)) {
+    return impl_->time_to_cells(*f, *cells, options_.walking_speed_mps);
+  }
+  return f->time_at(dst.position_m);
+}
+
+double FmmTravelTimes::min_stay_s(const Place& a, const Place& b) const {
+  // thesis 3.3.1: 5 s for leaving and re-entering at the same frontier.
+  if (a.same_as(b)) return options_.same_frontier_min_stay_s;
+  const auto* ca = impl_->cells_of(a);
+  const auto* cb = impl_->cells_of(b);
+  if (ca == nullptr || cb == nullptr || a.kind != Place::Kind::kFrontier ||
+      b.kind != Place::Kind::kFrontier) {
+    // No cells to march from: the straight line through the unknown.
+    return (b.position_m - a.position_m).norm() / options_.unknown_speed_mps;
+  }
+  // thesis 3.3.1: the least travel time through open unknown space between the two frontiers.
+  const TravelTimeField* f = impl_->unknown_cache().field({SourceKind::kFrontier, a.id});
+  if (f == nullptr) return kUnreachable;
+  return impl_->time_to_cells(*f, *cb, options_.unknown_speed_mps);
+}
+
+std::optional<std::vector<Eigen::Vector2d>> FmmTravelTimes::path(const Place& from,
+                                                                 const Place& to) const {
+  const TravelTimeField* f = impl_->field_of(to);
+  if (f == nullptr) return std::nullopt;
+  Eigen::Vector2d start = from.position_m;
+  if (const auto* cells = impl_->cells_of(from)) {
+    Cell best{};
+    if (!(impl_->time_to_cells(*f, *cells, options_.walking_speed_mps, &best) < kUnreachable)) {
+      return std::nullopt;
+    }
+    start = grid_.center_of(best);
+  }
+  return f->path_from(start);
+}
+
+std::vector<geometry::Cell> outline_cells(const geometry::Grid2& grid,
+                                          const std::vector<Eigen::Vector2d>& polygon) {
+  std::vector<Cell> out;
+  const std::size_t n = polygon.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (const Cell& c : geometry::cells_on_segment(grid, polygon[i], polygon[(i + 1) % n])) {
+      if (grid.contains(c)) out.push_back(c);
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [&](const Cell& a, const Cell& b) { return grid.index(a) < grid.index(b); });
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+}  // namespace coseek::reasoning

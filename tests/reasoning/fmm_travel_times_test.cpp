@@ -1,0 +1,148 @@
+// FMM-backed travel-time oracle against the straight-line oracle and analytic detours.
+
+#include "coseek/reasoning/fmm_travel_times.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace coseek::reasoning {
+namespace {
+
+using geometry::Cell;
+using geometry::Grid2;
+using geometry::Occupancy;
+
+// A 10 m x 10 m room at 0.1 m, all free.
+struct Room {
+  Grid2 grid = Grid2::covering({0.0, 0.0}, {10.0, 10.0}, 0.1);
+  std::vector<Occupancy> occ = std::vector<Occupancy>(grid.size(), Occupancy::kFree);
+  void block(double x0, double y0, double x1, double y1, Occupancy o = Occupancy::kOccupied) {
+    for (int y = 0; y < grid.height; ++y) {
+      for (int x = 0; x < grid.width; ++x) {
+        const Eigen::Vector2d c = grid.center_of({x, y});
+        if (c.x() >= x0 && c.x() <= x1 && c.y() >= y0 && c.y() <= y1) occ[grid.index({x, y})] = o;
+      }
+    }
+  }
+};
+
+// In the open, FMM never undercuts the straight line (by more than the bilinear query's half
+// cell) and exceeds it by at most the geometry module's documented first-order bound
+// h (0.35 ln(1 + r/h) + 0.35) (docs/fmm.md) plus one cell (a point source off its cell's centre
+// starts at its distance to the centre; the query is bilinear); along an axis within a cell.
+TEST(FmmTravelTimes, EmptyRoomMatchesStraightLine) {
+  Room room;
+  for (int order : {1, 2}) {
+    FmmTravelTimeOptions o;
+    o.walking_speed_mps = 0.8;
+    o.fmm_order = order;
+    FmmTravelTimes fmm(room.grid, room.occ, o);
+    StraightLineTravelTimes line(0.8);
+    const double h = room.grid.resolution / o.walking_speed_mps;
+    const std::vector<Eigen::Vector2d> pts = {
+        {1.03, 1.07}, {8.5, 2.2}, {4.4, 9.1}, {9.2, 8.8}, {5.0, 5.0}};
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      for (std::size_t j = 0; j < pts.size(); ++j) {
+        if (i == j) continue;
+        const Place a = Place::point(static_cast<int>(i), pts[i]);
+        const Place b = Place::point(static_cast<int>(j), pts[j]);
+        const double t = fmm.time_s(a, b);
+        const double ref = line.time_s(a, b);
+        EXPECT_GT(t, ref - 0.5 * h) << order << ": " << i << " -> " << j;
+        EXPECT_LT(t, ref + h * (0.35 * std::log(1.0 + ref / h) + 0.35) + h)
+            << order << ": " << i << " -> " << j;
+      }
+    }
+    // Along an axis: within a cell.
+    EXPECT_NEAR(fmm.time_s(Place::point(10, {1.05, 5.05}), Place::point(11, {8.95, 5.05})),
+                7.9 / 0.8, h);
+  }
+}
+
+TEST(FmmTravelTimes, WallForcesDetour) {
+  Room room;
+  room.block(4.95, 0.0, 5.05, 8.0);  // a wall at x = 5 from the floor up to y = 8
+  FmmTravelTimes fmm(room.grid, room.occ);
+  const Place a = Place::point(0, {2.0, 2.0});
+  const Place b = Place::point(1, {8.0, 2.0});
+  // Around the wall's end (5, 8.1): two legs of sqrt(3^2 + 6.1^2).
+  const double detour = 2.0 * std::hypot(3.0, 6.1);
+  const double t = fmm.time_s(a, b);
+  EXPECT_GT(t, detour - 0.2);
+  EXPECT_LT(t, detour + 0.5);
+  EXPECT_GT(t, 6.0 + 6.0);  // far longer than the 6 s straight line
+  const auto path = fmm.path(a, b);
+  ASSERT_TRUE(path.has_value());
+  double top_y = 0.0;
+  for (const auto& p : *path) top_y = std::max(top_y, p.y());
+  EXPECT_GT(top_y, 8.0);  // the path goes round the wall's end
+}
+
+TEST(FmmTravelTimes, SealedAreaIsUnreachable) {
+  Room room;
+  room.block(4.95, 0.0, 5.05, 10.0);
+  FmmTravelTimes fmm(room.grid, room.occ);
+  EXPECT_EQ(fmm.time_s(Place::point(0, {2.0, 2.0}), Place::point(1, {8.0, 2.0})), kUnreachable);
+}
+
+TEST(FmmTravelTimes, DeskOutlineIsTheSource) {
+  Room room;
+  const std::vector<Eigen::Vector2d> desk = {{4.0, 4.0}, {6.0, 4.0}, {6.0, 5.0}, {4.0, 5.0}};
+  room.block(4.0, 4.0, 6.0, 5.0);
+  FmmTravelTimes fmm(room.grid, room.occ);
+  fmm.set_desk(3, outline_cells(room.grid, desk));
+  const DeskInfo d{3, {5.0, 4.5}, false};
+  // 2 m below the desk's lower edge, and 3 m left of its left edge.
+  EXPECT_NEAR(fmm.time_s(Place::point(0, {5.0, 2.0}), Place::desk(d)), 2.0, 0.15);
+  EXPECT_NEAR(fmm.time_s(Place::desk(d), Place::point(1, {1.0, 4.5})), 3.0, 0.15);
+  // Desk to desk: outline to outline.
+  const std::vector<Eigen::Vector2d> desk2 = {{4.0, 7.0}, {6.0, 7.0}, {6.0, 8.0}, {4.0, 8.0}};
+  room.block(4.0, 7.0, 6.0, 8.0);
+  FmmTravelTimes fmm2(room.grid, room.occ);
+  fmm2.set_desk(3, outline_cells(room.grid, desk));
+  fmm2.set_desk(4, outline_cells(room.grid, desk2));
+  const DeskInfo d2{4, {5.0, 7.5}, false};
+  EXPECT_NEAR(fmm2.time_s(Place::desk(d), Place::desk(d2)), 2.0, 0.2);
+  EXPECT_NEAR(fmm2.time_s(Place::desk(d2), Place::desk(d)),
+              fmm2.time_s(Place::desk(d), Place::desk(d2)), 0.2);
+}
+
+TEST(FmmTravelTimes, MinimumStayThroughUnknown) {
+  Room room;
+  room.block(5.0, 0.0, 10.0, 10.0, Occupancy::kUnknown);  // the right half is unknown
+  // A wall inside the unknown between the two frontiers forces the stay time up.
+  room.block(5.0, 4.95, 8.0, 5.05, Occupancy::kOccupied);
+  FmmTravelTimes fmm(room.grid, room.occ);
+  std::vector<Cell> f1, f2;
+  for (int y = 10; y < 20; ++y) f1.push_back({49, y});  // x = 4.95, y = 1.0 .. 2.0
+  for (int y = 80; y < 90; ++y) f2.push_back({49, y});  // y = 8.0 .. 9.0
+  fmm.set_frontier(1, f1);
+  fmm.set_frontier(2, f2);
+  const Place p1 = Place::frontier({1, {4.95, 1.5}, 1.0, true});
+  const Place p2 = Place::frontier({2, {4.95, 8.5}, 1.0, true});
+  EXPECT_DOUBLE_EQ(fmm.min_stay_s(p1, p1), 5.0);  // thesis 3.3.1
+  // Known space: straight up the free left half, 6 m between the frontiers' nearest cells.
+  EXPECT_NEAR(fmm.time_s(p1, p2), 6.0, 0.15);
+  // Unknown space: round the wall's end at (8.05, 5): from (5, 2) to (8.1, 5) to (5, 8).
+  const double detour = 2.0 * std::hypot(3.1, 3.0);
+  const double stay = fmm.min_stay_s(p1, p2);
+  EXPECT_GT(stay, detour - 0.2);
+  EXPECT_LT(stay, detour + 0.5);
+  EXPECT_NEAR(fmm.min_stay_s(p2, p1), stay, 0.2);
+}
+
+TEST(FmmTravelTimes, MapChangesAreApplied) {
+  Room room;
+  FmmTravelTimes fmm(room.grid, room.occ);
+  const Place a = Place::point(0, {2.0, 2.0});
+  const Place b = Place::point(1, {8.0, 2.0});
+  EXPECT_NEAR(fmm.time_s(a, b), 6.0, 0.15);
+  std::vector<geometry::SpeedMap::Change> wall;
+  for (int y = 0; y < 80; ++y) wall.push_back({{50, y}, Occupancy::kOccupied});
+  fmm.apply(wall);
+  EXPECT_GT(fmm.time_s(a, b), 12.0);
+}
+
+}  // namespace
+}  // namespace coseek::reasoning
