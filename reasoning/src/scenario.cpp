@@ -235,6 +235,80 @@ std::vector<TimedPair> read_pairs(const Reader& r, const YAML::Node& n, const Sc
   return out;
 }
 
+void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
+  r.expect_map(n, "robot");
+  r.only_keys(n, {"position", "viewpoints", "next_viewpoint", "searched_desks"}, "robot");
+  if (n["position"]) s.robot_m = r.point(n["position"], "robot position");
+  if (const auto v = n["viewpoints"]) {
+    if (!v.IsSequence()) r.fail(v, "robot viewpoints must be a list");
+    for (const auto& e : v) {
+      r.expect_map(e, "a viewpoint");
+      r.only_keys(e, {"kind", "id", "position"}, "a viewpoint");
+      geometry::Viewpoint vp;
+      const std::string kind = r.text(r.require(e, "kind", "a viewpoint"), "kind");
+      if (kind == "desk") {
+        vp.kind = geometry::ViewpointKind::kDesk;
+      } else if (kind == "frontier") {
+        vp.kind = geometry::ViewpointKind::kFrontier;
+      } else {
+        r.fail(e["kind"], "viewpoint kind must be desk or frontier, got '" + kind + "'");
+      }
+      vp.id = e["id"] ? r.integer(e["id"], "id") : -1;
+      vp.position = r.point(r.require(e, "position", "a viewpoint"), "position");
+      s.robot_history.viewpoints.push_back(vp);
+    }
+  }
+  if (n["next_viewpoint"])
+    s.robot_history.next_viewpoint = r.point(n["next_viewpoint"], "next_viewpoint");
+  if (const auto d = n["searched_desks"]) {
+    if (!d.IsSequence()) r.fail(d, "searched_desks must be a list");
+    for (const auto& e : d) {
+      r.expect_map(e, "a searched desk");
+      r.only_keys(e, {"id", "outline"}, "a searched desk");
+      const auto o = r.require(e, "outline", "a searched desk");
+      if (!o.IsSequence() || o.size() < 3) r.fail(o, "outline must be a list of 3 or more [x, y]");
+      geometry::Polygon2 poly;
+      for (const auto& pt : o) poly.push_back(r.point(pt, "outline vertex"));
+      s.robot_history.searched_desks.push_back(poly);
+      s.robot_history.searched_desk_ids.push_back(
+          r.integer(r.require(e, "id", "a searched desk"), "id"));
+    }
+  }
+}
+
+void read_person_question(const Reader& r, const YAML::Node& n, Scenario& s) {
+  r.expect_map(n, "person_question");
+  r.only_keys(n,
+              {"ask", "pointing_deg", "attention_range_m", "margin_deg", "max_cluster_desks",
+               "cluster_gap_m"},
+              "person_question");
+  const std::string ask = r.text(r.require(n, "ask", "person_question"), "ask");
+  if (ask == "where-will-you-search") {
+    s.person_question = WhereWillYouSearch{};
+  } else if (ask == "where-have-you-searched") {
+    s.person_question = WhereHaveYouSearched{};
+  } else if (ask == "have-you-searched-there") {
+    s.person_question = HaveYouSearchedThere{geometry::deg_to_rad(
+        r.number(r.require(n, "pointing_deg", "person_question"), "pointing_deg"))};
+  } else {
+    r.fail(n["ask"],
+           "ask must be where-will-you-search, where-have-you-searched or "
+           "have-you-searched-there, got '" +
+               ask + "'");
+  }
+  auto& o = s.person_question_options;
+  if (n["attention_range_m"])
+    o.attention_range_m = r.non_negative(n["attention_range_m"], "attention_range_m");
+  if (n["margin_deg"])
+    o.pointing.margin_rad = geometry::deg_to_rad(r.non_negative(n["margin_deg"], "margin_deg"));
+  if (n["max_cluster_desks"]) {
+    o.clusters.max_desks = r.integer(n["max_cluster_desks"], "max_cluster_desks");
+    if (o.clusters.max_desks < 1) r.fail(n["max_cluster_desks"], "max_cluster_desks must be >= 1");
+  }
+  if (n["cluster_gap_m"])
+    o.clusters.max_gap_m = r.non_negative(n["cluster_gap_m"], "cluster_gap_m");
+}
+
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& source) {
@@ -248,7 +322,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   if (!root.IsMap()) throw Error::in_file(source, "a scenario must be a YAML mapping");
   r.only_keys(root,
               {"desks", "frontiers", "walking_speed_mps", "travel_times", "min_stays",
-               "observations", "now_s", "estimation", "prediction", "question", "policy", "answer"},
+               "observations", "now_s", "estimation", "prediction", "question", "policy", "answer",
+               "robot", "person_question"},
               "the scenario");
   Scenario s;
   s.source = source;
@@ -318,6 +393,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     }
   }
   if (root["answer"]) s.answer = read_answer(r, root["answer"]);
+  if (root["robot"]) read_robot(r, root["robot"], s);
+  if (root["person_question"]) read_person_question(r, root["person_question"], s);
   return s;
 }
 
@@ -459,6 +536,21 @@ std::string reason_about(const Scenario& s) {
     out["answer"] = a;
   } else {
     out["answer"] = nullptr;
+  }
+
+  // thesis 4.2-4.4: the robot's answer to the person's question, asked from the last position.
+  if (s.person_question) {
+    const auto ra = answer_person(s.robot_m, last.position_m, *s.person_question, s.robot_history,
+                                  s.person_question_options);
+    Json pj{{"answer", to_string(ra.kind)},
+            {"face_deg", geometry::rad_to_deg(ra.face_yaw_rad)},
+            {"reason", reason_json(ra.reason)}};
+    pj["target"] = ra.target ? Json::array({ra.target->x(), ra.target->y()}) : Json(nullptr);
+    pj["viewpoint"] = ra.viewpoint ? Json(*ra.viewpoint) : Json(nullptr);
+    pj["cluster_desks"] = ra.cluster_desk_ids;
+    out["person_question"] = pj;
+  } else {
+    out["person_question"] = nullptr;
   }
   return out.dump(2) + "\n";
 }

@@ -58,8 +58,8 @@ TEST(Scenario, ParsesAndReasonsOnAMinimalFile) {
 TEST(Scenario, ErrorsNameLineAndColumn) {
   EXPECT_EQ(error_of(std::string(kMinimal) + "polcy: thesis\n"),
             "s.yaml:7:1: unknown key 'polcy' in the scenario (expected one of: answer, desks, "
-            "estimation, frontiers, min_stays, now_s, observations, policy, prediction, question, "
-            "travel_times, walking_speed_mps)");
+            "estimation, frontiers, min_stays, now_s, observations, person_question, policy, "
+            "prediction, question, robot, travel_times, walking_speed_mps)");
   EXPECT_EQ(error_of(std::string(kMinimal) + "policy: sometimes\n"),
             "s.yaml:7:9: unknown policy 'sometimes' (never, thesis)");
   EXPECT_EQ(error_of("observations:\n  - {position: [0, x], time_s: 0}\n"),
@@ -195,6 +195,57 @@ TEST(ReasonCommand, BadInputExitsTwoWithoutOutput) {
   std::ifstream in(out);
   const std::string written((std::istreambuf_iterator<char>(in)), {});
   EXPECT_EQ(written, run("reason --scenario " + shipped("figure_3_3.yaml")).out);
+}
+
+}  // namespace
+}  // namespace coseek::reasoning
+
+namespace coseek::reasoning {
+namespace {
+
+TEST(ReasonCommand, PersonAsksHaveYouSearchedThere) {
+  const CommandRun r = run("reason --scenario " + shipped("person_asks_searched_there.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(r.out);
+  const auto& p = j["person_question"];
+  EXPECT_EQ(p["answer"], "yes");
+  EXPECT_EQ(p["reason"]["rule"], "matched-desk-viewpoint");
+  EXPECT_EQ(p["viewpoint"], 1);
+  EXPECT_NEAR(p["reason"]["value"].get<double>(), 19.0 * geometry::kPi / 180.0, 1e-9);
+  // The robot at (3, -4) faces the person at (0, 0).
+  EXPECT_NEAR(p["face_deg"].get<double>(), std::atan2(4.0, -3.0) * 180.0 / geometry::kPi, 1e-9);
+}
+
+TEST(ReasonCommand, PersonPointsBetweenTwoSearchedDesks) {
+  const CommandRun r = run("reason --scenario " + shipped("person_asks_between_desks.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["person_question"]["answer"], "yes");
+  EXPECT_EQ(j["person_question"]["reason"]["rule"], "hit-desk-cluster");
+  EXPECT_EQ(j["person_question"]["cluster_desks"], json::parse("[11, 12]"));
+}
+
+TEST(Scenario, PersonQuestionVariantsAndErrors) {
+  const std::string base = std::string(R"(
+observations:
+  - {position: [0.0, 0.0], time_s: 0.0}
+  - {position: [0.0, 0.0], time_s: 1.0}
+robot: {position: [7.7, 0.0], next_viewpoint: [1.0, 1.0]}
+)");
+  // 7.7 m away: beyond the 7.6 m attention range; with 8 m it points at the next viewpoint.
+  auto far = json::parse(reason_about(
+      parse_scenario(base + "person_question: {ask: where-will-you-search}\n", "s.yaml")));
+  EXPECT_EQ(far["person_question"]["answer"], "no-attention");
+  auto near = json::parse(reason_about(parse_scenario(
+      base + "person_question: {ask: where-will-you-search, attention_range_m: 8.0}\n", "s.yaml")));
+  EXPECT_EQ(near["person_question"]["answer"], "point");
+  EXPECT_EQ(near["person_question"]["target"], json::parse("[1.0, 1.0]"));
+  try {
+    (void)parse_scenario(base + "person_question: {ask: where-did-you-go}\n", "s.yaml");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("s.yaml:6:"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -92,12 +92,6 @@ struct Selection {
 [[nodiscard]] std::vector<std::vector<Place>> stops_of(const std::vector<RouteCandidate>& c);
 [[nodiscard]] std::vector<std::vector<Place>> stops_of(const std::vector<PredictionCandidate>& c);
 
-// --- Later: the person's questions to the robot (thesis 4.2, 4.3.3) ---
-struct WhereWillYouSearch {};
-struct WhereHaveYouSearched {};
-struct HaveYouSearchedThere {
-  double yaw_rad = 0.0;
-};
-using PersonQuestion = std::variant<WhereWillYouSearch, WhereHaveYouSearched, HaveYouSearchedThere>;
+// The person's questions to the robot (thesis 4.2, 4.3.3) are in person_questions.hpp.
 
 }  // namespace coseek::reasoning

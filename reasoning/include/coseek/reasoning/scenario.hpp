@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "coseek/reasoning/dialogue.hpp"
+#include "coseek/reasoning/person_questions.hpp"
 #include "coseek/reasoning/places.hpp"
 #include "coseek/reasoning/route_estimation.hpp"
 #include "coseek/reasoning/route_prediction.hpp"
@@ -42,6 +43,12 @@ struct Scenario {
   QuestionOptions question;
   std::string policy = "thesis";
   std::optional<Answer> answer;  // the person's answer to the question the robot asks
+  // The robot's side (thesis 4.2-4.4): its position and search history, and a question the
+  // person asks it (from the last observed position).
+  Eigen::Vector2d robot_m = Eigen::Vector2d::Zero();
+  RobotSearchHistory robot_history;
+  std::optional<PersonQuestion> person_question;
+  PersonQuestionOptions person_question_options;
 };
 
 // Reads and validates a scenario; throws coseek::Error "FILE:LINE:COLUMN: message" on bad input.
