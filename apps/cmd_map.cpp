@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
 #include "coseek/datasets/map_pipeline.hpp"
 #include "coseek/geometry/atomic_file.hpp"
@@ -16,6 +18,7 @@
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
+#include "coseek/perception/desk_detector.hpp"
 #include "coseek/perception/filter_pipeline.hpp"
 
 namespace {
@@ -23,6 +26,26 @@ namespace fs = std::filesystem;
 namespace datasets = coseek::datasets;
 namespace mapping = coseek::mapping;
 using coseek::Error;
+namespace perception = coseek::perception;
+
+// desks.json: {"desks": [{"id", "polygon": [[x, y], ...], "top_height_m", "area_m2",
+// "confidence", "objects": []}]}, world metres.
+void write_desks_json(const fs::path& path, const std::vector<perception::Desk>& desks) {
+  nlohmann::json out;
+  out["desks"] = nlohmann::json::array();
+  for (const perception::Desk& d : desks) {
+    nlohmann::json polygon = nlohmann::json::array();
+    for (const Eigen::Vector2d& p : d.polygon) polygon.push_back({p.x(), p.y()});
+    out["desks"].push_back({{"id", d.id},
+                            {"polygon", polygon},
+                            {"top_height_m", d.top_height_m},
+                            {"area_m2", d.area_m2},
+                            {"confidence", d.confidence},
+                            {"objects", nlohmann::json::array()}});
+  }
+  coseek::write_file_atomically(path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
+}
+
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted = true; }
@@ -140,10 +163,12 @@ const coseek::app::CommandRegistration kMap{
         const fs::path dir = staged.staging_path();
         mapping::write_map(dir / "occupancy.yaml", pipeline.occupancy().to_map_file());
         pipeline.voxel_map().save(dir / "octomap.bt");
-        // Desk detection (issue C, perception/desk_detector.hpp, not on main yet) plugs in here:
-        // perception::detect_desks(*pipeline.slice(), pipeline.voxel_map().tree()) (or a
-        // DeskTracker updated per frame), desks.json into `dir`, and the desk ids written into
-        // pipeline.label_map() before the picture is drawn.
+        // Desks from the final slice and voxel columns (thesis 3.1.2), ids into the LabelMap.
+        perception::DeskTracker desk_tracker;
+        const std::vector<perception::Desk>& desks =
+            desk_tracker.recompute(*pipeline.slice(), pipeline.voxel_map().tree());
+        desk_tracker.write_to(pipeline.label_map());
+        write_desks_json(dir / "desks.json", desks);
         mapping::write_label_map_png(dir / "labelmap.png", pipeline.label_map());
         mapping::write_frontiers_json(dir / "frontiers.json", pipeline.occupancy().grid(),
                                       pipeline.frontiers().frontiers());
@@ -163,7 +188,7 @@ const coseek::app::CommandRegistration kMap{
                             std::to_string(pipeline.occupancy().grid().height) +
                             (s.bounds_from_truth ? " (bounds from scene_truth.json)" : "") +
                             ", grew " + std::to_string(s.grid_growths) + " times");
-        coseek::app::info(summary_line(s, a->out));
+        coseek::app::info(summary_line(s, a->out) + ", " + std::to_string(desks.size()) + " desks");
         return 0;
       };
     }};
