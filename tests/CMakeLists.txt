@@ -14,7 +14,7 @@ foreach(suite ${suites})
     continue()
   endif()
   set(exe coseek_${suite}_tests)
-  add_executable(${exe} ${test_srcs})
+  add_executable(${exe} ${test_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/per_process_tmp.cpp)
   target_compile_options(${exe} PRIVATE -Wall -Wextra -Wpedantic)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${exe} PRIVATE coseek::sim coseek::datasets coseek::reasoning

@@ -1,5 +1,6 @@
 // End-to-end: `coseek map` on a recorded sequence, `coseek map info` on its files, bad inputs.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
 #include <array>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/perception/desk_detector.hpp"
 #include "coseek/datasets/tum.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
@@ -92,12 +94,24 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
   EXPECT_NE(r.output.find("points in"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("occupancy from laser scans"), std::string::npos) << r.output;
   for (const char* f :
-       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json"})
+       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json",
+        "desks.json"})
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
 
   // The same pipeline in process: the files hold exactly its maps.
   datasets::MapPipeline pipeline;
   pipeline.run(sequence());
+  perception::DeskTracker desks;
+  desks.recompute(*pipeline.slice(), pipeline.voxel_map().tree());
+  desks.write_to(pipeline.label_map());
+  const nlohmann::json desks_json = nlohmann::json::parse(bytes_of(out / "desks.json"));
+  ASSERT_EQ(desks_json.at("desks").size(), desks.desks().size());
+  for (std::size_t i = 0; i < desks.desks().size(); ++i) {
+    EXPECT_EQ(desks_json["desks"][i].at("id").get<int>(), desks.desks()[i].id);
+    EXPECT_DOUBLE_EQ(desks_json["desks"][i].at("top_height_m").get<double>(),
+                     desks.desks()[i].top_height_m);
+    EXPECT_EQ(desks_json["desks"][i].at("polygon").size(), desks.desks()[i].polygon.size());
+  }
   const mapping::MapFile map = mapping::read_map(out / "occupancy.yaml");
   ASSERT_EQ(map.grid, pipeline.occupancy().grid());
   for (std::size_t i = 0; i < map.grid.size(); ++i)
@@ -137,7 +151,8 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
   ASSERT_EQ(run("-q map --dataset " + sequence().string() + " --out " + again.string()).exit_code,
             0);
   for (const char* f :
-       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json"})
+       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json",
+        "desks.json"})
     EXPECT_EQ(bytes_of(out / f), bytes_of(again / f)) << f;
 }
 
