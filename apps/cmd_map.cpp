@@ -46,7 +46,6 @@ void write_desks_json(const fs::path& path, const std::vector<perception::Desk>&
   coseek::write_file_atomically(path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
 }
 
-
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted = true; }
 

@@ -1,10 +1,10 @@
 // End-to-end checks of the command line's contract: help, exit codes, one clear message.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 namespace {
 

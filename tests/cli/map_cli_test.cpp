@@ -1,7 +1,7 @@
 // End-to-end: `coseek map` on a recorded sequence, `coseek map info` on its files, bad inputs.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <array>
 #include <cstdio>
@@ -12,11 +12,11 @@
 #include <string>
 
 #include "coseek/datasets/map_pipeline.hpp"
-#include "coseek/perception/desk_detector.hpp"
 #include "coseek/datasets/tum.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
+#include "coseek/perception/desk_detector.hpp"
 
 namespace {
 namespace fs = std::filesystem;
@@ -93,9 +93,8 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
   EXPECT_NE(r.output.find("mapped 8 frames"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("points in"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("occupancy from laser scans"), std::string::npos) << r.output;
-  for (const char* f :
-       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json",
-        "desks.json"})
+  for (const char* f : {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png",
+                        "frontiers.json", "desks.json"})
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
 
   // The same pipeline in process: the files hold exactly its maps.
@@ -150,9 +149,8 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
   const fs::path again = out.parent_path() / "again";
   ASSERT_EQ(run("-q map --dataset " + sequence().string() + " --out " + again.string()).exit_code,
             0);
-  for (const char* f :
-       {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png", "frontiers.json",
-        "desks.json"})
+  for (const char* f : {"occupancy.pgm", "occupancy.yaml", "octomap.bt", "labelmap.png",
+                        "frontiers.json", "desks.json"})
     EXPECT_EQ(bytes_of(out / f), bytes_of(again / f)) << f;
 }
 

@@ -17,7 +17,8 @@ Cloud plane_cloud(double depth, double half, double step) {
   Cloud c;
   for (double x = -half; x <= half + 1e-9; x += step)
     for (double y = -half; y <= half + 1e-9; y += step)
-      c.points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(depth));
+      c.points.emplace_back(static_cast<float>(x), static_cast<float>(y),
+                            static_cast<float>(depth));
   return c;
 }
 
@@ -25,8 +26,8 @@ TEST(FilterPipeline, DropsAndCountsNonFiniteAndOutOfRange) {
   Cloud c;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  c.points = {{0, 0, 1.0f}, {nan, 0, 1}, {0, inf, 1}, {0, 0, -inf}, {0, 0, 0.3f}, {0, 0, 4.0f},
-              {0.1f, 0, 2.0f}};
+  c.points = {{0, 0, 1.0f}, {nan, 0, 1},  {0, inf, 1},    {0, 0, -inf},
+              {0, 0, 0.3f}, {0, 0, 4.0f}, {0.1f, 0, 2.0f}};
   FilterOptions o;
   o.voxel_leaf_m = 0.0;
   FilterStats s;
@@ -66,7 +67,8 @@ TEST(FilterPipeline, VoxelGridKeepsOnePointPerOccupiedVoxel) {
   const Cloud out = filter_cloud(c, Eigen::Isometry3d::Identity(), o, &s);
   std::set<std::tuple<int, int, int>> leaves;
   for (const auto& p : c.points) {
-    leaves.emplace(static_cast<int>(std::floor(p.x() / 0.1f)), static_cast<int>(std::floor(p.y() / 0.1f)),
+    leaves.emplace(static_cast<int>(std::floor(p.x() / 0.1f)),
+                   static_cast<int>(std::floor(p.y() / 0.1f)),
                    static_cast<int>(std::floor(p.z() / 0.1f)));
   }
   EXPECT_EQ(out.size(), leaves.size());
@@ -110,14 +112,16 @@ TEST(FilterPipeline, OutlierRemovalDropsIsolatedPoints) {
 }
 
 TEST(FilterPipeline, OptionsFromYamlWithPositionedErrors) {
-  const FilterOptions o = parse_filter_options("voxel_leaf_m: 0.05\noutlier_removal: true\n", "f.yaml");
+  const FilterOptions o =
+      parse_filter_options("voxel_leaf_m: 0.05\noutlier_removal: true\n", "f.yaml");
   EXPECT_DOUBLE_EQ(o.voxel_leaf_m, 0.05);
   EXPECT_TRUE(o.outlier_removal);
   try {
     (void)parse_filter_options("max_range_m: 3.0\nvoxel_leaf: 0.05\n", "f.yaml");
     FAIL() << "unknown key accepted";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("f.yaml:2:1: unknown key 'voxel_leaf'", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("f.yaml:2:1: unknown key 'voxel_leaf'", 0), 0u)
+        << e.what();
   }
   try {
     (void)parse_filter_options("max_range_m: far\n", "f.yaml");

@@ -14,10 +14,10 @@
 namespace coseek::perception {
 
 struct FilterOptions {
-  double min_range_m = 0.5;        // pass-through on z in the sensor frame (along the optical axis)
+  double min_range_m = 0.5;  // pass-through on z in the sensor frame (along the optical axis)
   double max_range_m = 3.5;
-  double voxel_leaf_m = 0.025;     // 0 disables the voxel grid
-  bool outlier_removal = false;    // PCL StatisticalOutlierRemoval
+  double voxel_leaf_m = 0.025;   // 0 disables the voxel grid
+  bool outlier_removal = false;  // PCL StatisticalOutlierRemoval
   int outlier_mean_k = 20;
   double outlier_stddev_mul = 2.0;
 };

@@ -28,9 +28,9 @@ struct CameraOptions {
 
 // The pan/tilt head carrying the camera, mounted on the robot base.
 struct HeadOptions {
-  double mount_height_m = 1.0;   // height of the camera's optical centre above the floor
+  double mount_height_m = 1.0;  // height of the camera's optical centre above the floor
   double forward_offset_m = 0.0;
-  double min_tilt_rad = -1.2;    // negative tilt looks down
+  double min_tilt_rad = -1.2;  // negative tilt looks down
   double max_tilt_rad = 0.5;
   double max_pan_rad = 3.0;
 };
@@ -38,7 +38,7 @@ struct HeadOptions {
 struct LaserOptions {
   double height_m = 0.3;
   double fov_deg = 270.0;
-  double step_deg = 0.25;        // 270 / 0.25 + 1 = 1081 beams
+  double step_deg = 0.25;  // 270 / 0.25 + 1 = 1081 beams
   double range_min_m = 0.05;
   double range_max_m = 20.0;
   bool noise = true;
