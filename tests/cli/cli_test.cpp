@@ -6,25 +6,12 @@
 #include <cstdio>
 #include <string>
 
+#include "support/run_coseek.hpp"
+
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(COSEEK_BIN) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = coseek::test::CliRun;
+Result run(const std::string& args) { return coseek::test::run_coseek(args); }
 
 TEST(Cli, HelpExitsZeroAndListsCommands) {
   const Result r = run("--help");

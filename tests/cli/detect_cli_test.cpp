@@ -15,26 +15,13 @@
 
 #include "coseek/datasets/pcd_sequence.hpp"
 
+#include "support/run_coseek.hpp"
+
 namespace {
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CliRun run(const std::string& args) {
-  CliRun r;
-  const std::string command = std::string(COSEEK_BIN) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using CliRun = coseek::test::CliRun;
+CliRun run(const std::string& args) { return coseek::test::run_coseek(args); }
 
 fs::path scratch(const std::string& name) {
   const char* root = std::getenv("COSEEK_TEST_TMP");
