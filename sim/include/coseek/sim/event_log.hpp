@@ -1,0 +1,27 @@
+#pragma once
+// The event log of a search run (events.jsonl): one JSON object per line, in the order the events
+// happened: {"t": seconds, "agent": "robot"|"person"|"world", "type": ..., <fields>}. Agents build
+// their fields with any JSON library in their .cpp and pass the serialised object.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace coseek::sim {
+
+class EventLog {
+ public:
+  // `fields_json` is a serialised JSON object ("{}" for none); its members follow t, agent, type.
+  // Throws std::invalid_argument when it is not an object.
+  void add(double time_s, std::string_view agent, std::string_view type,
+           const std::string& fields_json = "{}");
+  [[nodiscard]] const std::vector<std::string>& lines() const { return lines_; }
+  [[nodiscard]] std::size_t size() const { return lines_.size(); }
+  // Every line followed by '\n'.
+  [[nodiscard]] std::string text() const;
+
+ private:
+  std::vector<std::string> lines_;
+};
+
+}  // namespace coseek::sim

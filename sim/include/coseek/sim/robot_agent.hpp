@@ -1,0 +1,167 @@
+#pragma once
+// The simulated robot of a search run (issue F): sensors through the real perception and mapping
+// pipeline (it never reads the true scene: the person and the apples reach it only through its
+// detectors), the reasoning library for its decisions (about 1 Hz and on events), navigation along
+// travel-time paths on its own map, head pan/tilt to the chosen view, and its side of the dialogue.
+// World metres; the robot knows its own pose exactly (no localisation error is simulated).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coseek/geometry/pose.hpp"
+#include "coseek/mapping/label_map.hpp"
+#include "coseek/mapping/laser_scan.hpp"
+#include "coseek/mapping/occupancy_grid.hpp"
+#include "coseek/perception/desk.hpp"
+#include "coseek/perception/rgbd_frame.hpp"
+#include "coseek/sim/conditions.hpp"
+#include "coseek/sim/event_log.hpp"
+#include "coseek/sim/person.hpp"
+
+namespace coseek::mapping {
+class VoxelMap;
+}
+
+namespace coseek::sim {
+
+// The world side of the robot's sensors: renders from the robot's true pose.
+class RobotSensors {
+ public:
+  virtual ~RobotSensors() = default;
+  [[nodiscard]] virtual mapping::LaserScan scan(const geometry::Pose2& base, double time_s) = 0;
+  // The frame stays valid until the next call (its buffers are reused).
+  [[nodiscard]] virtual const perception::RgbdFrame& rgbd(const geometry::Pose2& base,
+                                                          double pan_rad, double tilt_rad,
+                                                          double time_s) = 0;
+};
+
+struct RobotOptions {
+  // HSR-like base (thesis 5.1).
+  double speed_mps = 0.3;
+  double turn_rate_rad_s = 0.8;
+  double head_rate_rad_s = 1.5;
+  double radius_m = 0.25;  // footprint; the planning grid is inflated by it
+  // Sensor and decision rates.
+  double laser_rate_hz = 10.0;
+  double camera_rate_hz = 2.0;
+  double decision_rate_hz = 1.0;
+  // Mapping.
+  double grid_resolution_m = 0.05;
+  double voxel_resolution_m = 0.05;
+  double camera_max_range_m = 3.5;
+  int depth_stride = 2;  // every n-th depth pixel in u and v goes into the voxel map
+  // A desk counts as searched once this fraction of its top has been seen (issue F).
+  double searched_fraction = 0.9;
+  // Dialogue: the robot walks to within this of the person (and needs it in view) to ask.
+  double ask_distance_m = 2.0;
+  double ask_cooldown_s = 20.0;
+  // The person is "unseen" after this long without a detection; the next sighting starts a route
+  // estimation (thesis 3.3.1).
+  double person_unseen_after_s = 2.0;
+};
+
+// Every tunable field by name (doubles, ints, bools), for the `robot:` section of the YAML config
+// and `--set`. A field added to RobotOptions must be added here and to config/default.yaml.
+template <class Visitor>
+void visit_options(RobotOptions& o, Visitor&& v) {
+  v("speed_mps", o.speed_mps);
+  v("turn_rate_rad_s", o.turn_rate_rad_s);
+  v("head_rate_rad_s", o.head_rate_rad_s);
+  v("radius_m", o.radius_m);
+  v("laser_rate_hz", o.laser_rate_hz);
+  v("camera_rate_hz", o.camera_rate_hz);
+  v("decision_rate_hz", o.decision_rate_hz);
+  v("grid_resolution_m", o.grid_resolution_m);
+  v("voxel_resolution_m", o.voxel_resolution_m);
+  v("camera_max_range_m", o.camera_max_range_m);
+  v("depth_stride", o.depth_stride);
+  v("searched_fraction", o.searched_fraction);
+  v("ask_distance_m", o.ask_distance_m);
+  v("ask_cooldown_s", o.ask_cooldown_s);
+  v("person_unseen_after_s", o.person_unseen_after_s);
+}
+
+// A desk the robot finished searching (its own detection; the run maps it to the true desk).
+struct RobotSearchedDesk {
+  int robot_desk_id = 0;
+  std::vector<Eigen::Vector2d> polygon;
+  Eigen::Vector2d centre_m = Eigen::Vector2d::Zero();
+};
+
+struct RobotStepResult {
+  std::vector<RobotSearchedDesk> searched_desks;   // reached the searched fraction this step
+  std::vector<Eigen::Vector3d> target_detections;  // apples detected for the first time (world)
+  std::optional<double> decision_wall_ms;          // when a decision ran this step
+};
+
+// The oracle condition's free knowledge of the person (true desks as top outlines).
+struct OracleFeed {
+  Eigen::Vector2d person_m = Eigen::Vector2d::Zero();
+  std::vector<std::vector<Eigen::Vector2d>> searched_desk_outlines;
+  std::optional<std::vector<Eigen::Vector2d>> next_desk_outline;
+};
+
+struct RobotCounters {
+  std::size_t scans = 0;
+  std::size_t frames = 0;
+  std::size_t decisions = 0;
+  std::size_t person_sightings = 0;
+  std::size_t estimations = 0;
+  std::size_t predictions = 0;
+  std::size_t replans = 0;
+};
+
+class RobotAgent {
+ public:
+  // Only the start pose comes from the scene; `seed` is the robot's stream; `log` may be null.
+  RobotAgent(const geometry::Pose2& start, Condition condition, const RobotOptions& options,
+             std::uint64_t seed, EventLog* log);
+  ~RobotAgent();
+  RobotAgent(RobotAgent&&) noexcept;
+  RobotAgent& operator=(RobotAgent&&) noexcept;
+
+  // One fixed step: sense at the sensor rates, decide at the decision rate and on events (a desk
+  // searched, the person seen again, a blocked path), move unless talking.
+  RobotStepResult step(double time_s, double dt_s, RobotSensors& sensors);
+  void set_talking(bool talking);
+
+  // ---- Dialogue ----
+  // A question the robot is ready to ask now (it has approached the person and sees it); only
+  // called where the condition allows.
+  [[nodiscard]] std::optional<RobotQuestion> want_to_ask(double time_s);
+  void hear(const RobotQuestion& question, const reasoning::Answer& answer, double time_s);
+  // The person's question (thesis 4.3.3), from the person's true position (it stands in view).
+  [[nodiscard]] RobotReply answer(const reasoning::PersonQuestion& question,
+                                  const Eigen::Vector2d& person_m, double time_s);
+  // An apple was found (by either agent): the robot stops counting it.
+  void told_target_found(const Eigen::Vector3d& position, double time_s);
+
+  // ---- Oracle condition ----
+  void oracle(const OracleFeed& feed, double time_s);
+
+  // ---- State ----
+  [[nodiscard]] geometry::Pose2 pose() const;
+  [[nodiscard]] double pan_rad() const;
+  [[nodiscard]] double tilt_rad() const;
+  [[nodiscard]] double distance_m() const;
+  [[nodiscard]] const mapping::OccupancyGrid& occupancy() const;
+  [[nodiscard]] const mapping::VoxelMap& voxel_map() const;
+  // Occupancy, desk ids, frontiers and coverage (robot seen, person searched / predicted, paths).
+  [[nodiscard]] const mapping::LabelMap& label_map() const;
+  [[nodiscard]] const std::vector<perception::Desk>& desks() const;
+  [[nodiscard]] const RobotCounters& counters() const;
+  // What the robot is doing ("exploring-frontier", "viewing-desk", "approaching-person", ...).
+  [[nodiscard]] std::string activity() const;
+  [[nodiscard]] const RobotOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coseek::sim

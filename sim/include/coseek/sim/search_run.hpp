@@ -1,0 +1,130 @@
+#pragma once
+// One simulated search run (issue F, thesis chapter 5): a robot and a person search a scene for
+// the trial's apples under one communication condition, on a fixed time step, until all apples
+// are found or the time cap. Every random stream is derived from the trial seed, so a run is the
+// same at any number of parallel jobs. Metrics follow thesis 5.3.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "coseek/sim/conditions.hpp"
+#include "coseek/sim/person.hpp"
+#include "coseek/sim/robot_agent.hpp"
+#include "coseek/sim/scene.hpp"
+
+namespace coseek::sim {
+
+// Dialogue durations (s): log-normal talk times whose means, plus the approach the run simulates,
+// match the thesis's interaction times (5.4: 9.21 s robot-to-person, 13.3 s person-to-robot in the
+// one-way conditions; 15.9 s and 11.9 s in the bidirectional one). docs/experiments.md says how.
+struct DialogueTimingOptions {
+  double robot_asks_mean_s = 7.0;
+  double person_asks_mean_s = 11.0;
+  double robot_asks_bidirectional_mean_s = 12.0;
+  double person_asks_bidirectional_mean_s = 10.0;
+  double sigma_log = 0.35;  // spread of the log-normal
+  double minimum_s = 2.0;
+};
+
+struct RunOptions {
+  Condition condition = Condition::kBidirectional;
+  std::uint64_t seed = 1;
+  double dt_s = 0.1;            // fixed step: the laser period
+  double time_cap_s = 900.0;    // not completed after this
+  double target_match_m = 0.3;  // a robot detection within this of an apple finds it
+  double coverage_sample_s = 5.0;  // map coverage over time, every this many seconds
+  PersonOptions person;
+  RobotOptions robot;
+  DialogueTimingOptions dialogue;
+};
+
+// thesis 5.3 and issue F. Deterministic: no wall-clock figure is in here (see RunTiming).
+struct RunMetrics {
+  std::string scene;
+  Condition condition = Condition::kNone;
+  std::uint64_t seed = 0;
+  double time_s = 0.0;
+  bool completed = false;
+  int targets = 0;
+  int targets_found_robot = 0;
+  int targets_found_person = 0;
+  int desk_searches_robot = 0;
+  int desk_searches_person = 0;
+  // Each search of a desk that either agent had already searched (by the truth).
+  int duplicate_searches = 0;
+  int duplicate_searches_robot = 0;
+  int duplicate_searches_person = 0;
+  double robot_distance_m = 0.0;
+  double human_distance_m = 0.0;
+  double total_distance_m = 0.0;
+  int questions_robot_to_human = 0;
+  int questions_human_to_robot = 0;
+  double dialogue_time_s = 0.0;
+  double interaction_time_mean_s = 0.0;  // approach + talk, per dialogue (0 without dialogue)
+  // Fraction of the scene's free floor the robot's map knows, sampled every coverage_sample_s.
+  std::vector<std::pair<double, double>> coverage_over_time;
+  int decisions = 0;
+};
+
+// Wall-clock figures of a run (timing.json; not deterministic, kept out of metrics.json).
+struct RunTiming {
+  double wall_s = 0.0;
+  double real_time_factor = 0.0;  // simulated time / wall time
+  std::vector<double> decision_wall_ms;
+  // Share of wall time per stage: "render", "laser", "mapping", "perception", "reasoning", ...
+  std::vector<std::pair<std::string, double>> stage_s;
+};
+
+// A run's trajectories: one row per step.
+struct TrajectoryRow {
+  double time_s = 0.0;
+  geometry::Pose2 robot;
+  double pan_rad = 0.0;
+  double tilt_rad = 0.0;
+  geometry::Pose2 person;
+  std::string robot_activity;
+  std::string person_activity;
+};
+
+struct RunResult {
+  RunMetrics metrics;
+  RunTiming timing;
+  EventLog events;
+  std::vector<TrajectoryRow> trajectory;
+  std::vector<Target> targets;
+  // Final state, for the output files.
+  std::vector<int> robot_searched_desks;   // true ids, in order (repeats kept)
+  std::vector<int> person_searched_desks;  // true ids, in order (repeats kept)
+  std::vector<int> duplicate_desks;        // true ids of duplicate searches, in order
+};
+
+// (simulated seconds, time cap); may throw to abort.
+using RunProgress = std::function<void(double, double)>;
+
+// Runs one search. The robot agent keeps its maps; pass `robot_out` to receive it (final maps).
+[[nodiscard]] RunResult run_search(const Scene& scene, const RunOptions& options,
+                                   const RunProgress& progress = {},
+                                   std::unique_ptr<RobotAgent>* robot_out = nullptr);
+
+// metrics.json (pretty, keys in a fixed order; deterministic).
+[[nodiscard]] std::string metrics_to_json(const RunMetrics& metrics);
+// The keys of metrics.json that hold one number per run, in order (experiments summarise these).
+[[nodiscard]] std::vector<std::string> scalar_metric_names();
+// The value of a scalar metric by name (booleans as 0/1); throws std::out_of_range for others.
+[[nodiscard]] double metric_value(const RunMetrics& metrics, const std::string& name);
+
+// Writes metrics.json, timing.json, events.jsonl, trajectories.csv, config.yaml (effective
+// options), the robot's final maps (labelmap.png, map.pgm/yaml, octomap.bt, desks.json) and
+// paths.png into `dir` atomically (staged, then renamed).
+void write_run_outputs(const std::filesystem::path& dir, const Scene& scene,
+                       const RunOptions& options, const RunResult& result,
+                       const RobotAgent* robot);
+
+}  // namespace coseek::sim
