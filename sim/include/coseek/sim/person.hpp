@@ -31,16 +31,28 @@ struct PersonOptions {
   double eye_height_m = 1.6;
   // Walls and boxes at least this tall occlude the view; desks (and lower boxes) do not.
   double occluder_min_height_m = 1.2;
-  double body_radius_m = 0.25;       // clearance kept from obstacles when walking
-  double search_distance_m = 1.0;    // steps within this of the desk top's edge to search it
-  double search_time_s = 4.0;        // looking at the desk
+  double body_radius_m = 0.25;            // clearance kept from obstacles when walking
+  double search_distance_m = 1.0;         // steps within this of the desk top's edge to search it
+  double search_time_s = 4.0;             // looking at the desk
   double other_choice_probability = 0.1;  // picks another known desk than the nearest
-  double pointing_noise_deg = 8.0;   // sigma of pointing answers
-  double answer_error_rate = 0.05;   // a wrong yes/no or a pointing at a wrong desk
-  double saw_robot_at_desk_m = 1.5;  // "I saw the robot at that desk": robot this near, looking at it
-  double ask_cooldown_s = 30.0;      // between two questions of the person
+  double pointing_noise_deg = 8.0;        // sigma of pointing answers
+  double answer_error_rate = 0.05;        // a wrong yes/no or a pointing at a wrong desk
+  double saw_robot_at_desk_m =
+      1.5;                       // "I saw the robot at that desk": robot this near, looking at it
+  double ask_cooldown_s = 30.0;  // between two questions of the person
   double ask_back_probability = 0.5;  // bidirectional: asks right after answering the robot
-  double attention_range_m = 7.6;    // thesis 4.2: asks only within this of the robot
+  double attention_range_m = 7.6;     // thesis 4.2: asks only within this of the robot
+  double sight_rate_hz = 4.0;         // how often the person updates what it sees
+  double nav_resolution_m = 0.1;      // raster the person walks on (true obstacles, inflated)
+  double sight_resolution_m = 0.1;    // raster of occluders and of the space it has seen
+  // "Did you search here?" is answered Yes when a desk searched in the asked interval has its
+  // centre within this of the pointed point (or the point lies in the hull of those desks).
+  double did_you_search_radius_m = 1.5;
+  // A point the robot indicates stands for the nearest desk whose top edge is within this.
+  double indicated_desk_radius_m = 1.5;
+  // Not seeing the robot for this long makes the person ask "Where have you searched?".
+  double long_unseen_s = 60.0;
+  double explore_replan_s = 2.0;  // least time between two exploration goals
 };
 
 // Every tunable field by name, for the `person:` section of the YAML config and `--set`. A field
@@ -62,6 +74,13 @@ void visit_options(PersonOptions& o, Visitor&& v) {
   v("ask_cooldown_s", o.ask_cooldown_s);
   v("ask_back_probability", o.ask_back_probability);
   v("attention_range_m", o.attention_range_m);
+  v("sight_rate_hz", o.sight_rate_hz);
+  v("nav_resolution_m", o.nav_resolution_m);
+  v("sight_resolution_m", o.sight_resolution_m);
+  v("did_you_search_radius_m", o.did_you_search_radius_m);
+  v("indicated_desk_radius_m", o.indicated_desk_radius_m);
+  v("long_unseen_s", o.long_unseen_s);
+  v("explore_replan_s", o.explore_replan_s);
 }
 
 // What the person can perceive of the robot this step (the world's truth; the person uses it only
@@ -89,7 +108,7 @@ struct RobotReply {
 };
 
 struct PersonStepResult {
-  std::vector<int> searched_desks;        // desk searches completed this step (true ids)
+  std::vector<int> searched_desks;         // desk searches completed this step (true ids)
   std::vector<std::size_t> found_targets;  // indices into the run's targets, found this step
 };
 
@@ -125,7 +144,7 @@ class SimulatedPerson {
 
   // ---- State ----
   [[nodiscard]] geometry::Pose2 pose() const;
-  [[nodiscard]] double distance_m() const;                 // walked so far
+  [[nodiscard]] double distance_m() const;                       // walked so far
   [[nodiscard]] const std::vector<int>& searched_desks() const;  // in order, true ids, no repeats
   // The desk the person is heading to or searching now (true id), if any: the oracle's feed.
   [[nodiscard]] std::optional<int> next_desk() const;
