@@ -37,9 +37,9 @@ struct PersonOptions {
   double other_choice_probability = 0.1;  // picks another known desk than the nearest
   double pointing_noise_deg = 8.0;        // sigma of pointing answers
   double answer_error_rate = 0.05;        // a wrong yes/no or a pointing at a wrong desk
-  double saw_robot_at_desk_m =
-      1.5;                       // "I saw the robot at that desk": robot this near, looking at it
-  double ask_cooldown_s = 30.0;  // between two questions of the person
+  // "I saw the robot at that desk": the robot this near its edge, looking at it, in view.
+  double saw_robot_at_desk_m = 1.5;
+  double ask_cooldown_s = 30.0;       // between two questions of the person
   double ask_back_probability = 0.5;  // bidirectional: asks right after answering the robot
   double attention_range_m = 7.6;     // thesis 4.2: asks only within this of the robot
   double sight_rate_hz = 4.0;         // how often the person updates what it sees
