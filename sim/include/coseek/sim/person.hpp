@@ -31,16 +31,17 @@ struct PersonOptions {
   double eye_height_m = 1.6;
   // Walls and boxes at least this tall occlude the view; desks (and lower boxes) do not.
   double occluder_min_height_m = 1.2;
-  double body_radius_m = 0.25;       // clearance kept from obstacles when walking
-  double search_distance_m = 1.0;    // steps within this of the desk top's edge to search it
-  double search_time_s = 4.0;        // looking at the desk
+  double body_radius_m = 0.25;            // clearance kept from obstacles when walking
+  double search_distance_m = 1.0;         // steps within this of the desk top's edge to search it
+  double search_time_s = 4.0;             // looking at the desk
   double other_choice_probability = 0.1;  // picks another known desk than the nearest
-  double pointing_noise_deg = 8.0;   // sigma of pointing answers
-  double answer_error_rate = 0.05;   // a wrong yes/no or a pointing at a wrong desk
-  double saw_robot_at_desk_m = 1.5;  // "I saw the robot at that desk": robot this near, looking at it
-  double ask_cooldown_s = 30.0;      // between two questions of the person
+  double pointing_noise_deg = 8.0;        // sigma of pointing answers
+  double answer_error_rate = 0.05;        // a wrong yes/no or a pointing at a wrong desk
+  double saw_robot_at_desk_m =
+      1.5;                       // "I saw the robot at that desk": robot this near, looking at it
+  double ask_cooldown_s = 30.0;  // between two questions of the person
   double ask_back_probability = 0.5;  // bidirectional: asks right after answering the robot
-  double attention_range_m = 7.6;    // thesis 4.2: asks only within this of the robot
+  double attention_range_m = 7.6;     // thesis 4.2: asks only within this of the robot
 };
 
 // Every tunable field by name, for the `person:` section of the YAML config and `--set`. A field
@@ -89,7 +90,7 @@ struct RobotReply {
 };
 
 struct PersonStepResult {
-  std::vector<int> searched_desks;        // desk searches completed this step (true ids)
+  std::vector<int> searched_desks;         // desk searches completed this step (true ids)
   std::vector<std::size_t> found_targets;  // indices into the run's targets, found this step
 };
 
@@ -125,7 +126,7 @@ class SimulatedPerson {
 
   // ---- State ----
   [[nodiscard]] geometry::Pose2 pose() const;
-  [[nodiscard]] double distance_m() const;                 // walked so far
+  [[nodiscard]] double distance_m() const;                       // walked so far
   [[nodiscard]] const std::vector<int>& searched_desks() const;  // in order, true ids, no repeats
   // The desk the person is heading to or searching now (true id), if any: the oracle's feed.
   [[nodiscard]] std::optional<int> next_desk() const;

@@ -28,7 +28,8 @@ enum class ElementKind : std::uint8_t {
 };
 using Label = std::uint16_t;
 [[nodiscard]] constexpr Label make_label(ElementKind kind, int index) {
-  return static_cast<Label>((static_cast<unsigned>(kind) << 12) | (static_cast<unsigned>(index) & 0xfffu));
+  return static_cast<Label>((static_cast<unsigned>(kind) << 12) |
+                            (static_cast<unsigned>(index) & 0xfffu));
 }
 [[nodiscard]] constexpr ElementKind label_kind(Label label) {
   return static_cast<ElementKind>(label >> 12);
@@ -72,7 +73,8 @@ struct ScenePrimitives {
 
 // Static geometry of the scene and its targets. The floor is one thin box under z = 0 labelled
 // kFloor, slightly larger than the scene bounds.
-[[nodiscard]] ScenePrimitives build_primitives(const Scene& scene, const std::vector<Target>& targets);
+[[nodiscard]] ScenePrimitives build_primitives(const Scene& scene,
+                                               const std::vector<Target>& targets);
 
 // The simulated person: a cylinder body and a sphere head (label kPerson).
 struct PersonShape {
@@ -82,7 +84,8 @@ struct PersonShape {
   Rgb clothing{20, 160, 60};
   Rgb skin{230, 190, 160};
 };
-void append_person(ScenePrimitives& out, const Eigen::Vector2d& position, const PersonShape& shape = {});
+void append_person(ScenePrimitives& out, const Eigen::Vector2d& position,
+                   const PersonShape& shape = {});
 
 // Obstacle mask on `grid` (1 = blocked): every primitive whose vertical extent intersects
 // [z_min_m, z_max_m], inflated by inflate_m (a disc robot of that radius cannot have its centre

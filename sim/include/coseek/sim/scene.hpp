@@ -29,11 +29,11 @@ struct Wall {
 // A desk: a thin top at top_height_m and four square legs at its corners. A planar laser at
 // 0.3 m sees the legs only.
 struct Desk {
-  int id = 0;                                  // unique, >= 1 (the id written in label images)
+  int id = 0;  // unique, >= 1 (the id written in label images)
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
-  Eigen::Vector2d size_m{1.2, 0.7};            // along the desk's own x (width) and y (depth)
+  Eigen::Vector2d size_m{1.2, 0.7};  // along the desk's own x (width) and y (depth)
   double yaw_rad = 0.0;
-  double top_height_m = 0.72;                  // height of the upper surface
+  double top_height_m = 0.72;  // height of the upper surface
   double top_thickness_m = 0.03;
   double leg_width_m = 0.05;
   Rgb color{150, 110, 70};
@@ -45,9 +45,9 @@ struct Desk {
 // A static box standing on the floor (or at base_z_m): shelf, cabinet, partition, ...
 struct Box {
   std::string name;
-  std::string kind = "box";                    // free text: shelf, cabinet, partition, ...
+  std::string kind = "box";  // free text: shelf, cabinet, partition, ...
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
-  Eigen::Vector3d size_m{1.0, 0.4, 1.8};       // x, y (before yaw) and height
+  Eigen::Vector3d size_m{1.0, 0.4, 1.8};  // x, y (before yaw) and height
   double yaw_rad = 0.0;
   double base_z_m = 0.0;
   Rgb color{120, 120, 140};
@@ -57,7 +57,7 @@ struct Box {
 
 struct Chair {
   Eigen::Vector2d center = Eigen::Vector2d::Zero();
-  double yaw_rad = 0.0;                        // the direction the sitter faces
+  double yaw_rad = 0.0;  // the direction the sitter faces
   Rgb color{40, 40, 45};
 };
 
@@ -68,8 +68,8 @@ struct FixedTarget {
 };
 
 struct TargetOptions {
-  int count = 3;                               // drawn at random per trial when `fixed` is empty
-  double radius_m = 0.04;                      // an apple
+  int count = 3;           // drawn at random per trial when `fixed` is empty
+  double radius_m = 0.04;  // an apple
   std::vector<FixedTarget> fixed;
   Rgb color{200, 20, 20};
 };
@@ -84,7 +84,7 @@ struct Target {
 struct Scene {
   std::string name;
   std::string description;
-  std::filesystem::path source;                // file the scene was read from, if any
+  std::filesystem::path source;  // file the scene was read from, if any
   std::vector<Wall> walls;
   std::vector<Desk> desks;
   std::vector<Box> boxes;

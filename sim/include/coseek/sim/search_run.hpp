@@ -36,14 +36,43 @@ struct DialogueTimingOptions {
 struct RunOptions {
   Condition condition = Condition::kBidirectional;
   std::uint64_t seed = 1;
-  double dt_s = 0.1;            // fixed step: the laser period
-  double time_cap_s = 900.0;    // not completed after this
-  double target_match_m = 0.3;  // a robot detection within this of an apple finds it
+  double dt_s = 0.1;               // fixed step: the laser period
+  double time_cap_s = 900.0;       // not completed after this
+  double target_match_m = 0.3;     // a robot detection within this of an apple finds it
   double coverage_sample_s = 5.0;  // map coverage over time, every this many seconds
   PersonOptions person;
   RobotOptions robot;
   DialogueTimingOptions dialogue;
 };
+
+template <class Visitor>
+void visit_options(DialogueTimingOptions& o, Visitor&& v) {
+  v("robot_asks_mean_s", o.robot_asks_mean_s);
+  v("person_asks_mean_s", o.person_asks_mean_s);
+  v("robot_asks_bidirectional_mean_s", o.robot_asks_bidirectional_mean_s);
+  v("person_asks_bidirectional_mean_s", o.person_asks_bidirectional_mean_s);
+  v("sigma_log", o.sigma_log);
+  v("minimum_s", o.minimum_s);
+}
+
+// The `run:` section (condition and seed come from the command line).
+template <class Visitor>
+void visit_run_fields(RunOptions& o, Visitor&& v) {
+  v("dt_s", o.dt_s);
+  v("time_cap_s", o.time_cap_s);
+  v("target_match_m", o.target_match_m);
+  v("coverage_sample_s", o.coverage_sample_s);
+}
+
+// Reads a YAML config (sections run, dialogue, person, robot; every key optional, unknown keys
+// rejected) over `base`, then applies `overrides` ("section.key=value"). Throws coseek::Error with
+// FILE:LINE:COLUMN for bad files and naming the override for bad overrides. An empty path reads
+// no file.
+[[nodiscard]] RunOptions load_run_options(const std::filesystem::path& path,
+                                          const std::vector<std::string>& overrides = {},
+                                          RunOptions base = {});
+// The effective options as YAML (the same sections; round-trips through load_run_options).
+[[nodiscard]] std::string run_options_to_yaml(const RunOptions& options);
 
 // thesis 5.3 and issue F. Deterministic: no wall-clock figure is in here (see RunTiming).
 struct RunMetrics {
@@ -124,7 +153,6 @@ using RunProgress = std::function<void(double, double)>;
 // options), the robot's final maps (labelmap.png, map.pgm/yaml, octomap.bt, desks.json) and
 // paths.png into `dir` atomically (staged, then renamed).
 void write_run_outputs(const std::filesystem::path& dir, const Scene& scene,
-                       const RunOptions& options, const RunResult& result,
-                       const RobotAgent* robot);
+                       const RunOptions& options, const RunResult& result, const RobotAgent* robot);
 
 }  // namespace coseek::sim
