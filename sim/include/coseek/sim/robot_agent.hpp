@@ -63,6 +63,22 @@ struct RobotOptions {
   // The person is "unseen" after this long without a detection; the next sighting starts a route
   // estimation (thesis 3.3.1).
   double person_unseen_after_s = 2.0;
+  // Searched-desk rule (docs/robot_agent.md): besides searched_fraction of its polygon cells seen
+  // from above, the polygon must be at least this large and this fraction of the ring of cells
+  // around it (0.15 m wide) must have been inside the camera's view at desk-top height, so that
+  // a desk cut by the image border (half seen) is not taken for a whole small desk.
+  double searched_min_area_m2 = 0.3;
+  double searched_ring_fraction = 0.9;
+  // At a desk viewpoint the robot waits this long for the desk to become searched; after
+  // desk_view_attempts viewpoints without it the desk is left (its rest counted as seen).
+  double viewpoint_dwell_s = 4.0;
+  int desk_view_attempts = 3;
+  // Gives up approaching the person for a question after this long.
+  double approach_timeout_s = 30.0;
+  // Voxel band projected into the navigation map on top of the laser plane (desk tops, chair
+  // seats, shelves' overhangs), m above the floor.
+  double obstacle_min_z_m = 0.35;
+  double obstacle_max_z_m = 1.5;
 };
 
 // Every tunable field by name (doubles, ints, bools), for the `robot:` section of the YAML config
@@ -84,6 +100,13 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("ask_distance_m", o.ask_distance_m);
   v("ask_cooldown_s", o.ask_cooldown_s);
   v("person_unseen_after_s", o.person_unseen_after_s);
+  v("searched_min_area_m2", o.searched_min_area_m2);
+  v("searched_ring_fraction", o.searched_ring_fraction);
+  v("viewpoint_dwell_s", o.viewpoint_dwell_s);
+  v("desk_view_attempts", o.desk_view_attempts);
+  v("approach_timeout_s", o.approach_timeout_s);
+  v("obstacle_min_z_m", o.obstacle_min_z_m);
+  v("obstacle_max_z_m", o.obstacle_max_z_m);
 }
 
 // A desk the robot finished searching (its own detection; the run maps it to the true desk).
@@ -114,6 +137,15 @@ struct RobotCounters {
   std::size_t estimations = 0;
   std::size_t predictions = 0;
   std::size_t replans = 0;
+};
+
+// Wall time spent per stage (seconds, for the run's timing.json; never in metrics or events).
+struct RobotTiming {
+  double laser_s = 0.0;       // laser scans into the occupancy grid and the planning maps
+  double mapping_s = 0.0;     // frames into the voxel map, desk tracking, coverage
+  double perception_s = 0.0;  // apple and person detection
+  double reasoning_s = 0.0;   // route estimation and prediction, questions, answers
+  double navigation_s = 0.0;  // action planning, paths, motion
 };
 
 class RobotAgent {
@@ -155,6 +187,7 @@ class RobotAgent {
   [[nodiscard]] const mapping::LabelMap& label_map() const;
   [[nodiscard]] const std::vector<perception::Desk>& desks() const;
   [[nodiscard]] const RobotCounters& counters() const;
+  [[nodiscard]] const RobotTiming& timing() const;
   // What the robot is doing ("exploring-frontier", "viewing-desk", "approaching-person", ...).
   [[nodiscard]] std::string activity() const;
   [[nodiscard]] const RobotOptions& options() const;

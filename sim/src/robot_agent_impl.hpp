@@ -1,0 +1,204 @@
+#pragma once
+// The robot agent's state, shared by its source files (private header): robot_agent.cpp (step,
+// accessors), robot_sensing.cpp (laser, frames, desk coverage, apples), robot_person.cpp (person
+// tracking, estimation, prediction, dialogue, oracle, answers), robot_navigation.cpp (decisions,
+// paths, base and head motion).
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/geometry/travel_time_field.hpp"
+#include "coseek/mapping/height_slice.hpp"
+#include "coseek/perception/color_detector.hpp"
+#include "coseek/perception/desk_detector.hpp"
+#include "coseek/reasoning/action_planning.hpp"
+#include "coseek/reasoning/dialogue.hpp"
+#include "coseek/reasoning/fmm_travel_times.hpp"
+#include "coseek/reasoning/person_questions.hpp"
+#include "coseek/reasoning/question_policy.hpp"
+#include "coseek/sim/robot_agent.hpp"
+#include "coseek/sim/sensors.hpp"
+
+namespace coseek::sim {
+
+// A per-cell layer that follows the occupancy grid when it grows (cells keep their world place).
+template <class T>
+struct GridLayer {
+  geometry::Grid2 grid;
+  std::vector<T> values;
+  T fill{};
+
+  void follow(const geometry::Grid2& g) {
+    if (g == grid) return;
+    std::vector<T> next(g.size(), fill);
+    if (grid.size() != 0) {
+      const int ox = static_cast<int>(std::lround((grid.origin_x - g.origin_x) / g.resolution));
+      const int oy = static_cast<int>(std::lround((grid.origin_y - g.origin_y) / g.resolution));
+      for (int y = 0; y < grid.height; ++y) {
+        for (int x = 0; x < grid.width; ++x) {
+          const geometry::Cell c{x + ox, y + oy};
+          if (g.contains(c)) next[g.index(c)] = values[grid.index({x, y})];
+        }
+      }
+    }
+    grid = g;
+    values = std::move(next);
+  }
+  [[nodiscard]] T at(const geometry::Cell& c) const { return values[grid.index(c)]; }
+  T& ref(const geometry::Cell& c) { return values[grid.index(c)]; }
+};
+
+// What the robot keeps per detected desk (by its tracker id).
+struct DeskRecord {
+  bool searched = false;
+  bool abandoned = false;   // viewpoints failed to see more of it: left to the person
+  int view_attempts = 0;    // viewpoints reached without the desk becoming searched
+  std::size_t cells = 0;    // polygon cells (centre inside)
+  std::size_t seen = 0;     // of them seen from above
+  double ring_in_view = 0;  // fraction of the ring around it the camera had in view
+};
+
+struct PersonSighting {
+  double time_s = 0.0;
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+};
+
+// A question waiting until the robot is near the person.
+struct PendingQuestion {
+  RobotQuestion question;
+  std::string about;  // "estimation" or "prediction"
+  // Candidates' stops (for apply_answer) and what reflecting the selected one needs.
+  std::vector<reasoning::RouteCandidate> estimation;
+  std::vector<reasoning::PredictionCandidate> prediction;
+  reasoning::Place origin, destination;
+  double created_s = 0.0;
+  nlohmann::json reason;
+};
+
+enum class Activity {
+  kIdle,
+  kExploringFrontier,
+  kGoingToDesk,
+  kViewingDesk,
+  kApproachingPerson,
+  kTalking,
+};
+
+struct RobotAgent::Impl {
+  Impl(const geometry::Pose2& start, Condition condition, const RobotOptions& options,
+       std::uint64_t seed, EventLog* log);
+
+  // ---- configuration ----
+  RobotOptions options;
+  Condition condition;
+  std::uint64_t seed;
+  EventLog* log;
+  HeadOptions head;
+  perception::ColorDetector detector;
+  std::unique_ptr<reasoning::QuestionPolicy> policy;
+  reasoning::ActionPlanningOptions planning;
+
+  // ---- body ----
+  geometry::Pose2 pose;
+  double pan_rad = 0.0;
+  double tilt_rad = -0.35;
+  double distance_m = 0.0;
+  bool talking = false;
+  std::vector<Eigen::Vector2d> path_taken;  // positions, for the map's robot path layer
+
+  // ---- mapping ----
+  datasets::MapPipeline pipeline;
+  perception::DeskTracker tracker;
+  std::unique_ptr<mapping::HeightSlice> obstacle_band;  // what the laser plane misses
+  geometry::Grid2 grid;                                 // current occupancy grid
+  std::vector<std::uint8_t> nav_states;                 // laser states + obstacle band
+  GridLayer<float> top_z;                 // highest depth point in the desk band (NaN: none)
+  GridLayer<std::uint8_t> plane_in_view;  // the desk-top plane was inside a camera frustum
+  mapping::LabelMap labels;
+  std::vector<perception::Desk> desks;
+  std::map<int, DeskRecord> desk_records;
+  std::vector<mapping::Frontier> frontiers;
+  std::vector<reasoning::FrontierInfo> frontier_infos;
+  std::optional<Eigen::Isometry3d> last_integrated_camera;
+  bool labels_dirty = true;
+
+  // ---- travel times ----
+  geometry::SpeedMap robot_speeds;  // inflated by the footprint radius
+  std::unique_ptr<reasoning::FmmTravelTimes> person_travel;
+  std::vector<geometry::SpeedMap::Change> pending_person_changes;
+  bool rebuild_travel = true;
+
+  // ---- targets ----
+  std::vector<Eigen::Vector3d> reported_targets;
+  std::vector<Eigen::Vector3d> found_targets;
+
+  // ---- person ----
+  std::vector<PersonSighting> sightings;
+  std::optional<PersonSighting> last_seen;
+  bool person_in_last_frame = false;
+  double last_prediction_s = -1e9;
+  double last_question_s = -1e9;
+  std::optional<PendingQuestion> pending;
+  std::optional<PendingQuestion> asked;  // the question the run is answering now
+  std::size_t oracle_marked = 0;         // searched outlines of the oracle feed already marked
+  std::vector<Eigen::Vector2d> oracle_next;
+
+  // ---- decisions and navigation ----
+  reasoning::RobotSearchHistory history;
+  std::optional<reasoning::PlannedAction> action;
+  std::vector<Eigen::Vector2d> path;  // remaining waypoints to the goal
+  std::size_t path_index = 0;
+  Activity activity = Activity::kIdle;
+  double next_decision_s = 0.0;
+  bool decide_now = true;
+  std::string decide_reason = "start";
+  double dwell_until_s = 0.0;
+  bool at_goal = false;
+
+  // ---- timers and counters ----
+  double next_laser_s = 0.0;
+  double next_camera_s = 0.0;
+  RobotCounters counters;
+  RobotTiming timing;
+
+  // ---- robot_agent.cpp ----
+  void event(double t, const std::string& type, const nlohmann::json& fields);
+
+  // ---- robot_sensing.cpp ----
+  // Returns true when the grid grew.
+  bool sync_grid();
+  void sense_laser(double t, RobotSensors& sensors);
+  void sense_camera(double t, RobotSensors& sensors, RobotStepResult& result);
+  void mark_top_and_view(const perception::RgbdFrame& frame);
+  void update_desk_status(double t, RobotStepResult& result);
+  void update_nav_state(std::size_t index, std::vector<geometry::SpeedMap::Change>& changes);
+  void refresh_labels();
+
+  // ---- robot_person.cpp ----
+  void person_detected(double t, const Eigen::Vector2d& p);
+  void estimate_route(double t, const PersonSighting& from, const PersonSighting& to);
+  void predict_route(double t);
+  void offer_question(double t, PendingQuestion q);
+  void ensure_person_travel();
+  [[nodiscard]] std::vector<reasoning::DeskInfo> desk_infos() const;
+
+  // ---- robot_navigation.cpp ----
+  void decide(double t, RobotStepResult& result);
+  bool plan_path_to(const Eigen::Vector2d& goal);
+  void move(double t, double dt);
+  void aim(double t, double dt);
+  [[nodiscard]] bool path_blocked() const;
+  void reached_goal(double t);
+};
+
+}  // namespace coseek::sim

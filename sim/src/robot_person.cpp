@@ -1,0 +1,443 @@
+// The robot's reasoning about the person: sightings, route estimation when the person reappears
+// (thesis 3.3.1), prediction while it is seen (3.3.2), the robot's questions and the answers it
+// hears (4.1, 4.3.2), its replies to the person's questions (4.3.3, 4.4) and the oracle feed.
+
+#include <algorithm>
+#include <cmath>
+
+#include "coseek/geometry/pointing.hpp"
+#include "coseek/reasoning/from_mapping.hpp"
+#include "coseek/reasoning/label_map_update.hpp"
+#include "coseek/reasoning/route_estimation.hpp"
+#include "coseek/reasoning/route_prediction.hpp"
+#include "robot_agent_impl.hpp"
+
+namespace coseek::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+json reason_json(const reasoning::Reason& r) {
+  json j = {{"rule", r.rule}, {"thesis", r.thesis_section}, {"detail", r.detail}};
+  if (!r.candidates.empty()) j["candidates"] = r.candidates;
+  if (r.value) j["value"] = *r.value;
+  if (r.threshold) j["threshold"] = *r.threshold;
+  return j;
+}
+
+json stops_json(const std::vector<reasoning::Place>& stops) {
+  json a = json::array();
+  for (const auto& p : stops) a.push_back(reasoning::to_string(p));
+  return a;
+}
+
+json estimation_json(const std::vector<reasoning::RouteCandidate>& c) {
+  json a = json::array();
+  for (const auto& r : c)
+    a.push_back({{"stops", stops_json(r.stops())},
+                 {"travel_time_s", r.travel_time_s},
+                 {"stay_time_s", r.stay_time_s},
+                 {"deviation_s", r.deviation_s}});
+  return a;
+}
+
+json prediction_json(const std::vector<reasoning::PredictionCandidate>& c) {
+  json a = json::array();
+  for (const auto& r : c)
+    a.push_back({{"stops", stops_json(r.stops)}, {"total_time_s", r.total_time_s}});
+  return a;
+}
+
+json question_json(const RobotQuestion& q) {
+  json j = {{"text", reasoning::text_of(q.question)},
+            {"about_from_s", q.about_from_s},
+            {"about_to_s", q.about_to_s}};
+  if (const auto* h = std::get_if<reasoning::DidYouSearchHere>(&q.question)) {
+    j["candidate"] = h->candidate;
+    j["point_m"] = {h->point_m.x(), h->point_m.y()};
+  }
+  return j;
+}
+
+json answer_json(const reasoning::Answer& a) {
+  json j = {{"text", reasoning::text_of(a)}};
+  if (const auto* p = std::get_if<reasoning::PointedDirection>(&a)) j["yaw_rad"] = p->yaw_rad;
+  return j;
+}
+
+std::vector<geometry::Occupancy> occupancy_of(const std::vector<std::uint8_t>& states) {
+  std::vector<geometry::Occupancy> occ(states.size());
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    switch (static_cast<mapping::CellState>(states[i])) {
+      case mapping::CellState::kFree:
+        occ[i] = geometry::Occupancy::kFree;
+        break;
+      case mapping::CellState::kOccupied:
+        occ[i] = geometry::Occupancy::kOccupied;
+        break;
+      default:
+        occ[i] = geometry::Occupancy::kUnknown;
+    }
+  }
+  return occ;
+}
+
+Eigen::Vector2d polygon_centre(const std::vector<Eigen::Vector2d>& poly) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& p : poly) c += p;
+  return poly.empty() ? c : Eigen::Vector2d(c / static_cast<double>(poly.size()));
+}
+
+// Marks the cells whose centre lies inside a polygon (either orientation, 5 cm margin).
+void mark_polygon(mapping::LabelMap& map, const std::vector<Eigen::Vector2d>& poly,
+                  std::uint8_t flag) {
+  if (poly.size() < 3 || map.grid().size() == 0) return;
+  const geometry::Grid2& g = map.grid();
+  Eigen::Vector2d lo = poly.front(), hi = poly.front();
+  for (const auto& p : poly) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const geometry::Cell c0 = g.cell_of(lo), c1 = g.cell_of(hi);
+  for (int y = std::max(0, c0.y); y <= std::min(g.height - 1, c1.y); ++y) {
+    for (int x = std::max(0, c0.x); x <= std::min(g.width - 1, c1.x); ++x) {
+      const Eigen::Vector2d p = g.center_of({x, y});
+      bool inside = false;
+      for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+        const auto& a = poly[i];
+        const auto& b = poly[j];
+        if ((a.y() > p.y()) != (b.y() > p.y()) &&
+            p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
+          inside = !inside;
+      }
+      if (inside) map.add_coverage({x, y}, flag);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
+  std::vector<reasoning::DeskInfo> out;
+  // Cells flagged searched-by-person per desk id.
+  std::map<int, std::pair<std::size_t, std::size_t>> person;  // id -> (flagged, cells)
+  const auto& ids = labels.desk_ids();
+  const auto& cov = labels.coverage_layer();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] == 0) continue;
+    auto& pc = person[ids[i]];
+    ++pc.second;
+    if (cov[i] & mapping::kSearchedByPerson) ++pc.first;
+  }
+  for (const perception::Desk& d : desks) {
+    reasoning::DeskInfo info;
+    info.id = d.id;
+    info.centre_m = polygon_centre(d.polygon);
+    const auto rec = desk_records.find(d.id);
+    const auto pc = person.find(d.id);
+    info.searched =
+        (rec != desk_records.end() && rec->second.searched) ||
+        (pc != person.end() && 2 * pc->second.first >= pc->second.second && pc->second.second > 0);
+    out.push_back(info);
+  }
+  return out;
+}
+
+void RobotAgent::Impl::ensure_person_travel() {
+  if (grid.size() == 0) return;
+  if (rebuild_travel || !person_travel) {
+    person_travel = std::make_unique<reasoning::FmmTravelTimes>(grid, occupancy_of(nav_states));
+    rebuild_travel = false;
+    pending_person_changes.clear();
+  } else if (!pending_person_changes.empty()) {
+    person_travel->apply(pending_person_changes);
+    pending_person_changes.clear();
+  }
+  // Unchanged outlines and frontier cells keep their fields (geometry::TravelTimeCache).
+  for (const perception::Desk& d : desks)
+    person_travel->set_desk(d.id, reasoning::outline_cells(grid, d.polygon));
+  frontiers = pipeline.frontiers().frontiers();
+  for (const mapping::Frontier& f : frontiers) person_travel->set_frontier(f.id, f.cells);
+  frontier_infos = reasoning::frontier_infos(frontiers);
+}
+
+void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
+  ++counters.person_sightings;
+  const std::optional<PersonSighting> before = last_seen;
+  last_seen = PersonSighting{t, p};
+  sightings.push_back(*last_seen);
+  if (!before) {
+    event(t, "person-seen", {{"position_m", {p.x(), p.y()}}, {"first", true}});
+    return;
+  }
+  const double unseen_s = t - before->time_s;
+  if (unseen_s <= options.person_unseen_after_s) return;
+  event(t, "person-seen",
+        {{"position_m", {p.x(), p.y()}}, {"unseen_s", unseen_s}, {"first", false}});
+  decide_now = true;
+  decide_reason = "person-seen-again";
+  // The oracle knows the person's searches for free; the other conditions estimate them.
+  if (condition == Condition::kOracle) return;
+  const auto t0 = Clock::now();
+  estimate_route(t, *before, *last_seen);
+  timing.reasoning_s += seconds_since(t0);
+}
+
+void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
+                                      const PersonSighting& to) {
+  refresh_labels();
+  ensure_person_travel();
+  if (!person_travel) return;
+  ++counters.estimations;
+  reasoning::EstimationProblem problem;
+  problem.origin = reasoning::Place::point(0, from.position_m);
+  problem.destination = reasoning::Place::point(1, to.position_m);
+  problem.elapsed_s = to.time_s - from.time_s;
+  problem.desks = desk_infos();
+  problem.frontiers = frontier_infos;
+  reasoning::RouteEstimationOptions eo;
+  eo.max_nodes = 20000;  // deterministic bound; a handful of desks rarely needs more
+  const reasoning::EstimationResult r = reasoning::estimate_routes(problem, *person_travel, eo);
+  json fields = {{"from_s", from.time_s},          {"to_s", to.time_s},
+                 {"elapsed_s", problem.elapsed_s}, {"candidates", estimation_json(r.candidates)},
+                 {"nodes", r.nodes_visited},       {"reason", reason_json(r.reason)}};
+  if (r.candidates.size() == 1) {
+    const auto u = reasoning::reflect_estimation(labels, problem.origin, problem.destination,
+                                                 r.candidates, *person_travel);
+    fields["written"] = u.written;
+    fields["reflect"] = reason_json(u.reason);
+    event(t, "estimation", fields);
+    return;
+  }
+  if (r.candidates.empty()) {
+    event(t, "estimation", fields);
+    return;
+  }
+  const reasoning::QuestionDecision q = policy->on_estimation(r.candidates);
+  fields["question_decision"] = reason_json(q.reason);
+  event(t, "estimation", fields);
+  if (!q.question) return;
+  PendingQuestion pq;
+  pq.question = {*q.question, from.time_s, to.time_s};
+  pq.about = "estimation";
+  pq.estimation = r.candidates;
+  pq.origin = problem.origin;
+  pq.destination = problem.destination;
+  pq.reason = reason_json(q.reason);
+  offer_question(t, std::move(pq));
+}
+
+void RobotAgent::Impl::predict_route(double t) {
+  if (!last_seen || condition == Condition::kOracle) return;
+  const auto t0 = Clock::now();
+  refresh_labels();
+  ensure_person_travel();
+  if (!person_travel) return;
+  ++counters.predictions;
+  last_prediction_s = t;
+  const reasoning::Place person = reasoning::Place::point(2, last_seen->position_m);
+  const reasoning::PredictionResult r = reasoning::predict_routes(
+      person, t - last_seen->time_s, desk_infos(), frontier_infos, *person_travel);
+  json fields = {{"person_m", {last_seen->position_m.x(), last_seen->position_m.y()}},
+                 {"candidates", prediction_json(r.candidates)},
+                 {"reason", reason_json(r.reason)}};
+  if (r.candidates.size() == 1) {
+    labels.clear_coverage(mapping::kPredictedForPerson);
+    const auto u = reasoning::reflect_prediction(labels, person, r.candidates, *person_travel);
+    fields["written"] = u.written;
+    event(t, "prediction", fields);
+  } else if (r.candidates.size() > 1) {
+    const reasoning::QuestionDecision q = policy->on_prediction(r.candidates);
+    fields["question_decision"] = reason_json(q.reason);
+    event(t, "prediction", fields);
+    if (q.question && !pending) {
+      PendingQuestion pq;
+      pq.question = {*q.question, t, t};
+      pq.about = "prediction";
+      pq.prediction = r.candidates;
+      pq.origin = person;
+      pq.reason = reason_json(q.reason);
+      offer_question(t, std::move(pq));
+    }
+  } else {
+    event(t, "prediction", fields);
+  }
+  timing.reasoning_s += seconds_since(t0);
+}
+
+void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
+  if (!robot_may_ask(condition)) return;
+  if (t - last_question_s < options.ask_cooldown_s) {
+    event(t, "question-skipped",
+          {{"text", reasoning::text_of(q.question.question)},
+           {"about", q.about},
+           {"reason",
+            {{"rule", "ask-cooldown"},
+             {"detail", "a question was asked too recently"},
+             {"value", t - last_question_s},
+             {"threshold", options.ask_cooldown_s}}}});
+    return;
+  }
+  // An estimation question replaces a waiting prediction question (the past is not seen again).
+  if (pending && pending->about == "estimation" && q.about == "prediction") return;
+  q.created_s = t;
+  event(t, "question-planned",
+        {{"question", question_json(q.question)}, {"about", q.about}, {"reason", q.reason}});
+  pending = std::move(q);
+  decide_now = true;
+  decide_reason = "question-planned";
+}
+
+std::optional<RobotQuestion> RobotAgent::want_to_ask(double time_s) {
+  Impl& m = *impl_;
+  if (!m.pending || !robot_may_ask(m.condition) || m.talking) return std::nullopt;
+  if (time_s - m.pending->created_s > m.options.approach_timeout_s) {
+    m.event(time_s, "question-dropped",
+            {{"question", question_json(m.pending->question)},
+             {"reason",
+              {{"rule", "approach-timeout"},
+               {"detail", "the robot did not get near the person in time"},
+               {"value", time_s - m.pending->created_s},
+               {"threshold", m.options.approach_timeout_s}}}});
+    m.pending.reset();
+    m.decide_now = true;
+    m.decide_reason = "question-dropped";
+    return std::nullopt;
+  }
+  if (!m.person_in_last_frame || !m.last_seen) return std::nullopt;
+  if (time_s - m.last_seen->time_s > 1.0 / m.options.camera_rate_hz + 1e-6) return std::nullopt;
+  if ((m.last_seen->position_m - m.pose.position()).norm() > m.options.ask_distance_m)
+    return std::nullopt;
+  m.asked = std::move(m.pending);
+  m.pending.reset();
+  m.last_question_s = time_s;
+  m.event(time_s, "question",
+          {{"question", question_json(m.asked->question)},
+           {"about", m.asked->about},
+           {"candidates", m.asked->about == "estimation" ? estimation_json(m.asked->estimation)
+                                                         : prediction_json(m.asked->prediction)},
+           {"person_m", {m.last_seen->position_m.x(), m.last_seen->position_m.y()}},
+           {"reason", m.asked->reason}});
+  return m.asked->question;
+}
+
+void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& answer,
+                      double time_s) {
+  Impl& m = *impl_;
+  const auto t0 = Clock::now();
+  m.decide_now = true;
+  m.decide_reason = "answer-heard";
+  if (!m.asked) {
+    m.event(time_s, "answer", {{"answer", answer_json(answer)}, {"ignored", true}});
+    return;
+  }
+  PendingQuestion q = std::move(*m.asked);
+  m.asked.reset();
+  const Eigen::Vector2d person = m.last_seen ? m.last_seen->position_m : m.pose.position();
+  const bool est = q.about == "estimation";
+  const auto stops = est ? reasoning::stops_of(q.estimation) : reasoning::stops_of(q.prediction);
+  const reasoning::Selection sel =
+      reasoning::apply_answer(question.question, answer, stops, person, {});
+  json fields = {{"question", question_json(question)},
+                 {"answer", answer_json(answer)},
+                 {"remaining", sel.remaining},
+                 {"reason", reason_json(sel.reason)}};
+  if (sel.selected) {
+    fields["selected"] = *sel.selected;
+    fields["selected_stops"] = stops_json(stops[*sel.selected]);
+    m.refresh_labels();
+    m.ensure_person_travel();
+    if (m.person_travel) {
+      if (est) {
+        const auto u = reasoning::reflect_estimation(
+            m.labels, q.origin, q.destination, {q.estimation[*sel.selected]}, *m.person_travel);
+        fields["written"] = u.written;
+      } else {
+        m.labels.clear_coverage(mapping::kPredictedForPerson);
+        const auto u = reasoning::reflect_prediction(
+            m.labels, q.origin, {q.prediction[*sel.selected]}, *m.person_travel);
+        fields["written"] = u.written;
+      }
+    }
+  }
+  m.event(time_s, "answer", fields);
+  m.timing.reasoning_s += seconds_since(t0);
+}
+
+RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
+                              const Eigen::Vector2d& person_m, double time_s) {
+  Impl& m = *impl_;
+  const auto t0 = Clock::now();
+  if (m.action && m.action->kind != reasoning::ActionKind::kNone)
+    m.history.next_viewpoint = m.action->position_m;
+  else
+    m.history.next_viewpoint.reset();
+  RobotReply reply;
+  reply.answer = reasoning::answer_person(m.pose.position(), person_m, question, m.history);
+  if (reply.answer.target) reply.indicated_points_m.push_back(*reply.answer.target);
+  for (int id : reply.answer.cluster_desk_ids) {
+    for (std::size_t i = 0; i < m.history.searched_desk_ids.size(); ++i)
+      if (m.history.searched_desk_ids[i] == id)
+        reply.indicated_points_m.push_back(polygon_centre(m.history.searched_desks[i]));
+  }
+  const char* text = std::visit(
+      [](const auto& q) -> const char* {
+        using Q = std::decay_t<decltype(q)>;
+        if constexpr (std::is_same_v<Q, reasoning::WhereWillYouSearch>)
+          return "Where will you search?";
+        if constexpr (std::is_same_v<Q, reasoning::WhereHaveYouSearched>)
+          return "Where have you searched?";
+        return "Have you searched there?";
+      },
+      question);
+  json pts = json::array();
+  for (const auto& p : reply.indicated_points_m) pts.push_back({p.x(), p.y()});
+  json fields = {{"question", text},
+                 {"kind", reasoning::to_string(reply.answer.kind)},
+                 {"person_m", {person_m.x(), person_m.y()}},
+                 {"indicated_points_m", pts},
+                 {"cluster_desks", reply.answer.cluster_desk_ids},
+                 {"reason", reason_json(reply.answer.reason)}};
+  if (const auto* h = std::get_if<reasoning::HaveYouSearchedThere>(&question))
+    fields["pointing_yaw_rad"] = h->pointing_yaw_rad;
+  m.event(time_s, "reply", fields);
+  m.timing.reasoning_s += seconds_since(t0);
+  return reply;
+}
+
+void RobotAgent::oracle(const OracleFeed& feed, double time_s) {
+  Impl& m = *impl_;
+  if (m.grid.size() == 0) return;
+  m.refresh_labels();
+  bool changed = false;
+  // Outlines arrive cumulatively; only new ones are marked.
+  while (m.oracle_marked < feed.searched_desk_outlines.size()) {
+    mark_polygon(m.labels, feed.searched_desk_outlines[m.oracle_marked],
+                 mapping::kSearchedByPerson);
+    ++m.oracle_marked;
+    changed = true;
+  }
+  const std::vector<Eigen::Vector2d> next =
+      feed.next_desk_outline ? *feed.next_desk_outline : std::vector<Eigen::Vector2d>{};
+  if (next != m.oracle_next) {
+    m.labels.clear_coverage(mapping::kPredictedForPerson);
+    mark_polygon(m.labels, next, mapping::kPredictedForPerson);
+    m.oracle_next = next;
+    changed = true;
+  }
+  if (changed) {
+    json n = json::array();
+    for (const auto& p : next) n.push_back({p.x(), p.y()});
+    m.event(time_s, "oracle",
+            {{"person_m", {feed.person_m.x(), feed.person_m.y()}},
+             {"searched_desks", feed.searched_desk_outlines.size()},
+             {"next_desk_outline", n}});
+  }
+}
+
+}  // namespace coseek::sim

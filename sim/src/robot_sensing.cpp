@@ -1,0 +1,381 @@
+// The robot's sensing side: laser scans into the occupancy grid, RGB-D frames into the voxel map,
+// the desk tracker and the detectors, and the desk-top coverage that decides when a desk counts as
+// searched (docs/robot_agent.md, "Searched desks").
+
+#include <algorithm>
+#include <cmath>
+
+#include "coseek/geometry/pointing.hpp"
+#include "robot_agent_impl.hpp"
+
+namespace coseek::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using geometry::Cell;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+geometry::Occupancy to_occupancy(std::uint8_t state) {
+  switch (static_cast<mapping::CellState>(state)) {
+    case mapping::CellState::kFree:
+      return geometry::Occupancy::kFree;
+    case mapping::CellState::kOccupied:
+      return geometry::Occupancy::kOccupied;
+    default:
+      return geometry::Occupancy::kUnknown;
+  }
+}
+
+// Signed area test: p left of (or on) every edge of a counter-clockwise convex polygon, within
+// `tolerance_m`.
+bool inside_convex(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p,
+                   double tolerance_m) {
+  const std::size_t n = poly.size();
+  if (n < 3) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[(i + 1) % n];
+    const Eigen::Vector2d e = b - a;
+    const double len = e.norm();
+    if (len <= 0.0) continue;
+    const double cross = (e.x() * (p.y() - a.y()) - e.y() * (p.x() - a.x())) / len;
+    if (cross < -tolerance_m) return false;
+  }
+  return true;
+}
+
+double distance_to_segment(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                           const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double s = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + s * ab - p).norm();
+}
+
+double distance_to_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i)
+    d = std::min(d, distance_to_segment(p, poly[i], poly[(i + 1) % poly.size()]));
+  return d;
+}
+
+// Counter-clockwise copy (the tracker's polygons are already, this guards the fill test).
+std::vector<Eigen::Vector2d> ccw(std::vector<Eigen::Vector2d> poly) {
+  double a = 0.0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& p = poly[i];
+    const auto& q = poly[(i + 1) % poly.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  if (a < 0.0) std::reverse(poly.begin(), poly.end());
+  return poly;
+}
+
+Eigen::Vector2d centroid(const std::vector<Eigen::Vector2d>& poly) {
+  double a = 0.0;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const auto& p = poly[i];
+    const auto& q = poly[(i + 1) % poly.size()];
+    const double w = p.x() * q.y() - q.x() * p.y();
+    a += w;
+    c += w * (p + q);
+  }
+  if (std::abs(a) < 1e-12) {
+    c.setZero();
+    for (const auto& p : poly) c += p;
+    return poly.empty() ? c : Eigen::Vector2d(c / static_cast<double>(poly.size()));
+  }
+  return c / (3.0 * a);
+}
+
+// The cell box covering a world box, clipped to the grid; false when empty.
+bool cell_box(const geometry::Grid2& g, Eigen::Vector2d lo, Eigen::Vector2d hi, Cell& c0,
+              Cell& c1) {
+  c0 = g.cell_of(lo);
+  c1 = g.cell_of(hi);
+  c0.x = std::max(c0.x, 0);
+  c0.y = std::max(c0.y, 0);
+  c1.x = std::min(c1.x, g.width - 1);
+  c1.y = std::min(c1.y, g.height - 1);
+  return c0.x <= c1.x && c0.y <= c1.y;
+}
+
+}  // namespace
+
+bool RobotAgent::Impl::sync_grid() {
+  const geometry::Grid2& g = pipeline.occupancy().grid();
+  if (g == grid) return false;
+  grid = g;
+  const mapping::HeightSliceOptions band{options.obstacle_min_z_m, options.obstacle_max_z_m};
+  if (!obstacle_band) {
+    obstacle_band =
+        std::make_unique<mapping::HeightSlice>(g, pipeline.voxel_map().resolution_m(), band);
+    obstacle_band->recompute(pipeline.voxel_map().tree());
+  } else {
+    obstacle_band->set_grid(g, pipeline.voxel_map().tree());
+  }
+  top_z.follow(g);
+  plane_in_view.follow(g);
+  const auto& states = pipeline.occupancy().states();
+  nav_states.assign(g.size(), 0);
+  std::vector<geometry::Occupancy> occ(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const bool band_occupied = obstacle_band->occupied(g.cell_at(i));
+    nav_states[i] =
+        band_occupied ? static_cast<std::uint8_t>(mapping::CellState::kOccupied) : states[i];
+    occ[i] = to_occupancy(nav_states[i]);
+  }
+  geometry::SpeedOptions so;
+  so.nominal_speed_mps = options.speed_mps;
+  so.inflation_radius_m = options.radius_m;
+  robot_speeds = geometry::SpeedMap(g, std::move(occ), so);
+  pending_person_changes.clear();
+  rebuild_travel = true;
+  labels_dirty = true;
+  return true;
+}
+
+void RobotAgent::Impl::update_nav_state(std::size_t index,
+                                        std::vector<geometry::SpeedMap::Change>& changes) {
+  const Cell c = grid.cell_at(index);
+  const std::uint8_t s = obstacle_band->occupied(c)
+                             ? static_cast<std::uint8_t>(mapping::CellState::kOccupied)
+                             : pipeline.occupancy().states()[index];
+  if (s == nav_states[index]) return;
+  nav_states[index] = s;
+  changes.push_back({c, to_occupancy(s)});
+}
+
+void RobotAgent::Impl::sense_laser(double t, RobotSensors& sensors) {
+  const auto t0 = Clock::now();
+  const mapping::LaserScan scan = sensors.scan(pose, t);
+  pipeline.integrate_scan(scan);
+  ++counters.scans;
+  if (!sync_grid()) {
+    std::vector<geometry::SpeedMap::Change> changes;
+    for (std::uint32_t i : pipeline.occupancy().changed_cells()) update_nav_state(i, changes);
+    if (!changes.empty()) {
+      robot_speeds.apply(changes);
+      pending_person_changes.insert(pending_person_changes.end(), changes.begin(), changes.end());
+    }
+  }
+  labels_dirty = true;
+  timing.laser_s += seconds_since(t0);
+}
+
+void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepResult& result) {
+  const perception::RgbdFrame& frame = sensors.rgbd(pose, pan_rad, tilt_rad, t);
+  ++counters.frames;
+
+  auto t0 = Clock::now();
+  const std::vector<perception::Detection> detections = detector.detect(frame);
+  timing.perception_s += seconds_since(t0);
+
+  t0 = Clock::now();
+  // A frame from the pose of the last integrated one adds nothing the voxel map has not seen.
+  bool moved = true;
+  if (last_integrated_camera) {
+    const Eigen::Isometry3d d = last_integrated_camera->inverse() * frame.world_T_camera;
+    moved = d.translation().norm() > 1e-3 || Eigen::AngleAxisd(d.rotation()).angle() > 1e-3;
+  }
+  if (moved) {
+    pipeline.integrate_frame(frame);
+    last_integrated_camera = frame.world_T_camera;
+    const bool grew = sync_grid();
+    tracker.update(*pipeline.slice(), pipeline.voxel_map());
+    if (!grew) {
+      obstacle_band->update(pipeline.voxel_map().last_changes());
+      std::vector<geometry::SpeedMap::Change> changes;
+      for (const Cell& c : obstacle_band->last_changed_cells())
+        update_nav_state(grid.index(c), changes);
+      if (!changes.empty()) {
+        robot_speeds.apply(changes);
+        pending_person_changes.insert(pending_person_changes.end(), changes.begin(), changes.end());
+      }
+    }
+    mark_top_and_view(frame);
+    desks = tracker.desks();
+    update_desk_status(t, result);
+    labels_dirty = true;
+  }
+  timing.mapping_s += seconds_since(t0);
+
+  t0 = Clock::now();
+  // Apples: targets resting on a detected desk, each reported once (0.3 m apart, issue F).
+  std::vector<perception::DeskSurface> surfaces;
+  surfaces.reserve(desks.size());
+  for (const perception::Desk& d : desks) surfaces.push_back({d.id, d.polygon, d.top_height_m});
+  bool person_seen = false;
+  for (const perception::Detection& det : detections) {
+    if (!det.world_point) continue;
+    if (det.kind == perception::DetectionKind::kTarget) {
+      const auto desk = perception::assign_to_desk(*det.world_point, surfaces);
+      if (!desk) continue;
+      bool known = false;
+      for (const auto& p : reported_targets) known = known || (p - *det.world_point).norm() < 0.3;
+      if (known) continue;
+      reported_targets.push_back(*det.world_point);
+      result.target_detections.push_back(*det.world_point);
+      const Eigen::Vector3d& p = *det.world_point;
+      event(t, "target-detected", {{"position_m", {p.x(), p.y(), p.z()}}, {"desk", *desk}});
+    } else if (det.kind == perception::DetectionKind::kPerson && !person_seen) {
+      // Detections come in a deterministic order; the first person region is the person.
+      person_seen = true;
+      person_detected(t, det.world_point->head<2>());
+    }
+  }
+  person_in_last_frame = person_seen;
+  timing.perception_s += seconds_since(t0);
+}
+
+void RobotAgent::Impl::mark_top_and_view(const perception::RgbdFrame& frame) {
+  const geometry::Grid2& g = grid;
+  const perception::CameraIntrinsics& k = frame.intrinsics;
+  const Eigen::Isometry3d& T = frame.world_T_camera;
+  const double band_min = pipeline.options().slice.min_z_m;
+  const double band_max = pipeline.options().slice.max_z_m;
+  // Desk tops seen from above: the highest depth point in the desk band per cell.
+  const int stride = std::max(2, 2 * options.depth_stride);
+  for (int v = 0; v < k.height; v += stride) {
+    for (int u = 0; u < k.width; u += stride) {
+      const float z = frame.depth_m[frame.pixel(u, v)];
+      if (!(z > 0.0f) || !std::isfinite(z) || z > options.camera_max_range_m) continue;
+      const Eigen::Vector3d p = T * k.back_project(u, v, z);
+      if (p.z() < band_min || p.z() > band_max) continue;
+      const auto c = g.cell_in_grid(p.head<2>());
+      if (!c) continue;
+      float& top = top_z.ref(*c);
+      if (!(top >= static_cast<float>(p.z()))) top = static_cast<float>(p.z());
+    }
+  }
+  // The desk-top plane inside the view: the image border's rays cut with the plane (clipped at
+  // the camera's range), filled as a convex polygon. Occlusion is ignored: this only bounds where
+  // a desk could extend unseen.
+  const double h = planning.desk_height_m;
+  const Eigen::Vector3d o = T.translation();
+  std::vector<Eigen::Vector2d> pts;
+  constexpr int kPerSide = 12;
+  auto add_ray = [&](double u, double v) {
+    const Eigen::Vector3d dc = k.back_project(u, v, 1.0);  // z = 1 along the optical axis
+    const Eigen::Vector3d dw = T.linear() * dc;
+    const double max_s = options.camera_max_range_m;  // in optical-axis depth units
+    double s = max_s;
+    if (dw.z() < -1e-9) s = std::min(max_s, (h - o.z()) / dw.z());
+    pts.push_back((o + s * dw).head<2>());
+  };
+  for (int i = 0; i <= kPerSide; ++i) {
+    const double a = static_cast<double>(i) / kPerSide;
+    add_ray(a * (k.width - 1), 0.0);
+    add_ray(a * (k.width - 1), k.height - 1.0);
+    add_ray(0.0, a * (k.height - 1));
+    add_ray(k.width - 1.0, a * (k.height - 1));
+  }
+  // Rays that cross the plane within range, and the range limit, bound the footprint; the cut
+  // near the camera is where the bottom rays meet the plane.
+  const std::vector<Eigen::Vector2d> hull = ccw(geometry::convex_hull(pts));
+  if (hull.size() < 3) return;
+  Eigen::Vector2d lo = hull.front(), hi = hull.front();
+  for (const auto& p : hull) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  Cell c0, c1;
+  if (!cell_box(g, lo, hi, c0, c1)) return;
+  for (int y = c0.y; y <= c1.y; ++y)
+    for (int x = c0.x; x <= c1.x; ++x)
+      if (inside_convex(hull, g.center_of({x, y}), 0.0)) plane_in_view.ref({x, y}) = 1;
+}
+
+void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
+  const geometry::Grid2& g = grid;
+  constexpr double kRingM = 0.15;
+  const double tol = 0.25 * g.resolution;
+  for (const perception::Desk& d : desks) {
+    DeskRecord& rec = desk_records[d.id];
+    if (rec.searched) continue;
+    const std::vector<Eigen::Vector2d> poly = ccw(d.polygon);
+    if (poly.size() < 3) continue;
+    Eigen::Vector2d lo = poly.front(), hi = poly.front();
+    for (const auto& p : poly) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    Cell c0, c1;
+    if (!cell_box(g, lo.array() - kRingM - g.resolution, hi.array() + kRingM + g.resolution, c0,
+                  c1))
+      continue;
+    std::size_t cells = 0, seen = 0, ring = 0, ring_seen = 0;
+    // Seen from above: a depth point at the top's height (within 6 cm below it).
+    const float top_min = static_cast<float>(d.top_height_m - 0.06);
+    for (int y = c0.y; y <= c1.y; ++y) {
+      for (int x = c0.x; x <= c1.x; ++x) {
+        const Eigen::Vector2d p = g.center_of({x, y});
+        if (inside_convex(poly, p, tol)) {
+          ++cells;
+          if (top_z.at({x, y}) >= top_min) ++seen;
+        } else if (distance_to_polygon(poly, p) <= kRingM) {
+          ++ring;
+          if (plane_in_view.at({x, y})) ++ring_seen;
+        }
+      }
+    }
+    rec.cells = cells;
+    rec.seen = seen;
+    rec.ring_in_view = ring > 0 ? static_cast<double>(ring_seen) / ring : 0.0;
+    const double area = geometry::polygon_area(poly);
+    const double fraction = cells > 0 ? static_cast<double>(seen) / cells : 0.0;
+    if (area < options.searched_min_area_m2 || fraction < options.searched_fraction ||
+        rec.ring_in_view < options.searched_ring_fraction)
+      continue;
+    rec.searched = true;
+    RobotSearchedDesk s;
+    s.robot_desk_id = d.id;
+    s.polygon = d.polygon;
+    s.centre_m = centroid(poly);
+    result.searched_desks.push_back(s);
+    history.searched_desks.push_back(d.polygon);
+    history.searched_desk_ids.push_back(d.id);
+    event(t, "desk-searched",
+          {{"desk", d.id},
+           {"centre_m", {s.centre_m.x(), s.centre_m.y()}},
+           {"area_m2", area},
+           {"seen_fraction", fraction},
+           {"ring_in_view", rec.ring_in_view},
+           {"reason",
+            {{"rule", "searched-fraction"},
+             {"detail", "enough of the desk top was seen from above"},
+             {"value", fraction},
+             {"threshold", options.searched_fraction}}}});
+    decide_now = true;
+    decide_reason = "desk-searched";
+  }
+}
+
+void RobotAgent::Impl::refresh_labels() {
+  if (!labels_dirty || grid.size() == 0) return;
+  labels.set_occupancy(grid, nav_states);
+  labels.set_frontiers(pipeline.frontiers().frontiers());
+  tracker.write_to(labels);
+  labels.clear_coverage(mapping::kSeenByRobot);
+  std::map<int, const perception::Desk*> by_id;
+  for (const perception::Desk& d : desks) by_id[d.id] = &d;
+  const auto& ids = labels.desk_ids();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] == 0) continue;
+    const auto it = by_id.find(ids[i]);
+    if (it == by_id.end()) continue;
+    const DeskRecord& rec = desk_records[ids[i]];
+    const Cell c = grid.cell_at(i);
+    // A searched or abandoned desk is covered as a whole: the planner leaves it.
+    if (rec.searched || rec.abandoned ||
+        top_z.at(c) >= static_cast<float>(it->second->top_height_m - 0.06))
+      labels.add_coverage(c, mapping::kSeenByRobot);
+  }
+  labels_dirty = false;
+}
+
+}  // namespace coseek::sim
