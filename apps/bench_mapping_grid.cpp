@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <vector>
 
 #include "bench_mapping.hpp"
@@ -22,6 +23,13 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// CPU time of the calling thread (ms): steadier than wall time on a shared machine.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
 double elapsed_ms(std::chrono::steady_clock::time_point t0) {
@@ -94,11 +102,13 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
   go.grow_on_demand = false;
   mapping::OccupancyGrid grid(big, go);
   mapping::FrontierMap incremental, full;
-  std::vector<double> scan_ms, inc_ms, full_ms;
+  std::vector<double> scan_ms, scan_cpu_ms, visits, inc_ms, full_ms;
   for (std::size_t k = 0; k < scans.size(); ++k) {
+    const double c0 = thread_cpu_ms();
     auto t0 = std::chrono::steady_clock::now();
-    (void)grid.integrate(scans[k]);
+    const mapping::ScanUpdate update = grid.integrate(scans[k]);
     const double integrate = elapsed_ms(t0);
+    const double integrate_cpu = thread_cpu_ms() - c0;
     t0 = std::chrono::steady_clock::now();
     incremental.update(grid);
     const double inc = elapsed_ms(t0);
@@ -107,13 +117,18 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
     const double fl = elapsed_ms(t0);
     if (static_cast<int>(k) < warmup) continue;
     scan_ms.push_back(integrate);
+    scan_cpu_ms.push_back(integrate_cpu);
+    visits.push_back(static_cast<double>(update.cells_visited));
     inc_ms.push_back(inc);
     full_ms.push_back(fl);
   }
   if (incremental.frontiers().size() != full.frontiers().size()) {
     throw std::runtime_error("bench mapping: incremental and full frontiers differ");
   }
+  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: traversal steps per scan.
   return {{"laser_scan_ms", median(scan_ms)},
+          {"laser_scan_cpu_ms", median(scan_cpu_ms)},
+          {"laser_cells_visited", median(visits)},
           {"frontier_update", {{"incremental_ms", median(inc_ms)}, {"full_ms", median(full_ms)}}}};
 }
 

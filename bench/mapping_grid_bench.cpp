@@ -76,10 +76,14 @@ void BM_LaserScanIntegration(benchmark::State& state) {
   o.grow_on_demand = false;
   mapping::OccupancyGrid grid(w.grid, o);
   for (const auto& s : w.scans) (void)grid.integrate(s);  // a mapped office: steady state
-  std::size_t k = 0;
+  std::size_t k = 0, visited = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(grid.integrate(w.scans[k++ % w.scans.size()]));
+    const mapping::ScanUpdate u = grid.integrate(w.scans[k++ % w.scans.size()]);
+    visited += u.cells_visited;
+    benchmark::DoNotOptimize(u);
   }
+  state.counters["cells_visited"] =
+      benchmark::Counter(static_cast<double>(visited), benchmark::Counter::kAvgIterations);
   state.SetLabel("1081 beams, 20 m, 0.05 m cells");
 }
 BENCHMARK(BM_LaserScanIntegration)->Unit(benchmark::kMicrosecond);

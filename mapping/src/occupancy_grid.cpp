@@ -142,10 +142,12 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
   end_scratch_.resize(n);
   kind_scratch_.resize(n);
+  length_scratch_.resize(n);
   Eigen::Vector2d lo = origin, hi = origin;
   for (std::size_t i = 0; i < n; ++i) {
     const float r = scan.ranges_m[i];
     double range = 0.0;
+    length_scratch_[i] = 0.0;
     if (std::isnan(r) || r < scan.range_min_m) {
       kind_scratch_[i] = kBeamIgnored;
       ++result.beams_ignored;
@@ -162,6 +164,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     const double dx = cy * cos_[i] - sy * sin_[i], dy = sy * cos_[i] + cy * sin_[i];
     const Eigen::Vector2d end(origin.x() + range * dx, origin.y() + range * dy);
     end_scratch_[i] = end;
+    length_scratch_[i] = range;
     lo = lo.cwiseMin(end);
     hi = hi.cwiseMax(end);
   }
@@ -198,6 +201,24 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const geometry::Cell start = grid_.cell_of(origin);
   PackedCell* const pc = cells_.data();
   std::uint8_t* const stamps = stamp_.data();
+  const double angle_step = std::abs(scan.angle_increment_rad);
+  // Distance (m) from the sensor within which beam i's cells are all crossed by the beams it
+  // sits between: beams 0, n - 1 and every 64th are traversed whole; beam i = odd * 2^k lies
+  // between i - 2^k and i + 2^k (or n - 1), both coarser. A cell whose farthest point is nearer
+  // than D (cells) subtends more than 2 asin(0.5 / D) > 1 / D rad, so when the neighbours'
+  // angular gap is below 1 / D, one of them passes through the cell's interior; it does so
+  // before ending when both are longer than D.
+  auto covered_m = [&](std::size_t i) -> double {
+    if (i % 64 == 0 || i + 1 >= n || !(angle_step > 0.0)) return 0.0;
+    const std::size_t half = i & (~i + 1);
+    const std::size_t l = i - half, r = std::min(i + half, n - 1);
+    const double gap_rad = static_cast<double>(r - l) * angle_step;
+    const double angular_m = 0.999 * grid_.resolution / gap_rad;
+    const double neighbours_m =
+        std::min(length_scratch_[l], length_scratch_[r]) - 0.01 * grid_.resolution;
+    return std::min(angular_m, neighbours_m);
+  };
+  std::size_t visited = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
@@ -205,6 +226,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       // Partly outside the grid: the general traversal with a bounds check per cell.
       traverse_ray(grid_, origin, end_scratch_[i], [&](const geometry::Cell& c) {
         if (c == end) return false;  // the end cell: a hit (done above) or the range limit
+        ++visited;
         if (!inside(c)) return true;
         const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
         if (stamps[idx] != stamp) {
@@ -221,20 +243,37 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     const double vx = (end_scratch_[i].x() - grid_.origin_x) * inv_res;
     const double vy = (end_scratch_[i].y() - grid_.origin_y) * inv_res;
     const double dx = vx - ux, dy = vy - uy;
-    int left_x = std::abs(end.x - start.x), left_y = std::abs(end.y - start.y);
-    const long step_x = end.x > start.x ? 1 : -1;
-    const long step_y = end.y > start.y ? static_cast<long>(w) : -static_cast<long>(w);
+    const int sx_sign = end.x > start.x ? 1 : -1, sy_sign = end.y > start.y ? 1 : -1;
+    // Start at the first cell that no coarser neighbour is sure to cross (see the header).
+    geometry::Cell from = start;
+    const double skip_m = covered_m(i) - 1.5 * grid_.resolution;
+    if (skip_m > 0.0) {
+      const double length_m = length_scratch_[i];
+      if (skip_m >= length_m) continue;  // every cell before the end is covered
+      const double f = skip_m / length_m;
+      from.x = static_cast<int>(std::floor(ux + f * dx));
+      from.y = static_cast<int>(std::floor(uy + f * dy));
+      // Between the end cells despite rounding.
+      if ((end.x - from.x) * sx_sign < 0) from.x = end.x;
+      if ((from.x - start.x) * sx_sign < 0) from.x = start.x;
+      if ((end.y - from.y) * sy_sign < 0) from.y = end.y;
+      if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
+    }
+    int left_x = std::abs(end.x - from.x), left_y = std::abs(end.y - from.y);
+    const long step_x = sx_sign;
+    const long step_y = sy_sign > 0 ? static_cast<long>(w) : -static_cast<long>(w);
     constexpr double kInf = std::numeric_limits<double>::infinity();
     double t_max_x = kInf, t_max_y = kInf, t_delta_x = 0.0, t_delta_y = 0.0;
     if (left_x > 0) {
       t_delta_x = 1.0 / std::abs(dx);
-      t_max_x = (step_x > 0 ? (start.x + 1 - ux) : (ux - start.x)) * t_delta_x;
+      t_max_x = (step_x > 0 ? (from.x + 1 - ux) : (ux - from.x)) * t_delta_x;
     }
     if (left_y > 0) {
       t_delta_y = 1.0 / std::abs(dy);
-      t_max_y = (step_y > 0 ? (start.y + 1 - uy) : (uy - start.y)) * t_delta_y;
+      t_max_y = (step_y > 0 ? (from.y + 1 - uy) : (uy - from.y)) * t_delta_y;
     }
-    long idx = static_cast<long>(start.y) * static_cast<long>(w) + start.x;
+    visited += static_cast<std::size_t>(left_x + left_y);
+    long idx = static_cast<long>(from.y) * static_cast<long>(w) + from.x;
     // Locals only in the loop: byte stores may alias members, locals they cannot.
     const float miss = miss_, lo_min = min_, occ = occupied_;
     for (int k = left_x + left_y; k > 0; --k) {
@@ -262,6 +301,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   }
   result.changed = changed_box_;
   result.cells_updated = updated;
+  result.cells_visited = visited;
   return result;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <utility>
 #include <vector>
@@ -350,6 +351,113 @@ TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
     for (std::size_t i : changed) box.add(g.cell_at(i));
     EXPECT_EQ(u.changed, box) << "scan " << k;
   }
+}
+
+// Hit and miss cells of one scan by a whole traverse_ray per beam (the plain sensor model), and
+// the number of cells those traversals visit before their end cells.
+struct ReferenceSets {
+  std::set<std::size_t> hits, misses;
+  std::size_t visits = 0;
+};
+
+ReferenceSets reference_sets(const Grid2& g, const LaserScan& scan) {
+  ReferenceSets out;
+  const Eigen::Vector2d origin = scan.world_T_laser.position();
+  const double cy = std::cos(scan.world_T_laser.yaw), sy = std::sin(scan.world_T_laser.yaw);
+  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    const float r = scan.ranges_m[i];
+    if (std::isnan(r) || r < scan.range_min_m) continue;
+    const bool ret = r <= scan.range_max_m;
+    const double range = ret ? r : scan.range_max_m;
+    const double c = std::cos(scan.bearing(i)), s = std::sin(scan.bearing(i));
+    const Eigen::Vector2d end(origin.x() + range * (cy * c - sy * s),
+                              origin.y() + range * (sy * c + cy * s));
+    const Cell e = g.cell_of(end);
+    if (ret && g.contains(e)) out.hits.insert(g.index(e));
+    traverse_ray(g, origin, end, [&](const Cell& cell) {
+      if (cell == e) return false;
+      ++out.visits;
+      if (g.contains(cell)) out.misses.insert(g.index(cell));
+      return true;
+    });
+  }
+  return out;
+}
+
+// Dense 1081-beam scans in rectangular rooms with clutter (short beams, no-return beams, gaps),
+// from random poses and from cell centres with axis-aligned yaw (beams exactly along cell rows
+// and exactly through cell corners): one scan on an empty grid marks exactly the reference's
+// hits occupied and its other misses free, with far fewer visits than whole traversals.
+TEST(OccupancyGrid, DenseScansEqualWholeTraversalsWithFewerVisits) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  geometry::Rng rng(geometry::derive_seed(11, "grid-dense-scans"));
+  std::size_t total_visits = 0, total_reference_visits = 0;
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  for (int k = 0; k < 24; ++k) {
+    LaserScan scan;
+    if (k % 3 == 0) {  // a cell centre, yaw a multiple of 90 degrees
+      const Cell c{60 + static_cast<int>(80 * u01()), 60 + static_cast<int>(80 * u01())};
+      const Eigen::Vector2d p = g.center_of(c);
+      scan.world_T_laser = {p.x(), p.y(), 1.5707963267948966 * static_cast<int>(4 * u01())};
+    } else {
+      scan.world_T_laser = {-2.0 + 4.0 * u01(), -2.0 + 4.0 * u01(), 6.283 * u01() - 3.1415};
+    }
+    scan.angle_min_rad = -0.75 * 3.141592653589793;
+    scan.angle_increment_rad = 1.5 * 3.141592653589793 / 1080;
+    scan.range_max_m = k % 4 == 1 ? 1.5 : 20.0;  // short range_max: no-return beams end near
+    scan.ranges_m.resize(1081);
+    // A room [x0, x1] x [y0, y1] around the sensor (inside the grid), ranges to its walls.
+    const Eigen::Vector2d o2 = scan.world_T_laser.position();
+    const double x0 = o2.x() - 0.3 - 2.5 * u01(), x1 = o2.x() + 0.3 + 2.5 * u01();
+    const double y0 = o2.y() - 0.3 - 2.5 * u01(), y1 = o2.y() + 0.3 + 2.5 * u01();
+    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+      const double a = scan.world_T_laser.yaw + scan.bearing(i);
+      const double c = std::cos(a), s = std::sin(a);
+      double t = std::numeric_limits<double>::infinity();
+      if (c > 0) t = std::min(t, (x1 - o2.x()) / c);
+      if (c < 0) t = std::min(t, (x0 - o2.x()) / c);
+      if (s > 0) t = std::min(t, (y1 - o2.y()) / s);
+      if (s < 0) t = std::min(t, (y0 - o2.y()) / s);
+      scan.ranges_m[i] = static_cast<float>(t);
+    }
+    // Clutter: runs of short beams (chair legs), a doorway without returns, a few NaN.
+    for (int run = 0; run < 6; ++run) {
+      const auto first = static_cast<std::size_t>(1070 * u01());
+      const float r = static_cast<float>(0.1 + 1.5 * u01());
+      for (std::size_t i = first; i < std::min<std::size_t>(first + 12, 1081); ++i) {
+        scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
+      }
+    }
+    const auto door = static_cast<std::size_t>(1000 * u01());
+    for (std::size_t i = door; i < door + 40; ++i) scan.ranges_m[i] = LaserScan::no_return();
+    for (int j = 0; j < 5; ++j) {
+      scan.ranges_m[static_cast<std::size_t>(1080 * u01())] =
+          std::numeric_limits<float>::quiet_NaN();
+    }
+
+    const ReferenceSets ref = reference_sets(g, scan);
+    OccupancyGrid grid(g, o);
+    const ScanUpdate u = grid.integrate(scan);
+    std::size_t free_cells = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      CellState want = CellState::kUnknown;
+      if (ref.hits.count(i)) {
+        want = CellState::kOccupied;
+      } else if (ref.misses.count(i)) {
+        want = CellState::kFree;
+        ++free_cells;
+      }
+      ASSERT_EQ(grid.state(i), want) << "scan " << k << " cell " << i;
+    }
+    EXPECT_EQ(u.cells_updated, ref.hits.size() + free_cells) << "scan " << k;
+    total_visits += u.cells_visited;
+    total_reference_visits += ref.visits;
+  }
+  // Beams overlap near the sensor: at least a third of the whole traversals' visits is saved.
+  EXPECT_LT(3 * total_visits, 2 * total_reference_visits)
+      << total_visits << " visits, whole traversals " << total_reference_visits;
 }
 
 }  // namespace

@@ -10,6 +10,12 @@
 // (exact Amanatides-Woo traversal, the end cell excluded) gets a miss. A beam without a return
 // (+inf, or a finite range above range_max) clears free space up to range_max and marks nothing
 // occupied; NaN and ranges below range_min are ignored.
+//
+// Near the sensor most beams cross cells that their neighbours cross too. A beam b between two
+// coarser beams l < b < r (a binary hierarchy over the beam index) skips the cells within distance
+// D of the sensor, D < 1 / (angle_r - angle_l) cells and below both neighbours' lengths: every
+// such cell subtends more than that angle, so l or r passes through its interior before ending.
+// The cells updated are exactly those of a traversal of every beam; only the visits drop.
 
 #include <cstdint>
 #include <limits>
@@ -74,6 +80,7 @@ struct ScanUpdate {
   int beams_used = 0;     // returns and no-return beams
   int beams_ignored = 0;  // NaN or below range_min
   std::size_t cells_updated = 0;
+  std::size_t cells_visited = 0;  // traversal steps (each a per-scan stamp check)
 };
 
 class OccupancyGrid {
@@ -145,6 +152,7 @@ class OccupancyGrid {
   double table_increment_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<Eigen::Vector2d> end_scratch_;
   std::vector<std::uint8_t> kind_scratch_;
+  std::vector<double> length_scratch_;  // beam length in cells (0: ignored)
 };
 
 }  // namespace coseek::mapping
