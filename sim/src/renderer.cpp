@@ -32,6 +32,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kCameraFarM = 1000.0f;
 // Geometry id of the person in its own scene (distinct from every static geometry id).
 constexpr unsigned kPersonGeomId = 8;
+// Surface table slots: geometry ids below this, then the background (RTC_INVALID_GEOMETRY_ID).
+constexpr unsigned kBackgroundSlot = 9;
 
 // Shading: ambient plus Lambertian against one fixed light (world frame, pointing towards the
 // light: from above, slightly oblique so that wall orientations differ), with a slight falloff.
@@ -245,10 +247,18 @@ struct Renderer::Impl {
     return id;
   }
 
-  // The surface a ray hit (geometry and primitive ids from Embree's hit record).
-  [[nodiscard]] const Surface& surface(unsigned geom_id, unsigned prim_id) const {
-    if (geom_id == kPersonGeomId) return person_surfaces[prim_id];
-    return surfaces[surface_offset[geom_id] + prim_id];
+  // First surface of each geometry id (static ones, the person), and a black background with
+  // label 0 for rays that hit nothing (slot kBackgroundSlot); filled once after building.
+  std::array<const Surface*, kBackgroundSlot + 1> surface_base{};
+  Surface background;
+
+  void fill_surface_base() {
+    background.flat = true;
+    surface_base.fill(&background);
+    for (std::size_t g = 0; g < surface_offset.size() && g < kBackgroundSlot; ++g) {
+      surface_base[g] = surfaces.data() + surface_offset[g];
+    }
+    surface_base[kPersonGeomId] = person_surfaces.data();
   }
 
   RTCGeometry new_analytic_geometry(std::vector<Analytic>& prims) {
@@ -390,6 +400,10 @@ Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, Lase
   m.commit(m.static_scene);
   m.add_person_geometry();
   m.commit(m.person_scene);
+  if (m.surface_offset.size() > kPersonGeomId) {
+    throw std::runtime_error("renderer: too many static geometries");
+  }
+  m.fill_surface_base();
 }
 
 Renderer::~Renderer() = default;
@@ -564,46 +578,50 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
       }
       for (int q = 0; q < kPackets; ++q) {
         const RTCRayHit16& packet = packets[q];
-        for (int j = 0; j < 16; ++j) {
-          const int u = pixel_u(tx, q, j), v = pixel_v(ty, q, j);
-          if (u >= width || v >= height) continue;
-          const std::size_t p = static_cast<std::size_t>(v) * width + u;
-          std::uint8_t* rgb = rgb_out + 3 * p;
-          const unsigned geom = packet.hit.geomID[j];
-          if (geom == RTC_INVALID_GEOMETRY_ID) {
-            depth_out[p] = 0.0f;
-            label_out[p] = 0;
-            rgb[0] = rgb[1] = rgb[2] = 0;
-            continue;
+        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
+        for (int row = 0; row < 4; ++row) {
+          const int v = v0 + row;
+          if (v >= height) break;
+          const std::size_t p0 = static_cast<std::size_t>(v) * width;
+          const int n_cols = std::min(4, width - u0);
+          for (int col = 0; col < n_cols; ++col) {
+            const int j = 4 * row + col;
+            const std::size_t p = p0 + static_cast<std::size_t>(u0 + col);
+            // A miss keeps tfar = kCameraFarM (no depth) and reads the black background.
+            const unsigned geom = packet.hit.geomID[j];
+            const unsigned slot = std::min(geom, kBackgroundSlot);
+            const Surface& s =
+                surface_base[slot][slot == kBackgroundSlot ? 0u : packet.hit.primID[j]];
+            const float t = packet.ray.tfar[j];
+            float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
+            if (kNoise && z != 0.0f) {
+              // A reading pushed outside [min, max] by the noise becomes invalid.
+              const float dz = z - noise_c;
+              z += (noise_a + noise_b * dz * dz) * gauss.next();
+              if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
+            }
+            depth_out[p] = z;
+            label_out[p] = s.label;
+            const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
+            float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
+            if (!s.flat) {
+              // Curved surface: Lambertian with the normal turned towards the camera.
+              Eigen::Vector3f n(packet.hit.Ng_x[j], packet.hit.Ng_y[j], packet.hit.Ng_z[j]);
+              const Eigen::Vector3f d(packet.ray.dir_x[j], packet.ray.dir_y[j],
+                                      packet.ray.dir_z[j]);
+              const float norm = n.norm();
+              n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-d.normalized());
+              if (n.dot(d) > 0.0f) n = -n;
+              const float shade = lambert_shade(n);
+              r = s.albedo[0] * shade;
+              g = s.albedo[1] * shade;
+              bl = s.albedo[2] * shade;
+            }
+            std::uint8_t* rgb = rgb_out + 3 * p;
+            rgb[0] = static_cast<std::uint8_t>(std::min(255.0f, r * falloff + 0.5f));
+            rgb[1] = static_cast<std::uint8_t>(std::min(255.0f, g * falloff + 0.5f));
+            rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
           }
-          const Surface& s = surface(geom, packet.hit.primID[j]);
-          const float t = packet.ray.tfar[j];
-          float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
-          if (kNoise && z != 0.0f) {
-            // A reading pushed outside [min, max] by the noise becomes invalid.
-            const float dz = z - noise_c;
-            z += (noise_a + noise_b * dz * dz) * gauss.next();
-            if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
-          }
-          depth_out[p] = z;
-          label_out[p] = s.label;
-          const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
-          float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
-          if (!s.flat) {
-            // Curved surface: Lambertian with the normal turned towards the camera.
-            Eigen::Vector3f n(packet.hit.Ng_x[j], packet.hit.Ng_y[j], packet.hit.Ng_z[j]);
-            const Eigen::Vector3f d(packet.ray.dir_x[j], packet.ray.dir_y[j], packet.ray.dir_z[j]);
-            const float norm = n.norm();
-            n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-d.normalized());
-            if (n.dot(d) > 0.0f) n = -n;
-            const float shade = lambert_shade(n);
-            r = s.albedo[0] * shade;
-            g = s.albedo[1] * shade;
-            bl = s.albedo[2] * shade;
-          }
-          rgb[0] = static_cast<std::uint8_t>(std::min(255.0f, r * falloff + 0.5f));
-          rgb[1] = static_cast<std::uint8_t>(std::min(255.0f, g * falloff + 0.5f));
-          rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
         }
       }
     }
