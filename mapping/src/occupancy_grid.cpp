@@ -16,6 +16,10 @@ constexpr std::uint8_t kBeamIgnored = 0, kBeamHit = 1, kBeamClear = 2;
 constexpr std::uint8_t kUnknownByte = static_cast<std::uint8_t>(CellState::kUnknown);
 constexpr std::uint8_t kFreeByte = static_cast<std::uint8_t>(CellState::kFree);
 constexpr std::uint8_t kOccupiedByte = static_cast<std::uint8_t>(CellState::kOccupied);
+// Per-cell visit byte: the scan counter (1..127) of the cell's last update, and a flag for
+// "free at the lower clamp" (a miss leaves such a cell unchanged, so it needs no other access).
+constexpr std::uint8_t kStampMask = 0x7f;
+constexpr std::uint8_t kAtMinFlag = 0x80;
 
 }  // namespace
 
@@ -51,6 +55,8 @@ void OccupancyGrid::set_state(const geometry::Cell& c, CellState s) {
   states_[i] = static_cast<std::uint8_t>(s);
   cells_[i].state = states_[i];
   cells_[i].log_odds = s == CellState::kOccupied ? max_ : (s == CellState::kFree ? min_ : 0.f);
+  stamp_[i] = static_cast<std::uint8_t>((stamp_[i] & kStampMask) |
+                                        (s == CellState::kFree ? kAtMinFlag : 0));
 }
 
 bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
@@ -174,8 +180,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     throw Error("occupancy grid: no bounds and grow_on_demand is off");
   }
 
-  if (scan_counter_ == 255) {  // wrap: restart the stamps
-    std::fill(stamp_.begin(), stamp_.end(), 0);
+  if (scan_counter_ == kStampMask) {  // wrap: restart the counters, keep the clamp flags
+    for (std::uint8_t& b : stamp_) b &= kAtMinFlag;
     scan_counter_ = 0;
   }
   const std::uint8_t stamp = ++scan_counter_;
@@ -190,8 +196,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
     if (!inside(c)) continue;
     const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-    if (stamp_[idx] == stamp) continue;
-    stamp_[idx] = stamp;
+    if ((stamp_[idx] & kStampMask) == stamp) continue;
+    stamp_[idx] = stamp;  // a hit lifts the log-odds off the lower clamp
     update_cell(idx, hit_);
     ++updated;
   }
@@ -229,9 +235,9 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         ++visited;
         if (!inside(c)) return true;
         const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-        if (stamps[idx] != stamp) {
-          stamps[idx] = stamp;
-          update_cell(idx, miss_);
+        if ((stamps[idx] & kStampMask) != stamp) {
+          if (!(stamps[idx] & kAtMinFlag)) update_cell(idx, miss_);
+          stamps[idx] = stamp | (cells_[idx].log_odds <= min_ ? kAtMinFlag : 0);
           ++updated;
         }
         return true;
@@ -276,18 +282,24 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     long idx = static_cast<long>(from.y) * static_cast<long>(w) + from.x;
     // Locals only in the loop: byte stores may alias members, locals they cannot.
     const float miss = miss_, lo_min = min_, occ = occupied_;
+    const std::uint8_t sb_flag_stamp = stamp | kAtMinFlag;
     for (int k = left_x + left_y; k > 0; --k) {
-      if (stamps[idx] != stamp) {
-        stamps[idx] = stamp;
-        PackedCell& c = pc[idx];
-        const std::uint8_t old = c.state;
-        float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
-        l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
-        c.log_odds = l;
-        const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
-        c.state = now;
-        if (now != old) record_change(static_cast<std::uint32_t>(idx));
+      const std::uint8_t sb = stamps[idx];
+      if ((sb & kStampMask) != stamp) {
         ++updated;
+        if (sb & kAtMinFlag) {
+          stamps[idx] = sb_flag_stamp;  // free at the lower clamp: a miss changes nothing
+        } else {
+          PackedCell& c = pc[idx];
+          const std::uint8_t old = c.state;
+          float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+          l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+          c.log_odds = l;
+          stamps[idx] = l <= lo_min ? sb_flag_stamp : stamp;
+          const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+          c.state = now;
+          if (now != old) record_change(static_cast<std::uint32_t>(idx));
+        }
       }
       // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
       const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));

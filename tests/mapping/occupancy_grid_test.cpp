@@ -208,6 +208,47 @@ TEST(OccupancyGrid, RepeatedScansClampAndMissesCanFlipOccupied) {
   EXPECT_TRUE(u.changed.contains(wall));
 }
 
+// Cells at the lower clamp take misses without other access; set_state, hits and the per-scan
+// counter's wrap-around (every 127 scans) must keep that consistent with the plain model.
+TEST(OccupancyGrid, LowerClampCellsStayExactAcrossSetStateHitsAndCounterWrap) {
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(test_grid(), o);
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  const geometry::Pose2 pose{0.013, 0.021, 0.0};
+  const LaserScan scan = wall_scan(pose, 2.0237, 101);
+  const Cell ray = grid.grid().cell_of({1.0, 0.021});
+  const Cell ray2 = grid.grid().cell_of({1.5, 0.021});
+  const Cell ray3 = grid.grid().cell_of({0.5, 0.021});
+  for (int k = 0; k < 300; ++k) (void)grid.integrate(scan);  // more than two counter wraps
+  EXPECT_EQ(grid.log_odds(ray), lo);
+  grid.set_state(ray, CellState::kOccupied);
+  grid.set_state(ray3, CellState::kUnknown);
+  (void)grid.integrate(scan);
+  EXPECT_EQ(grid.log_odds(ray), hi + miss);  // one miss after set_state, not skipped
+  EXPECT_EQ(grid.log_odds(ray3), miss);      // a first update again
+  EXPECT_EQ(grid.state(ray3), CellState::kFree);
+  // A return inside a cell at the lower clamp lifts it; the next scans lower it again.
+  LaserScan short_scan = scan;
+  for (std::size_t i = 0; i < short_scan.ranges_m.size(); ++i) {
+    const double c = std::cos(short_scan.bearing(i));
+    short_scan.ranges_m[i] = static_cast<float>((1.5 + 0.0237 - pose.x) / c);
+  }
+  EXPECT_EQ(grid.log_odds(ray2), lo);
+  (void)grid.integrate(short_scan);
+  EXPECT_EQ(grid.log_odds(ray2), lo + hit);
+  EXPECT_EQ(grid.state(ray2), CellState::kFree);  // -1.99 + 0.85 < 0
+  for (int k = 0; k < 130; ++k) (void)grid.integrate(scan);
+  EXPECT_EQ(grid.log_odds(ray2), lo);
+  EXPECT_EQ(grid.log_odds(ray), lo);
+  grid.set_state(ray, CellState::kFree);
+  (void)grid.integrate(short_scan);
+  EXPECT_EQ(grid.log_odds(ray), lo);  // still a miss: the short return lies beyond it
+}
+
 TEST(OccupancyGrid, NoReturnBeamsClearToMaxRangeOnlyAndNanIsIgnored) {
   OccupancyGridOptions o;
   o.grow_on_demand = false;

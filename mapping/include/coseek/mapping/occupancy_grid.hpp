@@ -140,7 +140,9 @@ class OccupancyGrid {
     std::uint8_t state = 0;  // CellState
   };
   std::vector<PackedCell> cells_;
-  std::vector<std::uint8_t> stamp_;   // scan counter (mod 255) of the last update
+  // Visit byte: scan counter (1..127) of the last update, and a "free at the lower clamp" flag
+  // (a miss leaves such a cell as it is, so most visits of a mapped area touch nothing else).
+  std::vector<std::uint8_t> stamp_;
   std::vector<std::uint8_t> states_;  // copy of the states, written on change
   std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
