@@ -516,6 +516,26 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
     col_dir[u] = rot.col(2) + static_cast<float>((u - k.cx) / k.fx) * rot.col(0);
   }
   for (int v = 0; v <= height; ++v) row_dir[v] = static_cast<float>((v - k.cy) / k.fy) * rot.col(1);
+  // The same per axis, padded past the image edge by a tile (the last column / row repeated),
+  // so that a packet's directions are plain sums of contiguous floats.
+  std::vector<float> col_xyz(3 * (static_cast<std::size_t>(width) + 8));
+  std::vector<float> row_xyz(3 * (static_cast<std::size_t>(height) + 8));
+  const std::size_t col_stride = static_cast<std::size_t>(width) + 8;
+  const std::size_t row_stride = static_cast<std::size_t>(height) + 8;
+  for (std::size_t u = 0; u < col_stride; ++u) {
+    const Eigen::Vector3f& c = col_dir[std::min<std::size_t>(u, width)];
+    for (int a = 0; a < 3; ++a) col_xyz[a * col_stride + u] = c[a];
+  }
+  for (std::size_t v = 0; v < row_stride; ++v) {
+    const Eigen::Vector3f& r = row_dir[std::min<std::size_t>(v, height)];
+    for (int a = 0; a < 3; ++a) row_xyz[a * row_stride + v] = r[a];
+  }
+  const float* const col_x = col_xyz.data();
+  const float* const col_y = col_x + col_stride;
+  const float* const col_z = col_y + col_stride;
+  const float* const row_x = row_xyz.data();
+  const float* const row_y = row_x + row_stride;
+  const float* const row_z = row_y + row_stride;
   const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
   const float min_depth = static_cast<float>(k.min_depth_m);
   const float max_depth = static_cast<float>(k.max_depth_m);
@@ -550,22 +570,24 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
   float* const depth_out = frame.depth_m.data();
   std::uint16_t* const label_out = frame.labels.data();
   const std::optional<std::array<int, 4>> person_rect = person_pixels(world_T_camera);
-  auto pixel_u = [](int tx, int q, int j) { return tx + 4 * (q % kSide) + (j & 3); };
-  auto pixel_v = [](int ty, int q, int j) { return ty + 4 * (q / kSide) + (j >> 2); };
   for (int ty = 0; ty < height; ty += kTile) {
     for (int tx = 0; tx < width; tx += kTile) {
       for (int q = 0; q < kPackets; ++q) {
         RTCRayHit16& packet = packets[q];
-        for (int j = 0; j < 16; ++j) {
-          const int u = pixel_u(tx, q, j), v = pixel_v(ty, q, j);
-          const bool inside = u < width && v < height;
-          const Eigen::Vector3f d = col_dir[std::min(u, width)] + row_dir[std::min(v, height)];
-          packet.ray.dir_x[j] = d.x();
-          packet.ray.dir_y[j] = d.y();
-          packet.ray.dir_z[j] = d.z();
-          packet.ray.tnear[j] = 0.0f;
-          packet.ray.tfar[j] = inside ? kCameraFarM : -1.0f;  // tnear > tfar: inactive
-          packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
+        for (int row = 0; row < 4; ++row) {
+          const int v = v0 + row;
+          const float rx = row_x[v], ry = row_y[v], rz = row_z[v];
+          for (int col = 0; col < 4; ++col) {
+            const int j = 4 * row + col;
+            packet.ray.dir_x[j] = col_x[u0 + col] + rx;
+            packet.ray.dir_y[j] = col_y[u0 + col] + ry;
+            packet.ray.dir_z[j] = col_z[u0 + col] + rz;
+            packet.ray.tnear[j] = 0.0f;
+            // tnear > tfar: inactive (outside the image).
+            packet.ray.tfar[j] = (u0 + col < width && v < height) ? kCameraFarM : -1.0f;
+            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+          }
         }
       }
       rtcIntersectNM(static_scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, kPackets,
