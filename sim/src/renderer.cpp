@@ -32,6 +32,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kCameraFarM = 1000.0f;
 // Geometry id of the person in its own scene (distinct from every static geometry id).
 constexpr unsigned kPersonGeomId = 8;
+// Surface table slots: geometry ids below this, then the background (RTC_INVALID_GEOMETRY_ID).
+constexpr unsigned kBackgroundSlot = 9;
 
 // Shading: ambient plus Lambertian against one fixed light (world frame, pointing towards the
 // light: from above, slightly oblique so that wall orientations differ), with a slight falloff.
@@ -245,10 +247,18 @@ struct Renderer::Impl {
     return id;
   }
 
-  // The surface a ray hit (geometry and primitive ids from Embree's hit record).
-  [[nodiscard]] const Surface& surface(unsigned geom_id, unsigned prim_id) const {
-    if (geom_id == kPersonGeomId) return person_surfaces[prim_id];
-    return surfaces[surface_offset[geom_id] + prim_id];
+  // First surface of each geometry id (static ones, the person), and a black background with
+  // label 0 for rays that hit nothing (slot kBackgroundSlot); filled once after building.
+  std::array<const Surface*, kBackgroundSlot + 1> surface_base{};
+  Surface background;
+
+  void fill_surface_base() {
+    background.flat = true;
+    surface_base.fill(&background);
+    for (std::size_t g = 0; g < surface_offset.size() && g < kBackgroundSlot; ++g) {
+      surface_base[g] = surfaces.data() + surface_offset[g];
+    }
+    surface_base[kPersonGeomId] = person_surfaces.data();
   }
 
   RTCGeometry new_analytic_geometry(std::vector<Analytic>& prims) {
@@ -390,6 +400,10 @@ Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, Lase
   m.commit(m.static_scene);
   m.add_person_geometry();
   m.commit(m.person_scene);
+  if (m.surface_offset.size() > kPersonGeomId) {
+    throw std::runtime_error("renderer: too many static geometries");
+  }
+  m.fill_surface_base();
 }
 
 Renderer::~Renderer() = default;
@@ -502,6 +516,26 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
     col_dir[u] = rot.col(2) + static_cast<float>((u - k.cx) / k.fx) * rot.col(0);
   }
   for (int v = 0; v <= height; ++v) row_dir[v] = static_cast<float>((v - k.cy) / k.fy) * rot.col(1);
+  // The same per axis, padded past the image edge by a tile (the last column / row repeated),
+  // so that a packet's directions are plain sums of contiguous floats.
+  std::vector<float> col_xyz(3 * (static_cast<std::size_t>(width) + 8));
+  std::vector<float> row_xyz(3 * (static_cast<std::size_t>(height) + 8));
+  const std::size_t col_stride = static_cast<std::size_t>(width) + 8;
+  const std::size_t row_stride = static_cast<std::size_t>(height) + 8;
+  for (std::size_t u = 0; u < col_stride; ++u) {
+    const Eigen::Vector3f& c = col_dir[std::min<std::size_t>(u, width)];
+    for (int a = 0; a < 3; ++a) col_xyz[a * col_stride + u] = c[a];
+  }
+  for (std::size_t v = 0; v < row_stride; ++v) {
+    const Eigen::Vector3f& r = row_dir[std::min<std::size_t>(v, height)];
+    for (int a = 0; a < 3; ++a) row_xyz[a * row_stride + v] = r[a];
+  }
+  const float* const col_x = col_xyz.data();
+  const float* const col_y = col_x + col_stride;
+  const float* const col_z = col_y + col_stride;
+  const float* const row_x = row_xyz.data();
+  const float* const row_y = row_x + row_stride;
+  const float* const row_z = row_y + row_stride;
   const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
   const float min_depth = static_cast<float>(k.min_depth_m);
   const float max_depth = static_cast<float>(k.max_depth_m);
@@ -536,22 +570,24 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
   float* const depth_out = frame.depth_m.data();
   std::uint16_t* const label_out = frame.labels.data();
   const std::optional<std::array<int, 4>> person_rect = person_pixels(world_T_camera);
-  auto pixel_u = [](int tx, int q, int j) { return tx + 4 * (q % kSide) + (j & 3); };
-  auto pixel_v = [](int ty, int q, int j) { return ty + 4 * (q / kSide) + (j >> 2); };
   for (int ty = 0; ty < height; ty += kTile) {
     for (int tx = 0; tx < width; tx += kTile) {
       for (int q = 0; q < kPackets; ++q) {
         RTCRayHit16& packet = packets[q];
-        for (int j = 0; j < 16; ++j) {
-          const int u = pixel_u(tx, q, j), v = pixel_v(ty, q, j);
-          const bool inside = u < width && v < height;
-          const Eigen::Vector3f d = col_dir[std::min(u, width)] + row_dir[std::min(v, height)];
-          packet.ray.dir_x[j] = d.x();
-          packet.ray.dir_y[j] = d.y();
-          packet.ray.dir_z[j] = d.z();
-          packet.ray.tnear[j] = 0.0f;
-          packet.ray.tfar[j] = inside ? kCameraFarM : -1.0f;  // tnear > tfar: inactive
-          packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
+        for (int row = 0; row < 4; ++row) {
+          const int v = v0 + row;
+          const float rx = row_x[v], ry = row_y[v], rz = row_z[v];
+          for (int col = 0; col < 4; ++col) {
+            const int j = 4 * row + col;
+            packet.ray.dir_x[j] = col_x[u0 + col] + rx;
+            packet.ray.dir_y[j] = col_y[u0 + col] + ry;
+            packet.ray.dir_z[j] = col_z[u0 + col] + rz;
+            packet.ray.tnear[j] = 0.0f;
+            // tnear > tfar: inactive (outside the image).
+            packet.ray.tfar[j] = (u0 + col < width && v < height) ? kCameraFarM : -1.0f;
+            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+          }
         }
       }
       rtcIntersectNM(static_scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, kPackets,
@@ -564,46 +600,50 @@ void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geome
       }
       for (int q = 0; q < kPackets; ++q) {
         const RTCRayHit16& packet = packets[q];
-        for (int j = 0; j < 16; ++j) {
-          const int u = pixel_u(tx, q, j), v = pixel_v(ty, q, j);
-          if (u >= width || v >= height) continue;
-          const std::size_t p = static_cast<std::size_t>(v) * width + u;
-          std::uint8_t* rgb = rgb_out + 3 * p;
-          const unsigned geom = packet.hit.geomID[j];
-          if (geom == RTC_INVALID_GEOMETRY_ID) {
-            depth_out[p] = 0.0f;
-            label_out[p] = 0;
-            rgb[0] = rgb[1] = rgb[2] = 0;
-            continue;
+        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
+        for (int row = 0; row < 4; ++row) {
+          const int v = v0 + row;
+          if (v >= height) break;
+          const std::size_t p0 = static_cast<std::size_t>(v) * width;
+          const int n_cols = std::min(4, width - u0);
+          for (int col = 0; col < n_cols; ++col) {
+            const int j = 4 * row + col;
+            const std::size_t p = p0 + static_cast<std::size_t>(u0 + col);
+            // A miss keeps tfar = kCameraFarM (no depth) and reads the black background.
+            const unsigned geom = packet.hit.geomID[j];
+            const unsigned slot = std::min(geom, kBackgroundSlot);
+            const Surface& s =
+                surface_base[slot][slot == kBackgroundSlot ? 0u : packet.hit.primID[j]];
+            const float t = packet.ray.tfar[j];
+            float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
+            if (kNoise && z != 0.0f) {
+              // A reading pushed outside [min, max] by the noise becomes invalid.
+              const float dz = z - noise_c;
+              z += (noise_a + noise_b * dz * dz) * gauss.next();
+              if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
+            }
+            depth_out[p] = z;
+            label_out[p] = s.label;
+            const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
+            float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
+            if (!s.flat) {
+              // Curved surface: Lambertian with the normal turned towards the camera.
+              Eigen::Vector3f n(packet.hit.Ng_x[j], packet.hit.Ng_y[j], packet.hit.Ng_z[j]);
+              const Eigen::Vector3f d(packet.ray.dir_x[j], packet.ray.dir_y[j],
+                                      packet.ray.dir_z[j]);
+              const float norm = n.norm();
+              n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-d.normalized());
+              if (n.dot(d) > 0.0f) n = -n;
+              const float shade = lambert_shade(n);
+              r = s.albedo[0] * shade;
+              g = s.albedo[1] * shade;
+              bl = s.albedo[2] * shade;
+            }
+            std::uint8_t* rgb = rgb_out + 3 * p;
+            rgb[0] = static_cast<std::uint8_t>(std::min(255.0f, r * falloff + 0.5f));
+            rgb[1] = static_cast<std::uint8_t>(std::min(255.0f, g * falloff + 0.5f));
+            rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
           }
-          const Surface& s = surface(geom, packet.hit.primID[j]);
-          const float t = packet.ray.tfar[j];
-          float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
-          if (kNoise && z != 0.0f) {
-            // A reading pushed outside [min, max] by the noise becomes invalid.
-            const float dz = z - noise_c;
-            z += (noise_a + noise_b * dz * dz) * gauss.next();
-            if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
-          }
-          depth_out[p] = z;
-          label_out[p] = s.label;
-          const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
-          float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
-          if (!s.flat) {
-            // Curved surface: Lambertian with the normal turned towards the camera.
-            Eigen::Vector3f n(packet.hit.Ng_x[j], packet.hit.Ng_y[j], packet.hit.Ng_z[j]);
-            const Eigen::Vector3f d(packet.ray.dir_x[j], packet.ray.dir_y[j], packet.ray.dir_z[j]);
-            const float norm = n.norm();
-            n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-d.normalized());
-            if (n.dot(d) > 0.0f) n = -n;
-            const float shade = lambert_shade(n);
-            r = s.albedo[0] * shade;
-            g = s.albedo[1] * shade;
-            bl = s.albedo[2] * shade;
-          }
-          rgb[0] = static_cast<std::uint8_t>(std::min(255.0f, r * falloff + 0.5f));
-          rgb[1] = static_cast<std::uint8_t>(std::min(255.0f, g * falloff + 0.5f));
-          rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
         }
       }
     }
