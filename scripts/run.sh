@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Set-up (scripts/setup.sh), then the main job with defaults: a recorded tour of the default scene
-# (office) into out/office_tour. Extra arguments are passed to the job.
+# Set-up (scripts/setup.sh), then the main job with its defaults: one full simulated search of the
+# default scene (office, bidirectional communication, seed 1) into out/run. Extra arguments are
+# passed to `coseek run` (for example --condition none --seed 4 --out out/none4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 build_dir="${COSEEK_BUILD_DIR:-build}"
-exec "$build_dir/bin/coseek" record --scene office --tour --out out/office_tour "$@"
+exec "$build_dir/bin/coseek" run "$@"
