@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -138,6 +138,7 @@ struct SimulatedPerson::Impl {
   Grid2 sight_grid;
   std::vector<geometry::Occupancy> occluders;
   std::vector<std::uint8_t> seen;
+  std::optional<geometry::Pose2> seen_from;  // pose of the last seen-space update
 
   geometry::Pose2 pose;
   double distance_m = 0.0;
@@ -170,7 +171,7 @@ struct SimulatedPerson::Impl {
 
   // ---- helpers ----
   void emit(double t, const char* type, const Json& fields) const {
-    if (log != nullptr) log->add(t, "person", type, fields.dump());
+    if (log != nullptr) log->add(std::round(t * 1000.0) / 1000.0, "person", type, fields.dump());
   }
   [[nodiscard]] int desk_id(int index) const { return scene.desks[index].id; }
   [[nodiscard]] bool all_found() const {
@@ -191,15 +192,17 @@ struct SimulatedPerson::Impl {
     }
     return geometry::line_of_sight(sight_grid, occluders, eye, p);
   }
-  void set_belief(int index, RobotBelief b, const char* source, double t) {
+  // Returns true when the belief changed.
+  bool set_belief(int index, RobotBelief b, const char* source, double t) {
     DeskState& d = desks[index];
-    if (static_cast<int>(d.robot) >= static_cast<int>(b)) return;
+    if (static_cast<int>(d.robot) >= static_cast<int>(b)) return false;
     d.robot = b;
     emit(t, "person-belief",
          Json{{"desk", desk_id(index)},
               {"belief", b == RobotBelief::kSearched ? "robot-searched" : "robot-will-search"},
               {"source", source}});
     if (index == goal_desk && (mode == Mode::kWalkToDesk)) need_choice = true;
+    return true;
   }
 
   void build(const Scene& s) {
@@ -310,8 +313,13 @@ struct SimulatedPerson::Impl {
   }
 
   void perceive(double t, const RobotAppearance& robot) {
-    mark_seen_disc(pose.position(), 0.5);
-    mark_seen_fov();
+    // Standing still with the same heading (searching, talking) sees nothing new of the room.
+    if (!seen_from || seen_from->x != pose.x || seen_from->y != pose.y ||
+        seen_from->yaw != pose.yaw) {
+      mark_seen_disc(pose.position(), 0.5);
+      mark_seen_fov();
+      seen_from = pose;
+    }
     for (std::size_t k = 0; k < desks.size(); ++k) {
       DeskState& d = desks[k];
       if (d.known) continue;
@@ -607,14 +615,14 @@ PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAp
         m.pose.yaw = geometry::bearing(m.pose.position(), desk.center);
         m.mode = Mode::kSearching;
         m.search_left_s = m.options.search_time_s;
-        m.search_start_s = time_s + dt_s;
-        m.emit(time_s + dt_s, "person-search-start",
+        m.search_start_s = time_s;
+        m.emit(time_s, "person-search-start",
                Json{{"desk", desk.id}, {"position", point_json(m.pose.position())}});
       }
       break;
     case Mode::kSearching:
       m.search_left_s -= dt_s;
-      if (m.search_left_s <= 1e-9) m.finish_search(time_s + dt_s, out);
+      if (m.search_left_s <= 1e-9) m.finish_search(time_s, out);
       break;
     case Mode::kExploring:
       m.walk(dt_s);
@@ -766,15 +774,17 @@ void SimulatedPerson::hear(const reasoning::PersonQuestion& question, const Robo
     }
   }
   const Kind kind = reply.answer.kind;
+  bool changed = false;
   if (std::holds_alternative<reasoning::HaveYouSearchedThere>(question)) {
     if (kind == Kind::kYes) {
       if (indicated.empty() && m.asked_desk) indicated.push_back(*m.asked_desk);
-      for (int k : indicated) m.set_belief(k, RobotBelief::kSearched, "told", time_s);
+      for (int k : indicated) changed |= m.set_belief(k, RobotBelief::kSearched, "told", time_s);
     }
   } else if (kind == Kind::kPoint) {
     const bool past = std::holds_alternative<reasoning::WhereHaveYouSearched>(question);
     for (int k : indicated) {
-      m.set_belief(k, past ? RobotBelief::kSearched : RobotBelief::kWillSearch, "told", time_s);
+      changed |=
+          m.set_belief(k, past ? RobotBelief::kSearched : RobotBelief::kWillSearch, "told", time_s);
     }
   }
   Json ids = Json::array();
@@ -783,7 +793,9 @@ void SimulatedPerson::hear(const reasoning::PersonQuestion& question, const Robo
          Json{{"question", question_name(question)},
               {"reply", reasoning::to_string(kind)},
               {"desks", ids}});
-  if (m.mode == Mode::kWalkToDesk || m.mode == Mode::kExploring || m.mode == Mode::kIdle) {
+  // New beliefs: choose again (an unchanged picture keeps the current goal).
+  if (changed &&
+      (m.mode == Mode::kWalkToDesk || m.mode == Mode::kExploring || m.mode == Mode::kIdle)) {
     m.need_choice = true;
   }
 }
