@@ -164,6 +164,7 @@ struct RobotAgent::Impl {
   std::string decide_reason = "start";
   double dwell_until_s = 0.0;
   bool at_goal = false;
+  std::optional<double> face_yaw_rad;  // at a frontier viewpoint: turn the base (and laser) to it
 
   // ---- timers and counters ----
   double next_laser_s = 0.0;

@@ -106,8 +106,8 @@ void RobotAgent::Impl::reached_goal(double t) {
     activity = Activity::kViewingDesk;
     dwell_until_s = t + options.viewpoint_dwell_s;
   } else {
-    decide_now = true;
-    decide_reason = "viewpoint-reached";
+    // The laser's blind sector is behind: face the frontier, then decide again.
+    face_yaw_rad = action->yaw_rad;
   }
 }
 
@@ -186,6 +186,7 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
                  {"kept", same},
                  {"reason", reason_json(next.reason)}};
   if (!same) {
+    face_yaw_rad.reset();
     action = next;
     at_goal = false;
     if (next.kind == reasoning::ActionKind::kNone) {
@@ -207,6 +208,16 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
 }
 
 void RobotAgent::Impl::move(double t, double dt) {
+  if (face_yaw_rad) {
+    const double err = geometry::angle_difference(*face_yaw_rad, pose.yaw);
+    pose.yaw = geometry::wrap_angle(pose.yaw + clamp_step(err, options.turn_rate_rad_s * dt));
+    if (std::abs(err) <= options.turn_rate_rad_s * dt) {
+      face_yaw_rad.reset();
+      decide_now = true;
+      decide_reason = "viewpoint-reached";
+    }
+    return;
+  }
   if (path.empty() || path_index >= path.size()) {
     // Nothing to do: turn slowly to look around.
     if (activity == Activity::kIdle) pose.yaw = geometry::wrap_angle(pose.yaw + 0.3 * dt);

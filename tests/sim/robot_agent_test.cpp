@@ -1,0 +1,270 @@
+#include "coseek/sim/robot_agent.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "coseek/geometry/angles.hpp"
+#include "coseek/geometry/random.hpp"
+#include "coseek/sim/primitives.hpp"
+#include "coseek/sim/scene.hpp"
+#include "coseek/sim/sensors.hpp"
+#include "coseek/sim/tour.hpp"
+
+namespace coseek::sim {
+namespace {
+
+Wall wall(double x0, double y0, double x1, double y1) {
+  Wall w;
+  w.from = {x0, y0};
+  w.to = {x1, y1};
+  return w;
+}
+
+// Two rooms (4.5 m x 5 m each) joined by a 1.4 m door, a desk in each (one rotated), a shelf,
+// and an apple on desk 2 in the room the robot does not start in.
+Scene room() {
+  Scene s;
+  s.name = "rooms";
+  s.walls = {wall(0, 0, 9, 0), wall(9, 0, 9, 5), wall(9, 5, 0, 5), wall(0, 5, 0, 0),
+             wall(4.5, 0, 4.5, 3.6)};
+  Desk d;
+  d.id = 1;
+  d.center = {2.6, 1.2};
+  s.desks.push_back(d);
+  d.id = 2;
+  d.center = {6.9, 2.4};
+  d.yaw_rad = 0.3;
+  s.desks.push_back(d);
+  Box shelf;
+  shelf.name = "shelf";
+  shelf.kind = "shelf";
+  shelf.center = {1.2, 4.75};
+  shelf.size_m = {1.5, 0.4, 1.8};
+  s.boxes.push_back(shelf);
+  s.targets.fixed = {{2, {0.25, 0.1}}};
+  s.robot_start = {1.0, 2.5, 0.0};
+  s.person_start = {8.5, 0.5, 0.0};
+  return s;
+}
+
+// The world side of the robot's sensors over the renderer (what the run loop does, without the
+// person). With `fixed_camera`, every frame comes from that camera pose (jittered by 3 mm so
+// that frames are integrated), whatever the robot does.
+class RenderSensors final : public RobotSensors {
+ public:
+  RenderSensors(const Scene& scene, std::uint64_t seed, CameraOptions camera = {})
+      : renderer_(build_primitives(scene, place_targets(scene, seed)), camera),
+        rng_(geometry::derive_seed(seed, "sensors")) {}
+
+  mapping::LaserScan scan(const geometry::Pose2& base, double time_s) override {
+    return renderer_.scan(base, time_s, rng_);
+  }
+  const perception::RgbdFrame& rgbd(const geometry::Pose2& base, double pan_rad, double tilt_rad,
+                                    double time_s) override {
+    Eigen::Isometry3d pose = camera_pose(base, pan_rad, tilt_rad, HeadOptions{});
+    if (fixed_camera) {
+      pose = *fixed_camera;
+      pose.translation().x() += (++frames_ % 2) * 0.003;
+    }
+    renderer_.render_rgbd(pose, time_s, rng_, frame_);
+    return frame_;
+  }
+
+  std::optional<Eigen::Isometry3d> fixed_camera;
+
+ private:
+  Renderer renderer_;
+  geometry::Rng rng_;
+  perception::RgbdFrame frame_;
+  int frames_ = 0;
+};
+
+bool inside(const Desk& d, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d q = geometry::Pose2{d.center.x(), d.center.y(), d.yaw_rad}.position();
+  const Eigen::Vector2d local = Eigen::Rotation2Dd(-d.yaw_rad) * (p - q);
+  return std::abs(local.x()) <= 0.5 * d.size_m.x() && std::abs(local.y()) <= 0.5 * d.size_m.y();
+}
+
+// One exploration of the room, shared by the tests that only look at its outcome.
+struct Exploration {
+  Scene scene = room();
+  std::vector<Target> targets;
+  std::unique_ptr<RobotAgent> robot;
+  EventLog log;
+  std::vector<RobotSearchedDesk> searched;
+  std::vector<Eigen::Vector3d> detections;
+  std::vector<geometry::Pose2> collisions;  // poses whose footprint touched an obstacle
+  double end_s = 0.0;
+};
+
+const Exploration& exploration() {
+  static const std::unique_ptr<Exploration> run = [] {
+    auto e = std::make_unique<Exploration>();
+    const std::uint64_t seed = 7;
+    e->targets = place_targets(e->scene, seed);
+    RenderSensors sensors(e->scene, seed);
+    RobotOptions o;
+    e->robot = std::make_unique<RobotAgent>(e->scene.robot_start, Condition::kNone, o,
+                                            geometry::derive_seed(seed, "robot"), &e->log);
+    // The true free floor for a 0.2 m disc (the planner inflates by 0.25 m).
+    NavigationOptions nav_options;
+    nav_options.robot_radius_m = 0.2;
+    const NavigationGrid truth = build_navigation_grid(e->scene, nav_options);
+    double done_s = -1.0;
+    for (int k = 0; k < 3000; ++k) {
+      const double t = 0.1 * k;
+      const RobotStepResult r = e->robot->step(t, 0.1, sensors);
+      e->searched.insert(e->searched.end(), r.searched_desks.begin(), r.searched_desks.end());
+      e->detections.insert(e->detections.end(), r.target_detections.begin(),
+                           r.target_detections.end());
+      if (!truth.free_at(e->robot->pose().position())) e->collisions.push_back(e->robot->pose());
+      e->end_s = t;
+      if (done_s < 0.0 && e->searched.size() >= 2 && !e->detections.empty()) done_s = t;
+      if (done_s >= 0.0 && t > done_s + 5.0) break;
+    }
+    if (const char* dump = std::getenv("ROBOT_TEST_DEBUG")) {
+      std::ofstream(dump) << e->log.text();
+      const RobotTiming& tm = e->robot->timing();
+      std::cerr << "sim " << e->end_s << " s: laser " << tm.laser_s << " mapping " << tm.mapping_s
+                << " perception " << tm.perception_s << " reasoning " << tm.reasoning_s
+                << " navigation " << tm.navigation_s << "\n";
+    }
+    return e;
+  }();
+  return *run;
+}
+
+TEST(RobotAgent, ExploresTheRoomAndDetectsItsDesks) {
+  const Exploration& e = exploration();
+  // Every true desk is matched by a detected desk whose centre lies on it and whose area is
+  // close to the true top's.
+  for (const Desk& truth : e.scene.desks) {
+    const perception::Desk* match = nullptr;
+    for (const perception::Desk& d : e.robot->desks()) {
+      Eigen::Vector2d c = Eigen::Vector2d::Zero();
+      for (const auto& p : d.polygon) c += p;
+      c /= static_cast<double>(d.polygon.size());
+      if ((c - truth.center).norm() < 0.15) match = &d;
+    }
+    ASSERT_NE(match, nullptr) << "desk " << truth.id << " not detected";
+    EXPECT_NEAR(match->top_height_m, truth.top_height_m, 0.05);
+    const double true_area = truth.size_m.x() * truth.size_m.y();
+    EXPECT_NEAR(match->area_m2, true_area, 0.25 * true_area) << "desk " << truth.id;
+  }
+  EXPECT_EQ(e.robot->desks().size(), e.scene.desks.size());
+  // Both desks reported searched, once each, each on a true desk.
+  ASSERT_EQ(e.searched.size(), 2u) << "ended at " << e.end_s << " s";
+  std::vector<int> hit;
+  for (const RobotSearchedDesk& s : e.searched) {
+    for (const Desk& d : e.scene.desks)
+      if (inside(d, s.centre_m)) hit.push_back(d.id);
+  }
+  std::sort(hit.begin(), hit.end());
+  EXPECT_EQ(hit, (std::vector<int>{1, 2}));
+  EXPECT_GT(e.robot->distance_m(), 1.0);
+  EXPECT_GT(e.robot->counters().decisions, 5u);
+}
+
+TEST(RobotAgent, FindsTheAppleOnADesk) {
+  const Exploration& e = exploration();
+  ASSERT_EQ(e.targets.size(), 1u);
+  ASSERT_EQ(e.detections.size(), 1u) << "each apple is reported once";
+  EXPECT_LT((e.detections[0] - e.targets[0].center).norm(), 0.1);
+}
+
+TEST(RobotAgent, NeverDrivesIntoAnObstacle) {
+  const Exploration& e = exploration();
+  EXPECT_TRUE(e.collisions.empty())
+      << e.collisions.size() << " poses in collision, first at (" << e.collisions.front().x << ", "
+      << e.collisions.front().y << ")";
+}
+
+TEST(RobotAgent, AnswersHaveYouSearchedThereAboutASearchedDesk) {
+  const Exploration& e = exploration();
+  ASSERT_FALSE(e.searched.empty());
+  // The person stands in free space and points at the searched desk 1, then at the empty wall.
+  const Eigen::Vector2d person(3.0, 3.0);
+  const Desk& d1 = *e.scene.find_desk(1);
+  RobotAgent& robot = *e.robot;
+  const reasoning::PersonQuestion at_desk =
+      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)};
+  const RobotReply yes = robot.answer(at_desk, person, e.end_s);
+  EXPECT_EQ(yes.answer.kind, reasoning::RobotAnswer::Kind::kYes) << yes.answer.reason.detail;
+  ASSERT_FALSE(yes.indicated_points_m.empty());
+  bool on_desk = false;
+  for (const auto& p : yes.indicated_points_m)
+    on_desk = on_desk || inside(d1, p) || (p - d1.center).norm() < 1.2;
+  EXPECT_TRUE(on_desk);
+  // Straight up toward the wall above the person: nothing searched there.
+  const reasoning::PersonQuestion at_wall = reasoning::HaveYouSearchedThere{geometry::kPi / 2};
+  const RobotReply no = robot.answer(at_wall, person, e.end_s);
+  EXPECT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo) << no.answer.reason.detail;
+}
+
+// The searched rule with frames from a fixed camera above desk 1, looking straight down.
+std::size_t searched_from_above(double camera_x_offset_m) {
+  Scene s = room();
+  s.targets.fixed.clear();
+  s.targets.count = 0;
+  RenderSensors sensors(s, 3);
+  const Desk& d = *s.find_desk(1);
+  Eigen::Isometry3d cam = Eigen::Isometry3d::Identity();
+  // Optical z down, x along world x, y along world -y.
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.linear() = r;
+  cam.translation() = Eigen::Vector3d(d.center.x() + camera_x_offset_m, d.center.y(), 2.5);
+  sensors.fixed_camera = cam;
+  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 3, nullptr);
+  std::size_t searched = 0;
+  for (int k = 0; k < 60; ++k) searched += robot.step(0.1 * k, 0.1, sensors).searched_desks.size();
+  // The desk is detected either way.
+  if (std::getenv("ROBOT_TEST_DEBUG")) {
+    for (const auto& desk : robot.desks()) {
+      std::cerr << "desk " << desk.id << " area " << desk.area_m2 << " top " << desk.top_height_m;
+      for (const auto& p : desk.polygon) std::cerr << " (" << p.x() << "," << p.y() << ")";
+      std::cerr << "\n";
+    }
+    std::cerr << robot.counters().frames << " frames\n";
+  }
+  bool detected = false;
+  for (const auto& desk : robot.desks()) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : desk.polygon) c += p;
+    detected = detected || inside(d, c / static_cast<double>(desk.polygon.size()));
+  }
+  EXPECT_TRUE(detected);
+  return searched;
+}
+
+TEST(RobotAgent, DeskSeenWholeCountsAsSearched) { EXPECT_EQ(searched_from_above(0.0), 1u); }
+
+TEST(RobotAgent, DeskSeenHalfDoesNotCount) {
+  // The image border at desk height (half width 1.78 m x tan 29 deg = 0.99 m) runs through the
+  // desk's middle: its polygon is the visible half, bounded by unseen space on the cut side.
+  EXPECT_EQ(searched_from_above(0.99), 0u);
+}
+
+TEST(RobotAgent, SameSeedSameLog) {
+  auto run = [](std::uint64_t seed) {
+    const Scene s = room();
+    RenderSensors sensors(s, seed);
+    EventLog log;
+    RobotAgent robot(s.robot_start, Condition::kRobotOnly, RobotOptions{},
+                     geometry::derive_seed(seed, "robot"), &log);
+    for (int k = 0; k < 250; ++k) (void)robot.step(0.1 * k, 0.1, sensors);
+    return log.text() + std::to_string(robot.pose().x) + " " + std::to_string(robot.pose().y);
+  };
+  const std::string a = run(11), b = run(11);
+  EXPECT_GT(a.size(), 100u);
+  EXPECT_EQ(a, b);
+}
+
+}  // namespace
+}  // namespace coseek::sim
