@@ -5,9 +5,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <optional>
+
+#include <nlohmann/json.hpp>
 
 #include "coseek/geometry/angles.hpp"
 #include "coseek/geometry/random.hpp"
@@ -67,6 +70,15 @@ class RenderSensors final : public RobotSensors {
   }
   const perception::RgbdFrame& rgbd(const geometry::Pose2& base, double pan_rad, double tilt_rad,
                                     double time_s) override {
+    if (person_ahead) {
+      // The person stands 1.8 m in front of the camera while `person_ahead(t)` says so.
+      const double yaw = base.yaw + pan_rad;
+      std::optional<Eigen::Vector2d> at;
+      if (person_ahead(time_s))
+        at = base.position() + 1.8 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+      renderer_.set_person(at);
+      if (at) person_positions.push_back(*at);
+    }
     Eigen::Isometry3d pose = camera_pose(base, pan_rad, tilt_rad, HeadOptions{});
     if (fixed_camera) {
       pose = *fixed_camera;
@@ -77,6 +89,8 @@ class RenderSensors final : public RobotSensors {
   }
 
   std::optional<Eigen::Isometry3d> fixed_camera;
+  std::function<bool(double)> person_ahead;
+  std::vector<Eigen::Vector2d> person_positions;
 
  private:
   Renderer renderer_;
@@ -249,6 +263,68 @@ TEST(RobotAgent, DeskSeenHalfDoesNotCount) {
   // The image border at desk height (half width 1.78 m x tan 29 deg = 0.99 m) runs through the
   // desk's middle: its polygon is the visible half, bounded by unseen space on the cut side.
   EXPECT_EQ(searched_from_above(0.99), 0u);
+}
+
+// Lines of the log with this type, parsed.
+std::vector<nlohmann::json> events_of(const EventLog& log, const std::string& type) {
+  std::vector<nlohmann::json> out;
+  for (const std::string& line : log.lines()) {
+    nlohmann::json j = nlohmann::json::parse(line);
+    if (j["type"] == type) out.push_back(j);
+  }
+  return out;
+}
+
+TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
+  // The person is in view for the first second, away for 14 s, then back in front of the robot.
+  const Scene s = room();
+  RenderSensors sensors(s, 5);
+  sensors.person_ahead = [](double t) { return t < 1.0 || t >= 15.0; };
+  EventLog log;
+  RobotOptions o;
+  o.ask_cooldown_s = 5.0;  // the prediction question at the start must not block the estimation's
+  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  std::vector<RobotQuestion> asked;
+  for (int k = 0; k < 300; ++k) {
+    const double t = 0.1 * k;
+    (void)robot.step(t, 0.1, sensors);
+    if (auto q = robot.want_to_ask(t)) {
+      asked.push_back(*q);
+      // Yes/no questions get "No", open ones a pointing toward +x.
+      const reasoning::Answer a = std::holds_alternative<reasoning::DidYouSearchHere>(q->question)
+                                      ? reasoning::Answer{reasoning::No{}}
+                                      : reasoning::Answer{reasoning::PointedDirection{0.0}};
+      robot.hear(*q, a, t);
+    }
+  }
+  const auto estimations = events_of(log, "estimation");
+  ASSERT_FALSE(estimations.empty());
+  const auto& e = estimations.front();
+  EXPECT_LT(e["from_s"].get<double>(), 1.0);
+  EXPECT_GE(e["to_s"].get<double>(), 15.0);
+  EXPECT_NEAR(e["elapsed_s"].get<double>(), e["to_s"].get<double>() - e["from_s"].get<double>(),
+              1e-9);
+  ASSERT_GE(e["candidates"].size(), 2u) << e.dump();
+  // Several candidates in robot_only: the robot asked about that interval and heard the answer.
+  const RobotQuestion* about = nullptr;
+  for (const auto& q : asked)
+    if (q.about_from_s == e["from_s"].get<double>() && q.about_to_s == e["to_s"].get<double>())
+      about = &q;
+  ASSERT_NE(about, nullptr) << asked.size() << " questions";
+  EXPECT_FALSE(std::holds_alternative<reasoning::WhereWillYouSearchNext>(about->question));
+  EXPECT_EQ(events_of(log, "question").size(), asked.size());
+  const auto answers = events_of(log, "answer");
+  ASSERT_EQ(answers.size(), asked.size());
+  // The same in `none`: the candidates stay unresolved, nothing is asked.
+  RenderSensors sensors2(s, 5);
+  sensors2.person_ahead = sensors.person_ahead;
+  EventLog log2;
+  RobotAgent quiet(s.robot_start, Condition::kNone, RobotOptions{}, 5, &log2);
+  for (int k = 0; k < 200; ++k) {
+    (void)quiet.step(0.1 * k, 0.1, sensors2);
+  }
+  EXPECT_FALSE(events_of(log2, "estimation").empty());
+  EXPECT_TRUE(events_of(log2, "question-planned").empty());
 }
 
 TEST(RobotAgent, SameSeedSameLog) {
