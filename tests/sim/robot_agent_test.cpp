@@ -327,6 +327,49 @@ TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
   EXPECT_TRUE(events_of(log2, "question-planned").empty());
 }
 
+TEST(RobotAgent, OracleMarksThePersonsDesks) {
+  const Scene s = room();
+  RenderSensors sensors(s, 9);
+  EventLog log;
+  RobotAgent robot(s.robot_start, Condition::kOracle, RobotOptions{}, 9, &log);
+  const Desk& d1 = *s.find_desk(1);
+  const Desk& d2 = *s.find_desk(2);
+  auto outline = [](const Desk& d) {
+    const auto c = d.corners();
+    return std::vector<Eigen::Vector2d>(c.begin(), c.end());
+  };
+  for (int k = 0; k < 20; ++k) {
+    const double t = 0.1 * k;
+    (void)robot.step(t, 0.1, sensors);
+    OracleFeed feed;
+    feed.person_m = {8.0, 1.0};
+    feed.searched_desk_outlines = {outline(d1)};
+    feed.next_desk_outline = outline(d2);
+    robot.oracle(feed, t);
+    EXPECT_FALSE(robot.want_to_ask(t).has_value());
+  }
+  const mapping::LabelMap& map = robot.label_map();
+  const geometry::Grid2& g = map.grid();
+  auto flagged = [&](const Desk& d, std::uint8_t flag) {
+    std::size_t n = 0, all = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (!inside(d, g.center_of(g.cell_at(i)))) continue;
+      ++all;
+      n += (map.coverage_layer()[i] & flag) ? 1 : 0;
+    }
+    return std::pair<std::size_t, std::size_t>{n, all};
+  };
+  const auto [searched, cells1] = flagged(d1, mapping::kSearchedByPerson);
+  EXPECT_GT(cells1, 250u);
+  EXPECT_GE(searched, cells1 * 95 / 100);
+  const auto [predicted, cells2] = flagged(d2, mapping::kPredictedForPerson);
+  EXPECT_GT(cells2, 250u);
+  EXPECT_GE(predicted, cells2 * 95 / 100);
+  EXPECT_EQ(flagged(d2, mapping::kSearchedByPerson).first, 0u);
+  EXPECT_EQ(map.count(mapping::kSearchedByPerson), searched);
+  EXPECT_TRUE(events_of(log, "question-planned").empty());
+}
+
 TEST(RobotAgent, SameSeedSameLog) {
   auto run = [](std::uint64_t seed) {
     const Scene s = room();
