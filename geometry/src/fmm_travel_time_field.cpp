@@ -21,6 +21,7 @@
 #include "coseek/geometry/error.hpp"
 #include "coseek/geometry/grid_ray.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
+#include "fmm_uniform_march.hpp"
 
 namespace coseek::geometry {
 namespace {
@@ -44,13 +45,39 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
   palette_ = {kInf};
   palette_speed_ = {0.0};
   const std::vector<double>& sp = speeds.speeds();
+  // Most maps have one passable speed: classify without branches (random clutter would
+  // mispredict them), and per cell through the palette only if a second speed shows up.
+  double first_speed = 0.0;
+  for (const double v : sp) {
+    if (v > 0.0) {
+      first_speed = v;
+      break;
+    }
+  }
+  const std::uint8_t first_class = first_speed > 0.0 ? speed_class(first_speed) : 0;
+  bool mixed = false;
   for (int y = 0; y < grid_.height; ++y) {
-    const std::size_t row = static_cast<std::size_t>(y) * grid_.width;
-    std::int32_t pi = padded({0, y});
-    for (int x = 0; x < grid_.width; ++x, ++pi) {
-      const std::uint8_t k = speed_class(sp[row + x]);
-      speed_class_[pi] = k;
-      if (k != 0) state_[pi] = kUnknown;
+    const double* row = sp.data() + static_cast<std::size_t>(y) * grid_.width;
+    const std::size_t p0 = static_cast<std::size_t>(padded({0, y}));
+    std::uint8_t* cls = speed_class_.data() + p0;
+    std::uint8_t* st = state_.data() + p0;
+    for (int x = 0; x < grid_.width; ++x) {
+      const bool pass = row[x] > 0.0;
+      mixed |= pass & (row[x] != first_speed);
+      const auto mask = static_cast<std::uint8_t>(-static_cast<int>(pass));
+      cls[x] = static_cast<std::uint8_t>(first_class & mask);
+      st[x] = static_cast<std::uint8_t>(kBlocked & ~mask);  // kUnknown is 0
+    }
+  }
+  if (mixed) {
+    for (int y = 0; y < grid_.height; ++y) {
+      const std::size_t row = static_cast<std::size_t>(y) * grid_.width;
+      std::int32_t pi = padded({0, y});
+      for (int x = 0; x < grid_.width; ++x, ++pi) {
+        const std::uint8_t k = speed_class(sp[row + x]);
+        speed_class_[pi] = k;
+        state_[pi] = k != 0 ? kUnknown : kBlocked;
+      }
     }
   }
   initialise();
@@ -86,7 +113,42 @@ void TravelTimeField::initialise() {
     if (!target_flag_[padded(c)]) targets_.push_back(padded(c));
     target_flag_[padded(c)] = 1;
   }
-  march(false, -kInf);
+  // A full first-order march with one passable speed from passable sources (every map without
+  // passable unknown cells): the bucketed march of fmm_uniform_march.cpp.
+  bool uniform = options_.order == 1 && palette_.size() == 2 && options_.max_time_s == kInf &&
+                 targets_.empty();
+  for (const auto& src : source_list_) uniform = uniform && speed_class_[src.first] != 0;
+  if (!uniform) {
+    march(false, -kInf);
+    return;
+  }
+  std::vector<std::pair<std::int32_t, double>> seeds;
+  HeapEntry e;
+  while (heap_top(&e)) {  // the band holds the sources only
+    seeds.emplace_back(e.i, e.t);
+    heap_pop_top();
+    t_[e.i] = kInf;
+  }
+  double* t = t_.data();
+  std::uint8_t* state = state_.data();
+  const std::size_t n = t_.size();
+  // Blocked cells are -inf during the march (bit operations, not branches: clutter is random).
+  std::uint64_t inf_bits;
+  std::memcpy(&inf_bits, &kInf, sizeof inf_bits);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint64_t bits = inf_bits | (static_cast<std::uint64_t>(state[k] == kBlocked) << 63);
+    std::memcpy(t + k, &bits, sizeof bits);
+  }
+  const detail::UniformMarchResult r = detail::uniform_march(t, stride_, palette_[1], seeds);
+  // Back to +inf at blocked cells (reached times are >= 0); reached cells are frozen.
+  for (std::size_t k = 0; k < n; ++k) {
+    const double v = std::fabs(t[k]);
+    t[k] = v;
+    const auto reached = static_cast<std::uint8_t>(-static_cast<int>(v < kInf));
+    state[k] = static_cast<std::uint8_t>((state[k] & ~reached) | (kFrozen & reached));
+  }
+  band_cells_ = 0;
+  frozen_max_s_ = r.frozen_max_s;
 }
 
 void TravelTimeField::seed_sources() {
