@@ -149,6 +149,9 @@ void TravelTimeField::initialise() {
   }
   band_cells_ = 0;
   frozen_max_s_ = r.frozen_max_s;
+  // The heap's current bucket where a heap-ordered march would have left it: later updates push
+  // times up to about frozen_max_s_, which then go straight into the current heap.
+  current_bucket_ = static_cast<std::int64_t>(frozen_max_s_ / bucket_s_);
 }
 
 void TravelTimeField::seed_sources() {

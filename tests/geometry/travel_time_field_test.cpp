@@ -166,6 +166,57 @@ TEST(TravelTimeField, WallsBetweenStraightLineAndDijkstra) { check_dijkstra_boun
 // bound is the 4-connected Dijkstra.
 TEST(TravelTimeField, ClutterBetweenStraightLineAndDijkstra4) { check_dijkstra_bounds(0.2, false); }
 
+// A full fresh first-order solve with one passable speed runs the bucketed march; a finite time
+// bound (never reached here) sends the same solve through the heap-ordered march. Both must give
+// the Fast Marching solution: same reached cells, same times (up to rounding).
+TEST(TravelTimeField, BucketedMarchEqualsHeapMarch) {
+  int cases = 0;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    Rng rng(derive_seed(seed, "fmm-bucketed-vs-heap"));
+    const int w = 20 + static_cast<int>(uniform01(rng) * 80);
+    const int h = 20 + static_cast<int>(uniform01(rng) * 80);
+    const Grid2 g = make_grid(w, h, seed % 2 == 0 ? 0.05 : 0.1);
+    const double clutter = 0.1 * static_cast<double>(seed % 4);  // 0, 0.1, 0.2, 0.3
+    std::vector<Occupancy> occ(g.size(), Occupancy::kFree);
+    for (auto& o : occ) {
+      if (uniform01(rng) < clutter) o = Occupancy::kOccupied;
+    }
+    SpeedOptions so;
+    so.nominal_speed_mps = seed % 3 == 0 ? 2.5 : 1.0;
+    const SpeedMap sm(g, occ, so);
+    FieldSources src;
+    // Point sources anywhere (corners and borders included), sometimes a row of cell sources.
+    const Cell corner{seed % 2 == 0 ? 0 : w - 1, seed % 3 == 0 ? 0 : h - 1};
+    for (const Cell& c : {Cell{w / 2, h / 2}, corner}) {
+      if (sm.passable(c)) {
+        src.points.push_back(g.center_of(c) +
+                             0.4 * g.resolution * Eigen::Vector2d(uniform01(rng), -uniform01(rng)));
+      }
+    }
+    if (seed % 4 == 1) {
+      for (int x = 0; x < w / 3; ++x) {
+        if (sm.passable({x, 0})) src.cells.push_back({x, 0});
+      }
+    }
+    if (src.points.empty() && src.cells.empty()) continue;
+    const TravelTimeField bucketed(sm, src);
+    TravelTimeOptions heap_options;
+    heap_options.max_time_s = 1e300;
+    const TravelTimeField heap(sm, src, heap_options);
+    const std::vector<double> a = bucketed.times(), b = heap.times();
+    ASSERT_EQ(bucketed.reachable_cells(), heap.reachable_cells()) << "seed " << seed;
+    ASSERT_GT(bucketed.reachable_cells(), 0u);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(std::isfinite(a[i]), std::isfinite(b[i])) << "seed " << seed << " cell " << i;
+      if (std::isfinite(a[i])) {
+        ASSERT_NEAR(a[i], b[i], 1e-9 * (1.0 + b[i])) << "seed " << seed << " cell " << i;
+      }
+    }
+    ++cases;
+  }
+  EXPECT_GE(cases, 20);
+}
+
 TEST(TravelTimeField, CellSourcesAndSpeedScale) {
   const Grid2 g = make_grid(50, 20, 0.1);
   SpeedOptions so;
