@@ -1,16 +1,21 @@
-// coseek detect: tabletop planes, desk polygons and the objects on them in a single capture.
-// The input is one option of a mutually exclusive group (today --cloud; a recorded sequence will
-// join it as another member).
+// coseek detect: tabletop planes, desk polygons and the objects on them in a single capture
+// (--cloud), or desks, frontiers and targets over a recorded sequence (--dataset). The input is
+// one option of a mutually exclusive group.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "coseek/datasets/pcd_sequence.hpp"
+#include "coseek/datasets/sequence_detection.hpp"
 #include "coseek/geometry/atomic_file.hpp"
 #include "coseek/geometry/error.hpp"
+#include "coseek/mapping/label_map.hpp"
+#include "coseek/mapping/map_io.hpp"
 #include "coseek/perception/tabletop.hpp"
 
 namespace {
@@ -72,21 +77,73 @@ int detect_cloud(const std::string& file, const std::string& out,
   return 0;
 }
 
+// A recorded sequence: desks and frontiers after every frame, targets merged across frames.
+int detect_dataset(const std::string& dataset, const std::string& out,
+                   const coseek::datasets::SequenceDetectionOptions& options) {
+  namespace datasets = coseek::datasets;
+  if (!fs::is_directory(dataset)) throw Error::in_file(dataset, "dataset directory not found");
+  datasets::SequenceDetection detection(options);
+  {
+    coseek::app::Progress bar("detect", 0);
+    detection.run(dataset, bar.callback());
+    bar.finish();
+  }
+  const datasets::MapPipeline& pipeline = detection.pipeline();
+  if (pipeline.stats().frames == 0 || pipeline.slice() == nullptr)
+    throw Error::in_file(dataset, "no RGB-D frame to detect in");
+
+  coseek::StagedDirectory dir(out);
+  coseek::write_bytes_atomically(
+      dir.staging_path() / "desks.json",
+      datasets::desks_to_json(detection.desks_with_objects(), unassigned_objects(detection)));
+  coseek::write_bytes_atomically(dir.staging_path() / "timeline.jsonl",
+                                 datasets::timeline_to_jsonl(detection.timeline()));
+  coseek::mapping::write_label_map_png(dir.staging_path() / "overlay.png", pipeline.label_map());
+  coseek::mapping::write_frontiers_json(dir.staging_path() / "frontiers.json",
+                                        pipeline.occupancy().grid(),
+                                        pipeline.frontiers().frontiers());
+  dir.commit();
+
+  std::size_t on_desks = 0;
+  for (int d : detection.object_desks()) on_desks += d != 0;
+  std::vector<double> update_ms;
+  for (const auto& e : detection.timeline()) update_ms.push_back(e.desk_update_ms);
+  std::sort(update_ms.begin(), update_ms.end());
+  const double median_ms = update_ms.empty() ? 0.0 : update_ms[update_ms.size() / 2];
+  coseek::app::info(std::to_string(pipeline.stats().frames) + " frames, " +
+                    std::to_string(pipeline.stats().scans) +
+                    " scans: " + std::to_string(detection.desks().size()) + " desks, " +
+                    std::to_string(pipeline.frontiers().frontiers().size()) + " frontiers, " +
+                    std::to_string(detection.objects().objects().size()) + " targets (" +
+                    std::to_string(on_desks) + " on desks); desk update " +
+                    format("%.2f ms", median_ms) + " median; wall " +
+                    format("%.1f s", pipeline.stats().wall_s));
+  coseek::app::info("wrote desks.json, timeline.jsonl, frontiers.json and overlay.png in " + out);
+  return 0;
+}
+
 const coseek::app::CommandRegistration kDetect{
     "detect",
     "Detect desks (tabletop planes, polygons, objects on them) in a single point cloud without "
-    "a pose",
+    "a pose, or desks, frontiers and targets over a recorded sequence",
     [](CLI::App& sub) -> coseek::app::RunFn {
       struct Args {
         std::string cloud;
+        std::string dataset;
         std::string out;
         perception::TabletopOptions options;
+        coseek::datasets::SequenceDetectionOptions sequence;
       };
       auto a = std::make_shared<Args>();
       auto* input = sub.add_option_group("input", "what to detect in (exactly one)");
       input->add_option("--cloud", a->cloud, "a single capture (PCD, sensor/optical frame)");
+      input->add_option("--dataset", a->dataset,
+                        "a recorded sequence (TUM RGB-D layout, optional scans.txt)");
       input->require_option(1);
-      sub.add_option("--out,-o", a->out, "output directory (desks.json, overlay.png)")->required();
+      sub.add_option("--out,-o", a->out,
+                     "output directory (desks.json, overlay.png; with --dataset also "
+                     "timeline.jsonl, frontiers.json)")
+          ->required();
       sub.add_option("--voxel", a->options.voxel_leaf_m,
                      "voxel-grid leaf before the plane search, m (default 0.02; 0 = none)");
       sub.add_option("--max-range", a->options.max_range_m,
@@ -97,7 +154,20 @@ const coseek::app::CommandRegistration kDetect{
                      "highest desk top above the floor, m (default 1.1)");
       sub.add_option("--min-area", a->options.min_table_area_m2,
                      "smallest desk top, m^2 (default 0.15)");
-      return [a] { return detect_cloud(a->cloud, a->out, a->options); };
+      auto& m = a->sequence.map;
+      sub.add_option("--frames", m.max_frames, "--dataset: use at most N frames (0 = all)");
+      sub.add_option("--stride", m.frame_stride, "--dataset: use every K-th frame (default 1)")
+          ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+      sub.add_option("--depth-stride", m.depth_stride,
+                     "--dataset: use every n-th depth pixel in u and v (default 1)")
+          ->check(CLI::Range(1, 64));
+      sub.add_option("--min-desk-area", a->sequence.desks.min_area_m2,
+                     "--dataset: smallest desk in the height slice, m^2 (default 0.3)")
+          ->check(CLI::PositiveNumber);
+      return [a] {
+        if (!a->dataset.empty()) return detect_dataset(a->dataset, a->out, a->sequence);
+        return detect_cloud(a->cloud, a->out, a->options);
+      };
     }};
 
 }  // namespace

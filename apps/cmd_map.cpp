@@ -13,6 +13,7 @@
 
 #include "cli.hpp"
 #include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/datasets/sequence_detection.hpp"
 #include "coseek/geometry/atomic_file.hpp"
 #include "coseek/geometry/error.hpp"
 #include "coseek/mapping/label_map.hpp"
@@ -27,24 +28,6 @@ namespace datasets = coseek::datasets;
 namespace mapping = coseek::mapping;
 using coseek::Error;
 namespace perception = coseek::perception;
-
-// desks.json: {"desks": [{"id", "polygon": [[x, y], ...], "top_height_m", "area_m2",
-// "confidence", "objects": []}]}, world metres.
-void write_desks_json(const fs::path& path, const std::vector<perception::Desk>& desks) {
-  nlohmann::json out;
-  out["desks"] = nlohmann::json::array();
-  for (const perception::Desk& d : desks) {
-    nlohmann::json polygon = nlohmann::json::array();
-    for (const Eigen::Vector2d& p : d.polygon) polygon.push_back({p.x(), p.y()});
-    out["desks"].push_back({{"id", d.id},
-                            {"polygon", polygon},
-                            {"top_height_m", d.top_height_m},
-                            {"area_m2", d.area_m2},
-                            {"confidence", d.confidence},
-                            {"objects", nlohmann::json::array()}});
-  }
-  coseek::write_file_atomically(path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
-}
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted = true; }
@@ -145,11 +128,16 @@ const coseek::app::CommandRegistration kMap{
 
         const InterruptGuard guard;
         coseek::StagedDirectory staged(a->out);
-        datasets::MapPipeline pipeline(a->options);
+        // Desks from the final slice and voxel columns (thesis 3.1.2), targets from every frame.
+        datasets::SequenceDetectionOptions detection_options;
+        detection_options.map = a->options;
+        detection_options.track_desks = false;
+        datasets::SequenceDetection detection(detection_options);
+        const datasets::MapPipeline& pipeline = detection.pipeline();
         {
           coseek::app::Progress bar("map", 0);
           auto draw = bar.callback();
-          pipeline.run(a->dataset, [&](std::size_t done, std::size_t total) {
+          detection.run(a->dataset, [&](std::size_t done, std::size_t total) {
             if (g_interrupted) throw std::runtime_error("interrupted; nothing was written");
             draw(done, total);
           });
@@ -162,12 +150,10 @@ const coseek::app::CommandRegistration kMap{
         const fs::path dir = staged.staging_path();
         mapping::write_map(dir / "occupancy.yaml", pipeline.occupancy().to_map_file());
         pipeline.voxel_map().save(dir / "octomap.bt");
-        // Desks from the final slice and voxel columns (thesis 3.1.2), ids into the LabelMap.
-        perception::DeskTracker desk_tracker;
-        const std::vector<perception::Desk>& desks =
-            desk_tracker.recompute(*pipeline.slice(), pipeline.voxel_map().tree());
-        desk_tracker.write_to(pipeline.label_map());
-        write_desks_json(dir / "desks.json", desks);
+        const std::vector<perception::Desk>& desks = detection.desks();
+        coseek::write_bytes_atomically(
+            dir / "desks.json",
+            datasets::desks_to_json(detection.desks_with_objects(), unassigned_objects(detection)));
         mapping::write_label_map_png(dir / "labelmap.png", pipeline.label_map());
         mapping::write_frontiers_json(dir / "frontiers.json", pipeline.occupancy().grid(),
                                       pipeline.frontiers().frontiers());

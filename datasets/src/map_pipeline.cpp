@@ -93,6 +93,23 @@ void MapPipeline::set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vect
   ensure_slices();
 }
 
+bool MapPipeline::set_bounds_from_truth(const SceneTruth& truth) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  auto add = [&](const std::vector<Eigen::Vector2d>& poly) {
+    for (const Eigen::Vector2d& p : poly) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  };
+  for (const DeskTruth& d : truth.desks) add(d.polygon);
+  for (const ObstacleTruth& o : truth.obstacles) add(o.footprint);
+  if (!(lo.x() <= hi.x() && lo.y() <= hi.y())) return false;
+  const Eigen::Vector2d m = Eigen::Vector2d::Constant(options_.bounds_margin_m);
+  set_bounds(lo - m, hi + m);
+  return true;
+}
+
 void MapPipeline::ensure_slices() {
   if (slice_ || grid_.grid().size() == 0) return;
   slice_ =
@@ -197,30 +214,16 @@ void MapPipeline::integrate_scan(const mapping::LaserScan& scan) {
   ++stats_.scans;
 }
 
-void MapPipeline::run(const std::filesystem::path& dir, const MapProgress& progress) {
+void MapPipeline::run(const std::filesystem::path& dir, const MapProgress& progress,
+                      const MapFrameHook& on_frame) {
   const auto t0 = std::chrono::steady_clock::now();
   const TumSequence seq = TumSequence::open(dir);
   stats_.frames_in_sequence = seq.size();
 
   const std::filesystem::path truth_path = dir / "scene_truth.json";
   if (std::filesystem::exists(truth_path)) truth_ = read_scene_truth(truth_path);
-  if (options_.bounds_from_truth && truth_ && grid_.grid().size() == 0) {
-    Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector2d hi = -lo;
-    auto add = [&](const std::vector<Eigen::Vector2d>& poly) {
-      for (const Eigen::Vector2d& p : poly) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    };
-    for (const DeskTruth& d : truth_->desks) add(d.polygon);
-    for (const ObstacleTruth& o : truth_->obstacles) add(o.footprint);
-    if (lo.x() <= hi.x() && lo.y() <= hi.y()) {
-      const Eigen::Vector2d m = Eigen::Vector2d::Constant(options_.bounds_margin_m);
-      set_bounds(lo - m, hi + m);
-      stats_.bounds_from_truth = true;
-    }
-  }
+  if (options_.bounds_from_truth && truth_ && grid_.grid().size() == 0)
+    stats_.bounds_from_truth = set_bounds_from_truth(*truth_);
 
   std::vector<mapping::LaserScan> scans;
   if (options_.use_scans && seq.has_scans()) scans = read_scans(seq.scans_path());
@@ -251,6 +254,7 @@ void MapPipeline::run(const std::filesystem::path& dir, const MapProgress& progr
     while (next_scan < scans.size() && scans[next_scan].timestamp_s <= frame.timestamp_s)
       integrate_scan(scans[next_scan++]);
     integrate_frame(frame);
+    if (on_frame) on_frame(frame);
     if (progress) progress(n + 1, chosen.size());
   }
   if (!limited || chosen.empty())

@@ -79,6 +79,8 @@ struct MapPipelineStats {
 
 // (done, total) in frames; may throw to abort.
 using MapProgress = std::function<void(std::size_t, std::size_t)>;
+// Called after each frame is integrated (the map, slice and frontiers include it).
+using MapFrameHook = std::function<void(const perception::RgbdFrame&)>;
 
 class MapPipeline {
  public:
@@ -90,13 +92,17 @@ class MapPipeline {
   // Opens the sequence in `dir`, reads scene_truth.json when present (for the bounds) and
   // processes it. Throws coseek::Error naming the file for a bad sequence (index files, ground
   // truth, images, scans.txt, scene_truth.json).
-  void run(const std::filesystem::path& dir, const MapProgress& progress = {});
+  void run(const std::filesystem::path& dir, const MapProgress& progress = {},
+           const MapFrameHook& on_frame = {});
 
   // The steps run() is made of, for callers feeding their own data.
   void integrate_frame(const perception::RgbdFrame& frame);
   void integrate_scan(const mapping::LaserScan& scan);
   // Sets the grid bounds (before the first frame or scan).
   void set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vector2d& max_world);
+  // Sets the bounds to the truth's desks and obstacles plus bounds_margin_m (before the first
+  // frame or scan); false (nothing set) when the truth has no desk or obstacle.
+  bool set_bounds_from_truth(const SceneTruth& truth);
   // Builds the LabelMap and finishes the statistics.
   void finish();
 
