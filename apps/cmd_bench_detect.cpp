@@ -123,6 +123,7 @@ struct SceneResult {
   std::size_t frames = 0, scans = 0, viewpoints = 0, unviewable = 0;
   datasets::DeskEvaluation desks;
   std::size_t id_switches = 0, merges = 0;
+  std::vector<datasets::DeskIdSwitch> switch_events;
   std::vector<double> desk_update_ms, desk_update_cpu_ms, frame_ms, frame_cpu_ms;
   datasets::FrontierEvaluation frontiers;  // summed over the frames
   std::size_t targets_truth = 0, targets_found = 0, targets_on_right_desk = 0, objects_detected = 0,
@@ -252,6 +253,7 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
   r.scans = pipeline.stats().scans;
   r.desks = datasets::evaluate_desks(detection.desks(), truth);
   r.id_switches = switches.switches();
+  r.switch_events = switches.events();
   r.merges = switches.merges();
   for (const datasets::TimelineEntry& e : detection.timeline()) {
     r.desk_update_ms.push_back(e.desk_update_ms);
@@ -307,6 +309,11 @@ nlohmann::ordered_json scene_json(const SceneResult& r) {
   j["height_error_m"] = r.desks.mean_height_error_m();
   j["id_switches"] = r.id_switches;
   j["desk_merges"] = r.merges;
+  nlohmann::ordered_json events = nlohmann::ordered_json::array();
+  for (const datasets::DeskIdSwitch& e : r.switch_events)
+    events.push_back(
+        {{"frame", e.update + 1}, {"truth_id", e.truth_id}, {"from", e.from_id}, {"to", e.to_id}});
+  j["id_switch_events"] = events;
   j["desk_update_ms"] = median_of(r.desk_update_ms);
   j["desk_update_cpu_ms"] = median_of(r.desk_update_cpu_ms);
   j["desk_update_max_ms"] = r.desk_update_ms.empty() ? 0.0

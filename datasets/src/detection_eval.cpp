@@ -169,6 +169,7 @@ void DeskIdSwitchCounter::rebuild(const geometry::Grid2& grid) {
 void DeskIdSwitchCounter::observe(const perception::DeskTracker& tracker) {
   const geometry::Grid2& grid = tracker.grid();
   const std::vector<std::uint16_t>& layer = tracker.desk_id_layer();
+  const std::size_t update = updates_++;
   if (layer.size() != grid.size() || grid.size() == 0) return;
   if (!(grid == grid_) || cells_.size() != truth_.desks.size()) rebuild(grid);
   merges_seen_ = tracker.merges().size();
@@ -200,7 +201,10 @@ void DeskIdSwitchCounter::observe(const perception::DeskTracker& tracker) {
     if (best == 0 || static_cast<double>(best_n) < min_share_ * static_cast<double>(total[best]))
       continue;  // not (mostly) seen as one desk now: no evidence
     const int prev = current_[t];
-    if (prev != 0 && prev != best && survivor(prev) != best) ++switches_;
+    if (prev != 0 && prev != best && survivor(prev) != best) {
+      ++switches_;
+      events_.push_back({update, truth_.desks[t].id, prev, best});
+    }
     current_[t] = best;
   }
 }

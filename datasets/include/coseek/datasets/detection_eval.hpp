@@ -55,12 +55,20 @@ struct DeskEvaluation {
 // this desk). A switch is a change from one id to another that the tracker's merges do not
 // explain (an id merged, directly or through a chain, into the new one). Losing a desk (no id) is
 // no switch; finding it again under another id is.
+struct DeskIdSwitch {
+  std::size_t update = 0;  // 0-based index of the observe() call
+  int truth_id = 0;
+  int from_id = 0;
+  int to_id = 0;
+};
+
 class DeskIdSwitchCounter {
  public:
   explicit DeskIdSwitchCounter(const SceneTruth& truth, double min_share = 0.5);
   void observe(const perception::DeskTracker& tracker);
 
   [[nodiscard]] std::size_t switches() const { return switches_; }
+  [[nodiscard]] const std::vector<DeskIdSwitch>& events() const { return events_; }
   // Merges seen in the tracker (partial desks that joined).
   [[nodiscard]] std::size_t merges() const { return merges_seen_; }
 
@@ -74,6 +82,8 @@ class DeskIdSwitchCounter {
   std::vector<int> current_;                       // per truth desk, 0 = none yet
   std::size_t switches_ = 0;
   std::size_t merges_seen_ = 0;
+  std::size_t updates_ = 0;
+  std::vector<DeskIdSwitch> events_;
 };
 
 struct FrontierEvaluation {
