@@ -124,6 +124,8 @@ struct SceneResult {
   datasets::DeskEvaluation desks;
   std::size_t id_switches = 0, merges = 0;
   std::vector<datasets::DeskIdSwitch> switch_events;
+  std::vector<bool> merged_later;
+  std::size_t id_switches_not_merged = 0;
   std::vector<double> desk_update_ms, desk_update_cpu_ms, frame_ms, frame_cpu_ms;
   datasets::FrontierEvaluation frontiers;  // summed over the frames
   std::size_t targets_truth = 0, targets_found = 0, targets_on_right_desk = 0, objects_detected = 0,
@@ -254,6 +256,9 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
   r.desks = datasets::evaluate_desks(detection.desks(), truth);
   r.id_switches = switches.switches();
   r.switch_events = switches.events();
+  for (const datasets::DeskIdSwitch& e : r.switch_events)
+    r.merged_later.push_back(switches.merged_later(e));
+  r.id_switches_not_merged = switches.switches_not_merged_later();
   r.merges = switches.merges();
   for (const datasets::TimelineEntry& e : detection.timeline()) {
     r.desk_update_ms.push_back(e.desk_update_ms);
@@ -310,9 +315,15 @@ nlohmann::ordered_json scene_json(const SceneResult& r) {
   j["id_switches"] = r.id_switches;
   j["desk_merges"] = r.merges;
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
-  for (const datasets::DeskIdSwitch& e : r.switch_events)
-    events.push_back(
-        {{"frame", e.update + 1}, {"truth_id", e.truth_id}, {"from", e.from_id}, {"to", e.to_id}});
+  for (std::size_t i = 0; i < r.switch_events.size(); ++i) {
+    const datasets::DeskIdSwitch& e = r.switch_events[i];
+    events.push_back({{"frame", e.update + 1},
+                      {"truth_id", e.truth_id},
+                      {"from", e.from_id},
+                      {"to", e.to_id},
+                      {"merged_later", static_cast<bool>(r.merged_later[i])}});
+  }
+  j["id_switches_not_merged_later"] = r.id_switches_not_merged;
   j["id_switch_events"] = events;
   j["desk_update_ms"] = median_of(r.desk_update_ms);
   j["desk_update_cpu_ms"] = median_of(r.desk_update_cpu_ms);
@@ -342,7 +353,7 @@ nlohmann::ordered_json scene_json(const SceneResult& r) {
 }
 
 nlohmann::ordered_json overall_json(const std::vector<SceneResult>& results) {
-  std::size_t truth = 0, detected = 0, matched = 0, switches = 0, merges = 0;
+  std::size_t truth = 0, detected = 0, matched = 0, switches = 0, merges = 0, not_merged = 0;
   std::size_t f_det = 0, f_ref = 0, f_det_ok = 0, f_ref_ok = 0, t_truth = 0, t_found = 0,
               t_right = 0, objects = 0;
   double iou = 0.0, centroid = 0.0, height = 0.0;
@@ -357,6 +368,7 @@ nlohmann::ordered_json overall_json(const std::vector<SceneResult>& results) {
       height += m.height_error_m;
     }
     switches += r.id_switches;
+    not_merged += r.id_switches_not_merged;
     merges += r.merges;
     f_det += r.frontiers.detected_cells;
     f_ref += r.frontiers.reference_cells;
@@ -384,6 +396,7 @@ nlohmann::ordered_json overall_json(const std::vector<SceneResult>& results) {
   j["centroid_error_m"] = matched > 0 ? centroid / n : 0.0;
   j["height_error_m"] = matched > 0 ? height / n : 0.0;
   j["id_switches"] = switches;
+  j["id_switches_not_merged_later"] = not_merged;
   j["desk_merges"] = merges;
   j["desk_update_ms"] = median_of(update_ms);
   j["desk_update_cpu_ms"] = median_of(update_cpu_ms);

@@ -173,6 +173,7 @@ void DeskIdSwitchCounter::observe(const perception::DeskTracker& tracker) {
   if (layer.size() != grid.size() || grid.size() == 0) return;
   if (!(grid == grid_) || cells_.size() != truth_.desks.size()) rebuild(grid);
   merges_seen_ = tracker.merges().size();
+  merges_ = tracker.merges();
   std::map<int, std::size_t> total;  // cells per detected id
   for (std::uint16_t id : layer)
     if (id != 0) ++total[id];
@@ -207,6 +208,35 @@ void DeskIdSwitchCounter::observe(const perception::DeskTracker& tracker) {
     }
     current_[t] = best;
   }
+}
+
+namespace {
+
+// The id that `id` lives on as after the merges (following chains).
+int survivor_of(int id, const std::vector<perception::DeskMerge>& merges) {
+  for (std::size_t guard = 0; guard <= merges.size(); ++guard) {
+    bool moved = false;
+    for (const perception::DeskMerge& m : merges)
+      if (m.from_id == id) {
+        id = m.into_id;
+        moved = true;
+        break;
+      }
+    if (!moved) break;
+  }
+  return id;
+}
+
+}  // namespace
+
+bool DeskIdSwitchCounter::merged_later(const DeskIdSwitch& e) const {
+  return survivor_of(e.from_id, merges_) == survivor_of(e.to_id, merges_);
+}
+
+std::size_t DeskIdSwitchCounter::switches_not_merged_later() const {
+  std::size_t n = 0;
+  for (const DeskIdSwitch& e : events_) n += !merged_later(e);
+  return n;
 }
 
 double FrontierEvaluation::precision() const {

@@ -69,6 +69,10 @@ class DeskIdSwitchCounter {
 
   [[nodiscard]] std::size_t switches() const { return switches_; }
   [[nodiscard]] const std::vector<DeskIdSwitch>& events() const { return events_; }
+  // The switches whose two ids the tracker has merged since (by the last observe()): a desk seen
+  // in pieces whose largest piece changed before the pieces joined.
+  [[nodiscard]] bool merged_later(const DeskIdSwitch& e) const;
+  [[nodiscard]] std::size_t switches_not_merged_later() const;
   // Merges seen in the tracker (partial desks that joined).
   [[nodiscard]] std::size_t merges() const { return merges_seen_; }
 
@@ -84,6 +88,7 @@ class DeskIdSwitchCounter {
   std::size_t merges_seen_ = 0;
   std::size_t updates_ = 0;
   std::vector<DeskIdSwitch> events_;
+  std::vector<perception::DeskMerge> merges_;  // as of the last observe()
 };
 
 struct FrontierEvaluation {
