@@ -158,6 +158,11 @@ struct RobotAgent::Impl {
   std::optional<reasoning::PlannedAction> action;
   std::vector<Eigen::Vector2d> path;  // remaining waypoints to the goal
   std::size_t path_index = 0;
+  // Cells the path crosses (segment index, grid index) that were passable when it was planned,
+  // and those that were not (the planner's shortcut grazes a blocked corner): only the former
+  // can show the path blocked.
+  std::vector<std::pair<std::size_t, std::size_t>> path_cells;
+  std::vector<std::size_t> path_grazed;
   Activity activity = Activity::kIdle;
   double next_decision_s = 0.0;
   bool decide_now = true;

@@ -37,15 +37,13 @@ double clamp_step(double value, double max_step) { return std::clamp(value, -max
 
 bool RobotAgent::Impl::path_blocked() const {
   if (path.empty() || path_index >= path.size() || grid.size() == 0) return false;
-  Eigen::Vector2d a = pose.position();
-  for (std::size_t i = path_index; i < path.size(); ++i) {
-    const Eigen::Vector2d b = path[i];
-    for (const Cell& c : geometry::cells_on_segment(grid, a, b)) {
-      // The robot's own cell may lie in the inflation of an obstacle seen next to it.
-      if ((grid.center_of(c) - pose.position()).norm() < 2.0 * grid.resolution) continue;
-      if (!robot_speeds.passable(c)) return true;
-    }
-    a = b;
+  for (const auto& [segment, index] : path_cells) {
+    // Segment k leads to path[k]; the ones behind the robot no longer matter.
+    if (segment < path_index) continue;
+    const Cell c = grid.cell_at(index);
+    // The robot's own cell may lie in the inflation of an obstacle seen next to it.
+    if ((grid.center_of(c) - pose.position()).norm() < 2.0 * grid.resolution) continue;
+    if (!robot_speeds.passable(c)) return true;
   }
   return false;
 }
@@ -53,6 +51,8 @@ bool RobotAgent::Impl::path_blocked() const {
 bool RobotAgent::Impl::plan_path_to(const Eigen::Vector2d& goal) {
   path.clear();
   path_index = 0;
+  path_cells.clear();
+  path_grazed.clear();
   if (grid.size() == 0) return false;
   Eigen::Vector2d start = pose.position();
   std::vector<Eigen::Vector2d> prefix;
@@ -88,6 +88,20 @@ bool RobotAgent::Impl::plan_path_to(const Eigen::Vector2d& goal) {
   path.insert(path.end(), p->begin(), p->end());
   path_index = 0;
   at_goal = false;
+  path_cells.clear();
+  path_grazed.clear();
+  Eigen::Vector2d a = pose.position();
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    for (const Cell& c : geometry::cells_on_segment(grid, a, path[k])) {
+      if (!grid.contains(c)) continue;
+      if (robot_speeds.passable(c))
+        path_cells.emplace_back(k, grid.index(c));
+      else
+        path_grazed.push_back(grid.index(c));
+    }
+    a = path[k];
+  }
+  std::sort(path_grazed.begin(), path_grazed.end());
   return true;
 }
 
@@ -175,7 +189,8 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
   reasoning::PlannedAction next = reasoning::plan_action(input, planning);
   ++counters.decisions;
   const bool same = action && next.kind == action->kind && next.target_id == action->target_id &&
-                    next.kind != reasoning::ActionKind::kNone && !path.empty() && !at_goal;
+                    next.kind != reasoning::ActionKind::kNone && !path.empty() && !at_goal &&
+                    trigger != "path-blocked";
   json fields = {{"trigger", trigger},
                  {"action", reasoning::to_string(next.kind)},
                  {"target", next.target_id},
@@ -249,7 +264,9 @@ void RobotAgent::Impl::move(double t, double dt) {
     const auto c = grid.cell_in_grid(next);
     const auto here = grid.cell_in_grid(pose.position());
     // Never into a cell the inflated map blocks (unless already inside one and leaving it).
-    if (!c || (!robot_speeds.passable(*c) && here && robot_speeds.passable(*here))) {
+    const bool grazed =
+        c && std::binary_search(path_grazed.begin(), path_grazed.end(), grid.index(*c));
+    if (!c || (!robot_speeds.passable(*c) && !grazed && here && robot_speeds.passable(*here))) {
       decide_now = true;
       decide_reason = "path-blocked";
       ++counters.replans;
