@@ -413,6 +413,11 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
 void RobotAgent::oracle(const OracleFeed& feed, double time_s) {
   Impl& m = *impl_;
   if (m.grid.size() == 0) return;
+  const std::vector<Eigen::Vector2d> next_outline =
+      feed.next_desk_outline ? *feed.next_desk_outline : std::vector<Eigen::Vector2d>{};
+  // Most steps bring nothing new: the maps are refreshed only when something is to be marked.
+  if (m.oracle_marked >= feed.searched_desk_outlines.size() && next_outline == m.oracle_next)
+    return;
   m.refresh_labels();
   bool changed = false;
   // Outlines arrive cumulatively; only new ones are marked.
