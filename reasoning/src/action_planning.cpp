@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "coseek/geometry/angles.hpp"
@@ -10,6 +12,7 @@
 #include "coseek/geometry/grid_ray.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/mapping/cell_state.hpp"
+#include "coseek/mapping/voxel_map.hpp"
 
 namespace coseek::reasoning {
 
@@ -77,6 +80,148 @@ bool sees(const mapping::LabelMap& map, const Eigen::Vector2d& from, const Cell&
   return true;
 }
 
+// The voxel states (finest resolution) over a box, copied out of the OcTree once so that each
+// view ray is a walk over an array. Voxel (i, j, k) is the cube [i, i+1) x [j, j+1) x [k, k+1)
+// times the resolution, as OcTree keys are (key = floor(coordinate / resolution) + 2^15).
+class VoxelSlab {
+ public:
+  VoxelSlab(const mapping::VoxelMap& voxels, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
+      : res_(voxels.resolution_m()), inv_res_(1.0 / res_) {
+    lo_ = index_of(lo);
+    const Eigen::Vector3i top = index_of(hi);
+    size_ = (top - lo_ + Eigen::Vector3i::Ones()).cwiseMax(0);
+    state_.assign(static_cast<std::size_t>(size_.x()) * size_.y() * size_.z(),
+                  static_cast<std::uint8_t>(mapping::VoxelState::kUnknown));
+    const octomap::OcTree& tree = voxels.tree();
+    if (tree.getRoot() == nullptr) return;
+    const octomap::point3d bmin(static_cast<float>(lo_.x() * res_ + 0.5 * res_),
+                                static_cast<float>(lo_.y() * res_ + 0.5 * res_),
+                                static_cast<float>(lo_.z() * res_ + 0.5 * res_));
+    const octomap::point3d bmax(static_cast<float>(top.x() * res_ + 0.5 * res_),
+                                static_cast<float>(top.y() * res_ + 0.5 * res_),
+                                static_cast<float>(top.z() * res_ + 0.5 * res_));
+    for (auto it = tree.begin_leafs_bbx(bmin, bmax), end = tree.end_leafs_bbx(); it != end; ++it) {
+      // A leaf covers span^3 finest voxels from its lowest corner.
+      const int span = static_cast<int>(std::lround(it.getSize() * inv_res_));
+      const double half = 0.5 * it.getSize();
+      const Eigen::Vector3i c0 =
+          index_of(Eigen::Vector3d(it.getX() - half + 0.5 * res_, it.getY() - half + 0.5 * res_,
+                                   it.getZ() - half + 0.5 * res_));
+      const auto st = static_cast<std::uint8_t>(
+          tree.isNodeOccupied(*it) ? mapping::VoxelState::kOccupied : mapping::VoxelState::kFree);
+      const Eigen::Vector3i a = (c0 - lo_).cwiseMax(0);
+      const Eigen::Vector3i b = (c0 - lo_ + Eigen::Vector3i::Constant(span)).cwiseMin(size_);
+      for (int k = a.z(); k < b.z(); ++k)
+        for (int j = a.y(); j < b.y(); ++j)
+          for (int i = a.x(); i < b.x(); ++i) state_[flat(i, j, k)] = st;
+    }
+  }
+
+  // True when no voxel the segment a-b passes through (ends included) blocks: occupied ones, and
+  // unknown ones when `unknown_blocks`. Voxels outside the box count as unknown. Amanatides-Woo
+  // traversal; at an exact edge or corner crossing one of the touching voxels is visited.
+  [[nodiscard]] bool clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           bool unknown_blocks) const {
+    Eigen::Vector3i v = index_of(a);
+    const Eigen::Vector3i last = index_of(b);
+    const Eigen::Vector3d d = b - a;
+    Eigen::Vector3i step;
+    Eigen::Vector3d t_max, t_delta;
+    for (int ax = 0; ax < 3; ++ax) {
+      if (d[ax] > 0.0) {
+        step[ax] = 1;
+        t_max[ax] = ((v[ax] + 1) * res_ - a[ax]) / d[ax];
+        t_delta[ax] = res_ / d[ax];
+      } else if (d[ax] < 0.0) {
+        step[ax] = -1;
+        t_max[ax] = (v[ax] * res_ - a[ax]) / d[ax];
+        t_delta[ax] = -res_ / d[ax];
+      } else {
+        step[ax] = 0;
+        t_max[ax] = std::numeric_limits<double>::infinity();
+        t_delta[ax] = std::numeric_limits<double>::infinity();
+      }
+    }
+    const int max_steps = (last - v).cwiseAbs().sum();
+    for (int n = 0;; ++n) {
+      if (blocks(v, unknown_blocks)) return false;
+      if (v == last || n >= max_steps) return true;
+      int ax = 0;
+      if (t_max[1] < t_max[ax]) ax = 1;
+      if (t_max[2] < t_max[ax]) ax = 2;
+      if (t_max[ax] > 1.0) return true;  // rounding: b's voxel is already behind
+      v[ax] += step[ax];
+      t_max[ax] += t_delta[ax];
+    }
+  }
+
+ private:
+  [[nodiscard]] Eigen::Vector3i index_of(const Eigen::Vector3d& p) const {
+    return {static_cast<int>(std::floor(p.x() * inv_res_)),
+            static_cast<int>(std::floor(p.y() * inv_res_)),
+            static_cast<int>(std::floor(p.z() * inv_res_))};
+  }
+  [[nodiscard]] std::size_t flat(int i, int j, int k) const {
+    return (static_cast<std::size_t>(k) * size_.y() + j) * size_.x() + i;
+  }
+  [[nodiscard]] bool blocks(const Eigen::Vector3i& v, bool unknown_blocks) const {
+    const Eigen::Vector3i r = v - lo_;
+    if ((r.array() < 0).any() || (r.array() >= size_.array()).any()) return unknown_blocks;
+    const auto s = static_cast<mapping::VoxelState>(state_[flat(r.x(), r.y(), r.z())]);
+    return s == mapping::VoxelState::kOccupied ||
+           (unknown_blocks && s == mapping::VoxelState::kUnknown);
+  }
+
+  double res_;
+  double inv_res_;
+  Eigen::Vector3i lo_;
+  Eigen::Vector3i size_;
+  std::vector<std::uint8_t> state_;
+};
+
+// The end of a view ray in the voxel map: the clearance above the desk-top point, at least one
+// voxel so that the ray ends in the layer above the desk's own top voxels.
+double ray_end_height(const ActionPlanningOptions& o, double resolution_m) {
+  return o.desk_height_m + std::max(o.voxel_clearance_m, resolution_m);
+}
+
+// Line of sight from a viewpoint to desk cells: the occupancy grid's cells, or with a voxel slab
+// the 3D segment from the camera to the point above the desk top.
+struct Sight {
+  const mapping::LabelMap* map;
+  const VoxelSlab* slab = nullptr;
+  double end_z_m = 0.0;
+  std::size_t* rays = nullptr;
+
+  [[nodiscard]] bool operator()(const Eigen::Vector2d& p, const Cell& target,
+                                const ActionPlanningOptions& o) const {
+    if (rays != nullptr) ++*rays;
+    if (slab == nullptr) return sees(*map, p, target);
+    const Eigen::Vector2d q = map->grid().center_of(target);
+    return slab->clear({p.x(), p.y(), o.camera_height_m}, {q.x(), q.y(), end_z_m},
+                       o.unknown_voxels_block);
+  }
+};
+
+// The box every view ray from candidates within `reach_m` of the cells' bounding box stays in.
+std::unique_ptr<VoxelSlab> slab_for(const mapping::VoxelMap* voxels, const geometry::Grid2& g,
+                                    const std::vector<Cell>& cells, double reach_m,
+                                    const ActionPlanningOptions& o) {
+  if (voxels == nullptr || cells.empty()) return nullptr;
+  Eigen::Vector2d lo = g.center_of(cells.front());
+  Eigen::Vector2d hi = lo;
+  for (const Cell& c : cells) {
+    lo = lo.cwiseMin(g.center_of(c));
+    hi = hi.cwiseMax(g.center_of(c));
+  }
+  const double margin = reach_m + voxels->resolution_m();
+  const double z_end = ray_end_height(o, voxels->resolution_m());
+  const double z0 = std::min(o.camera_height_m, z_end) - voxels->resolution_m();
+  const double z1 = std::max(o.camera_height_m, z_end) + voxels->resolution_m();
+  return std::make_unique<VoxelSlab>(*voxels, Eigen::Vector3d(lo.x() - margin, lo.y() - margin, z0),
+                                     Eigen::Vector3d(hi.x() + margin, hi.y() + margin, z1));
+}
+
 struct ViewedCell {
   double bearing_rad;
   double elevation_rad;
@@ -84,14 +229,15 @@ struct ViewedCell {
 
 // The unseen cells in range and line of sight from a position, as directions.
 std::vector<ViewedCell> in_sight(const mapping::LabelMap& map, const Eigen::Vector2d& p,
-                                 const std::vector<Cell>& unseen, const ActionPlanningOptions& o) {
+                                 const std::vector<Cell>& unseen, const Sight& sight,
+                                 const ActionPlanningOptions& o) {
   std::vector<ViewedCell> out;
   const double dz = o.desk_height_m - o.camera_height_m;
   for (const Cell& c : unseen) {
     const Eigen::Vector2d q = map.grid().center_of(c);
     const double d = (q - p).norm();
     if (std::hypot(d, dz) > o.max_view_range_m) continue;
-    if (!sees(map, p, c)) continue;
+    if (!sight(p, c, o)) continue;
     out.push_back({geometry::bearing(p, q), std::atan2(dz, d)});
   }
   return out;
@@ -124,11 +270,18 @@ std::size_t in_range_count(const geometry::Grid2& g, const Eigen::Vector2d& p,
 
 std::size_t visible_unseen_cells(const mapping::LabelMap& map, const Eigen::Vector2d& position,
                                  double yaw_rad, double tilt_rad, int desk_id,
-                                 const ActionPlanningOptions& options) {
+                                 const ActionPlanningOptions& options,
+                                 const mapping::VoxelMap* voxels) {
   const auto unseen = unseen_desk_cells(map);
   auto it = unseen.find(desk_id);
-  if (it == unseen.end()) return 0;
-  return count_in_frustum(in_sight(map, position, it->second, options), yaw_rad, tilt_rad, options);
+  if (it == unseen.end() || it->second.empty()) return 0;
+  std::vector<Cell> box = it->second;
+  box.push_back(map.grid().cell_of(position));
+  const auto slab = slab_for(voxels, map.grid(), box, 0.0, options);
+  const Sight sight{&map, slab.get(),
+                    voxels ? ray_end_height(options, voxels->resolution_m()) : 0.0, nullptr};
+  return count_in_frustum(in_sight(map, position, it->second, sight, options), yaw_rad, tilt_rad,
+                          options);
 }
 
 PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOptions& o) {
@@ -167,6 +320,11 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
     for (std::size_t i = 0; i < map.desk_ids().size(); ++i) {
       if (map.desk_ids()[i] == desk_id) surface.push_back(g.center_of(g.cell_at(i)));
     }
+    // The voxel states around the desk, once for all its candidates.
+    const auto slab = slab_for(input.voxels, g, cells, o.max_desk_distance_m, o);
+    const Sight sight{&map, slab.get(),
+                      input.voxels ? ray_end_height(o, input.voxels->resolution_m()) : 0.0,
+                      &st.rays_cast};
     lo.array() -= o.max_desk_distance_m;
     hi.array() += o.max_desk_distance_m;
     const int nx = static_cast<int>(std::floor((hi.x() - lo.x()) / o.candidate_spacing_m)) + 1;
@@ -198,12 +356,12 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
           continue;
         }
         ++st.evaluated;
-        const auto sight = in_sight(map, p, cells, o);
+        const auto viewed = in_sight(map, p, cells, sight, o);
         const int yaws = static_cast<int>(std::ceil(2.0 * geometry::kPi / o.yaw_step_rad - 1e-9));
         for (int k = 0; k < yaws; ++k) {
           const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
           for (double tilt : o.tilts_rad) {
-            const std::size_t n = count_in_frustum(sight, yaw, tilt, o);
+            const std::size_t n = count_in_frustum(viewed, yaw, tilt, o);
             const double gain = static_cast<double>(n) * decay;
             if (gain > best_gain) {
               best_gain = gain;
@@ -225,7 +383,8 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
     std::ostringstream d;
     d << "desk " << best.target_id << " has surface neither the robot saw nor the person "
       << "searched; the viewpoint sees " << best.visible_cells << " of its unseen cells after "
-      << best.travel_time_s << " s";
+      << best.travel_time_s << " s (occlusion by the "
+      << (input.voxels ? "voxel map" : "occupancy grid") << ")";
     best.reason = {"object-exploration", "3.4", d.str(), {}, best.gain, o.travel_decay_per_s};
     return best;
   }

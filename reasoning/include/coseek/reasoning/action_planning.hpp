@@ -15,6 +15,10 @@
 #include "coseek/reasoning/person_questions.hpp"
 #include "coseek/reasoning/reason.hpp"
 
+namespace coseek::mapping {
+class VoxelMap;
+}
+
 namespace coseek::reasoning {
 
 struct ActionPlanningOptions {
@@ -34,6 +38,12 @@ struct ActionPlanningOptions {
   double camera_height_m = 1.0;  // sim::HeadOptions::mount_height_m
   double desk_height_m = 0.72;
   double max_view_range_m = 3.5;
+  // Occlusion in the voxel map (PlanningInput::voxels): the view ray ends this far above the
+  // desk-top point (at least one voxel, so that the desk's own top voxels never hide it), and
+  // unknown voxels let the view through unless this is set (the space over an unseen desk top is
+  // mostly unknown).
+  double voxel_clearance_m = 0.05;
+  bool unknown_voxels_block = false;
   // Miake et al.: gain = visible unseen cells x exp(-travel_decay_per_s x travel time).
   double travel_decay_per_s = 0.1;
   // Skip candidate positions whose best possible gain cannot beat the current best.
@@ -54,6 +64,7 @@ struct PlanningStats {
   std::size_t unreachable = 0;
   std::size_t pruned = 0;     // skipped by the bound
   std::size_t evaluated = 0;  // positions whose poses were scored
+  std::size_t rays_cast = 0;  // line-of-sight tests (grid or voxel rays)
   std::size_t frontiers_excluded = 0;
   std::size_t frontiers_unreachable = 0;
 };
@@ -77,6 +88,10 @@ struct PlanningInput {
   Eigen::Vector2d robot_m = Eigen::Vector2d::Zero();
   // Optional exact footprint check against the scene's boxes, on top of the inflated grid.
   const geometry::FootprintChecker* footprint = nullptr;
+  // Optional 3D occlusion: with a voxel map, a desk cell is in line of sight when the 3D segment
+  // from the camera to the point above its desk top crosses no occupied voxel (the 2D grid is
+  // then not used for line of sight); without one, the occupancy grid's cells on the segment.
+  const mapping::VoxelMap* voxels = nullptr;
 };
 
 // thesis 3.4: Object Exploration while a detected desk has cells neither seen by the robot nor
@@ -84,13 +99,15 @@ struct PlanningInput {
 [[nodiscard]] PlannedAction plan_action(const PlanningInput& input,
                                         const ActionPlanningOptions& options = {});
 
-// Unseen desk cells visible from a pose (the gain's count, without the travel term). First
-// version of the occlusion test: the occupancy grid's cells on the segment (walls and unknown
-// cells block; desk cells, lower than the camera, do not).
+// Unseen desk cells visible from a pose (the gain's count, without the travel term). Occlusion
+// without `voxels`: the occupancy grid's cells on the segment (walls and unknown cells block;
+// desk cells, lower than the camera, do not); with `voxels`: occupied voxels on the 3D segment
+// (see PlanningInput::voxels and ActionPlanningOptions::voxel_clearance_m).
 [[nodiscard]] std::size_t visible_unseen_cells(const mapping::LabelMap& map,
                                                const Eigen::Vector2d& position, double yaw_rad,
                                                double tilt_rad, int desk_id,
-                                               const ActionPlanningOptions& options = {});
+                                               const ActionPlanningOptions& options = {},
+                                               const mapping::VoxelMap* voxels = nullptr);
 
 // thesis 4.4.1: the robot records every reached viewpoint as a desk or frontier viewpoint.
 void record_reached(RobotSearchHistory& history, const PlannedAction& action);
