@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -12,9 +13,179 @@
 
 #include "coseek/geometry/error.hpp"
 #include "coseek/geometry/pose.hpp"
+#include "coseek/mapping/map_io.hpp"
+#include "coseek/mapping/voxel_map.hpp"
+#include "coseek/reasoning/from_mapping.hpp"
 #include "coseek/reasoning/question_policy.hpp"
 
 namespace coseek::reasoning {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Even-odd rule; points on an edge count either way.
+bool inside_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+Eigen::Vector2d centroid_of(const std::vector<Eigen::Vector2d>& poly) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (const auto& v : poly) sum += v;
+  return sum / static_cast<double>(poly.size());
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error::in_file(path.string(), "cannot open");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return buf.str();
+}
+
+// desks.json of `coseek map` / `coseek detect`: {"desks": [{"id", "polygon": [[x, y], ...]}, ...]}.
+std::vector<MapDesk> read_desks_json(const fs::path& path) {
+  const std::string text = read_text(path);
+  const std::string file = path.string();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // The byte offset of the error as LINE:COLUMN.
+    int line = 1, col = 1;
+    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw Error::at(file, line, col, "JSON syntax error");
+  }
+  if (!j.is_object() || !j.contains("desks") || !j["desks"].is_array())
+    throw Error::in_file(file, "expected an object with a \"desks\" list");
+  std::vector<MapDesk> out;
+  std::set<int> ids;
+  for (std::size_t k = 0; k < j["desks"].size(); ++k) {
+    const auto& d = j["desks"][k];
+    const std::string what = "desks[" + std::to_string(k) + "]";
+    if (!d.is_object() || !d.contains("id") || !d["id"].is_number_integer())
+      throw Error::in_file(file, what + " needs an integer \"id\"");
+    MapDesk desk;
+    desk.id = d["id"].get<int>();
+    if (desk.id < 1 || desk.id > 65535)
+      throw Error::in_file(file, what + ": id must be in 1..65535");
+    if (!ids.insert(desk.id).second)
+      throw Error::in_file(file, what + ": duplicate desk id " + std::to_string(desk.id));
+    if (!d.contains("polygon") || !d["polygon"].is_array() || d["polygon"].size() < 3)
+      throw Error::in_file(file, what + " needs a \"polygon\" of 3 or more [x, y] points");
+    for (const auto& v : d["polygon"]) {
+      if (!v.is_array() || v.size() < 2 || !v[0].is_number() || !v[1].is_number())
+        throw Error::in_file(file, what + ": polygon points must be [x, y] numbers");
+      const Eigen::Vector2d p(v[0].get<double>(), v[1].get<double>());
+      if (!p.allFinite()) throw Error::in_file(file, what + ": polygon points must be finite");
+      desk.polygon_m.push_back(p);
+    }
+    out.push_back(std::move(desk));
+  }
+  std::sort(out.begin(), out.end(), [](const MapDesk& a, const MapDesk& b) { return a.id < b.id; });
+  return out;
+}
+
+}  // namespace
+
+std::size_t write_desk_ids(ScenarioMap& m) {
+  m.labels.clear_desk_ids();
+  const geometry::Grid2& g = m.labels.grid();
+  std::size_t n = 0;
+  for (const MapDesk& d : m.desks) {
+    if (d.polygon_m.size() < 3) continue;
+    Eigen::Vector2d lo = d.polygon_m.front(), hi = lo;
+    for (const auto& v : d.polygon_m) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    const geometry::Cell c0 = g.cell_of(lo), c1 = g.cell_of(hi);
+    for (int y = std::max(c0.y, 0); y <= std::min(c1.y, g.height - 1); ++y) {
+      for (int x = std::max(c0.x, 0); x <= std::min(c1.x, g.width - 1); ++x) {
+        if (!inside_polygon(d.polygon_m, g.center_of({x, y}))) continue;
+        m.labels.set_desk_id({x, y}, static_cast<std::uint16_t>(d.id));
+        ++n;
+      }
+    }
+  }
+  return n;
+}
+
+void restrict_to_known(ScenarioMap& m, const MapSpec& spec) {
+  if (spec.known.empty()) return;
+  const geometry::Grid2 g = m.labels.grid();
+  std::vector<std::uint8_t> states = m.labels.states();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const Eigen::Vector2d p = g.center_of(g.cell_at(i));
+    bool known = false;
+    for (const auto& [lo, hi] : spec.known)
+      known = known || (p.x() >= lo.x() && p.y() >= lo.y() && p.x() <= hi.x() && p.y() <= hi.y());
+    if (!known) states[i] = static_cast<std::uint8_t>(mapping::CellState::kUnknown);
+  }
+  m.labels.set_occupancy(g, states);
+}
+
+void recompute_frontiers(ScenarioMap& m, const mapping::FrontierOptions& options) {
+  mapping::FrontierMap fm(options);
+  fm.recompute(m.labels.grid(), m.labels.states());
+  m.frontiers = fm.frontiers();
+  m.labels.set_frontiers(m.frontiers);
+}
+
+ScenarioMap load_map_dir(const std::string& dir_text, bool use_voxels) {
+  const fs::path dir(dir_text);
+  if (!fs::is_directory(dir)) throw Error::in_file(dir_text, "map directory not found");
+  ScenarioMap m;
+  m.description = "coseek map output " + dir.string();
+  const fs::path occupancy = dir / "occupancy.yaml";
+  if (!fs::is_regular_file(occupancy))
+    throw Error::in_file(occupancy.string(), "missing (a coseek map output has occupancy.yaml)");
+  const mapping::MapFile file = mapping::read_map(occupancy);
+  std::vector<std::uint8_t> states(file.states.size());
+  for (std::size_t i = 0; i < states.size(); ++i)
+    states[i] = static_cast<std::uint8_t>(file.states[i]);
+  m.labels = mapping::LabelMap(file.grid);
+  m.labels.set_occupancy(file.grid, states);
+  const fs::path desks = dir / "desks.json";
+  if (!fs::is_regular_file(desks))
+    throw Error::in_file(desks.string(), "missing (a coseek map output has desks.json)");
+  m.desks = read_desks_json(desks);
+  write_desk_ids(m);
+  const fs::path frontiers = dir / "frontiers.json";
+  if (fs::is_regular_file(frontiers)) {
+    mapping::FrontiersFile f = mapping::read_frontiers_json(frontiers);
+    if (!(f.grid == file.grid))
+      throw Error::in_file(frontiers.string(), "its grid differs from occupancy.yaml's");
+    m.frontiers = std::move(f.frontiers);
+    m.labels.set_frontiers(m.frontiers);
+  } else {
+    recompute_frontiers(m);
+  }
+  const fs::path coverage = dir / "coverage.json";
+  if (fs::is_regular_file(coverage)) mapping::read_coverage_json(coverage, m.labels);
+  const fs::path octomap = dir / "octomap.bt";
+  if (use_voxels && fs::is_regular_file(octomap)) {
+    m.voxels = std::make_shared<const mapping::VoxelMap>(mapping::VoxelMap::load(octomap));
+    m.description += " (voxel occlusion from octomap.bt)";
+  }
+  return m;
+}
 
 namespace {
 
@@ -24,6 +195,8 @@ using Json = nlohmann::ordered_json;
 class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[nodiscard]] const std::string& source() const { return source_; }
 
   [[noreturn]] void fail(const YAML::Node& at, const std::string& message) const {
     const YAML::Mark m = at.Mark();
@@ -235,7 +408,7 @@ std::vector<TimedPair> read_pairs(const Reader& r, const YAML::Node& n, const Sc
   return out;
 }
 
-void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
+void read_robot(const Reader& r, const YAML::Node& n, Scenario& s, const ScenarioMap* map) {
   r.expect_map(n, "robot");
   r.only_keys(n, {"position", "viewpoints", "next_viewpoint", "searched_desks"}, "robot");
   if (n["position"]) s.robot_m = r.point(n["position"], "robot position");
@@ -265,13 +438,21 @@ void read_robot(const Reader& r, const YAML::Node& n, Scenario& s) {
     for (const auto& e : d) {
       r.expect_map(e, "a searched desk");
       r.only_keys(e, {"id", "outline"}, "a searched desk");
-      const auto o = r.require(e, "outline", "a searched desk");
-      if (!o.IsSequence() || o.size() < 3) r.fail(o, "outline must be a list of 3 or more [x, y]");
+      const int id = r.integer(r.require(e, "id", "a searched desk"), "id");
       geometry::Polygon2 poly;
-      for (const auto& pt : o) poly.push_back(r.point(pt, "outline vertex"));
+      if (!e["outline"] && map != nullptr) {
+        // The map desk's polygon.
+        for (const MapDesk& d : map->desks)
+          if (d.id == id) poly = d.polygon_m;
+        if (poly.empty()) r.fail(e["id"], "no desk " + std::to_string(id) + " in the map");
+      } else {
+        const auto o = r.require(e, "outline", "a searched desk");
+        if (!o.IsSequence() || o.size() < 3)
+          r.fail(o, "outline must be a list of 3 or more [x, y]");
+        for (const auto& pt : o) poly.push_back(r.point(pt, "outline vertex"));
+      }
       s.robot_history.searched_desks.push_back(poly);
-      s.robot_history.searched_desk_ids.push_back(
-          r.integer(r.require(e, "id", "a searched desk"), "id"));
+      s.robot_history.searched_desk_ids.push_back(id);
     }
   }
 }
@@ -309,9 +490,113 @@ void read_person_question(const Reader& r, const YAML::Node& n, Scenario& s) {
     o.clusters.max_gap_m = r.non_negative(n["cluster_gap_m"], "cluster_gap_m");
 }
 
+MapSpec read_map_spec(const Reader& r, const YAML::Node& n, const std::string& source) {
+  r.expect_map(n, "map");
+  r.only_keys(n, {"scene", "dir", "resolution_m", "known", "voxels"}, "map");
+  MapSpec spec;
+  spec.base_dir = fs::path(source).parent_path().string();
+  if (n["scene"] && n["dir"]) r.fail(n, "map takes either 'scene' or 'dir', not both");
+  if (n["scene"]) {
+    spec.kind = MapSpec::Kind::kScene;
+    spec.value = r.text(n["scene"], "map scene");
+  } else if (n["dir"]) {
+    spec.kind = MapSpec::Kind::kDir;
+    spec.value = r.text(n["dir"], "map dir");
+  } else {
+    r.fail(n, "map needs 'scene' (a shipped scene or a scene file) or 'dir' (a coseek map output)");
+  }
+  if (n["resolution_m"]) {
+    if (spec.kind != MapSpec::Kind::kScene) r.fail(n["resolution_m"], "resolution_m is for scenes");
+    spec.resolution_m = r.positive(n["resolution_m"], "resolution_m");
+    if (spec.resolution_m < 0.01) r.fail(n["resolution_m"], "resolution_m must be >= 0.01");
+  }
+  if (const auto k = n["known"]) {
+    if (spec.kind != MapSpec::Kind::kScene) r.fail(k, "known areas are for scenes");
+    if (!k.IsSequence() || k.size() == 0)
+      r.fail(k, "known must be a list of {min: [x, y], max: [x, y]}");
+    for (const auto& e : k) {
+      r.expect_map(e, "a known area");
+      r.only_keys(e, {"min", "max"}, "a known area");
+      const Eigen::Vector2d lo = r.point(r.require(e, "min", "a known area"), "min");
+      const Eigen::Vector2d hi = r.point(r.require(e, "max", "a known area"), "max");
+      if (!(lo.array() < hi.array()).all()) r.fail(e, "a known area needs min < max in x and y");
+      spec.known.emplace_back(lo, hi);
+    }
+  }
+  if (n["voxels"]) {
+    if (spec.kind != MapSpec::Kind::kDir) r.fail(n["voxels"], "voxels is for map dirs");
+    spec.use_voxels = r.boolean(n["voxels"], "voxels");
+  }
+  return spec;
+}
+
+ScenarioMap load_map(const Reader& r, const YAML::Node& n, MapSpec& spec,
+                     const SceneMapBuilder& scenes) {
+  const YAML::Node at = spec.kind == MapSpec::Kind::kDir ? n["dir"] : n["scene"];
+  try {
+    if (spec.kind == MapSpec::Kind::kDir) {
+      fs::path dir(spec.value);
+      if (dir.is_relative()) dir = fs::path(spec.base_dir) / dir;
+      if (!fs::is_directory(dir))
+        r.fail(at, "map dir '" + spec.value + "' not found (looked for " + dir.string() + ")");
+      return load_map_dir(dir.string(), spec.use_voxels);
+    }
+    if (!scenes) r.fail(at, "map: {scene: ...} needs a scene builder (use the coseek command)");
+    return scenes(spec);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    if (what.rfind(r.source(), 0) == 0) throw;  // already names this file
+    r.fail(at, "map: " + what);
+  }
+}
+
+void read_planning(const Reader& r, const YAML::Node& n, ActionPlanningOptions& o) {
+  r.expect_map(n, "planning");
+  r.only_keys(n,
+              {"robot_speed_mps", "robot_radius_m", "candidate_spacing_m", "min_desk_distance_m",
+               "max_desk_distance_m", "camera_height_m", "desk_height_m", "max_view_range_m",
+               "travel_decay_per_s", "voxel_clearance_m", "unknown_voxels_block",
+               "person_area_radius_m", "person_area_fraction"},
+              "planning");
+  auto pos = [&](const char* key, double& v) {
+    if (n[key]) v = r.positive(n[key], key);
+  };
+  auto nonneg = [&](const char* key, double& v) {
+    if (n[key]) v = r.non_negative(n[key], key);
+  };
+  pos("robot_speed_mps", o.robot_speed_mps);
+  nonneg("robot_radius_m", o.robot_radius_m);
+  pos("candidate_spacing_m", o.candidate_spacing_m);
+  nonneg("min_desk_distance_m", o.min_desk_distance_m);
+  pos("max_desk_distance_m", o.max_desk_distance_m);
+  pos("camera_height_m", o.camera_height_m);
+  nonneg("desk_height_m", o.desk_height_m);
+  pos("max_view_range_m", o.max_view_range_m);
+  nonneg("travel_decay_per_s", o.travel_decay_per_s);
+  nonneg("voxel_clearance_m", o.voxel_clearance_m);
+  if (n["unknown_voxels_block"])
+    o.unknown_voxels_block = r.boolean(n["unknown_voxels_block"], "unknown_voxels_block");
+  nonneg("person_area_radius_m", o.person_area_radius_m);
+  nonneg("person_area_fraction", o.person_area_fraction);
+  if (o.min_desk_distance_m > o.max_desk_distance_m)
+    r.fail(n, "min_desk_distance_m must not exceed max_desk_distance_m");
+}
+
+// Sets `flag` on every cell of desk `id`; false when the map has no such desk.
+bool flag_desk(ScenarioMap& m, int id, std::uint8_t flag) {
+  bool any = false;
+  const auto& ids = m.labels.desk_ids();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] != id) continue;
+    m.labels.add_coverage(m.labels.grid().cell_at(i), flag);
+    any = true;
+  }
+  return any;
+}
 }  // namespace
 
-Scenario parse_scenario(const std::string& text, const std::string& source) {
+Scenario parse_scenario(const std::string& text, const std::string& source,
+                        const SceneMapBuilder& scenes) {
   Reader r(source);
   YAML::Node root;
   try {
@@ -323,12 +608,25 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   r.only_keys(root,
               {"desks", "frontiers", "walking_speed_mps", "travel_times", "min_stays",
                "observations", "now_s", "estimation", "prediction", "question", "policy", "answer",
-               "robot", "person_question"},
+               "robot", "person_question", "map", "planning"},
               "the scenario");
   Scenario s;
   s.source = source;
   if (root["walking_speed_mps"])
     s.walking_speed_mps = r.positive(root["walking_speed_mps"], "walking_speed_mps");
+  // With a map, its desks and frontiers are the scenario's; `desks` entries annotate map desks.
+  std::shared_ptr<ScenarioMap> map;
+  if (const auto m = root["map"]) {
+    MapSpec spec = read_map_spec(r, m, source);
+    map = std::make_shared<ScenarioMap>(load_map(r, m, spec, scenes));
+    for (const MapDesk& d : map->desks) {
+      if (d.polygon_m.empty()) continue;
+      s.desks.push_back(DeskInfo{d.id, centroid_of(d.polygon_m), false});
+    }
+    s.frontiers = frontier_infos(map->frontiers);
+    if (root["frontiers"])
+      r.fail(root["frontiers"], "with a map the frontiers come from it; remove 'frontiers'");
+  }
   std::set<int> ids;
   if (const auto desks = root["desks"]) {
     if (!desks.IsSequence()) r.fail(desks, "desks must be a list");
@@ -339,9 +637,24 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
       info.id = r.integer(r.require(d, "id", "a desk"), "desk id");
       if (!ids.insert(info.id).second)
         r.fail(d["id"], "duplicate desk id " + std::to_string(info.id));
-      info.centre_m = r.point(r.require(d, "centre", "a desk"), "desk centre");
-      if (d["searched"]) info.searched = r.boolean(d["searched"], "searched");
-      s.desks.push_back(info);
+      DeskInfo* target = &info;
+      if (map) {
+        target = nullptr;
+        for (auto& known : s.desks)
+          if (known.id == info.id) target = &known;
+        if (target == nullptr) {
+          std::string list;
+          for (const auto& known : s.desks)
+            list += (list.empty() ? "" : ", ") + std::to_string(known.id);
+          r.fail(d["id"], "no desk " + std::to_string(info.id) +
+                              " in the map (desks: " + (list.empty() ? "none" : list) + ")");
+        }
+        if (d["centre"]) target->centre_m = r.point(d["centre"], "desk centre");
+      } else {
+        info.centre_m = r.point(r.require(d, "centre", "a desk"), "desk centre");
+      }
+      if (d["searched"]) target->searched = r.boolean(d["searched"], "searched");
+      if (!map) s.desks.push_back(info);
     }
   }
   ids.clear();
@@ -393,17 +706,39 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     }
   }
   if (root["answer"]) s.answer = read_answer(r, root["answer"]);
-  if (root["robot"]) read_robot(r, root["robot"], s);
+  if (root["robot"]) read_robot(r, root["robot"], s, map.get());
   if (root["person_question"]) read_person_question(r, root["person_question"], s);
+  if (root["planning"]) {
+    if (!map) r.fail(root["planning"], "planning options need a map");
+    read_planning(r, root["planning"], s.planning);
+  }
+  s.next_viewpoint_given = s.robot_history.next_viewpoint.has_value();
+  if (map) {
+    const auto robot = root["robot"];
+    if (!(robot && robot["position"]) && map->robot_start_m) s.robot_m = *map->robot_start_m;
+    // Coverage (thesis 3.1.1): searched desks as the person's, the robot's searched desks as seen.
+    for (const auto& d : s.desks)
+      if (d.searched) flag_desk(*map, d.id, mapping::kSearchedByPerson);
+    for (std::size_t k = 0; k < s.robot_history.searched_desk_ids.size(); ++k) {
+      const int id = s.robot_history.searched_desk_ids[k];
+      if (!flag_desk(*map, id, mapping::kSeenByRobot))
+        r.fail(robot["searched_desks"][k]["id"],
+               "no desk " + std::to_string(id) + " in the map for searched_desks");
+      // Searched by the robot: prediction skips it too (3.3.2).
+      for (auto& d : s.desks)
+        if (d.id == id) d.searched = true;
+    }
+    s.map = std::move(map);
+  }
   return s;
 }
 
-Scenario load_scenario(const std::string& path) {
+Scenario load_scenario(const std::string& path, const SceneMapBuilder& scenes) {
   std::ifstream in(path);
   if (!in) throw Error::in_file(path, "cannot open the scenario file");
   std::stringstream buf;
   buf << in.rdbuf();
-  return parse_scenario(buf.str(), path);
+  return parse_scenario(buf.str(), path, scenes);
 }
 
 namespace {
@@ -538,9 +873,63 @@ std::string reason_about(const Scenario& s) {
     out["answer"] = nullptr;
   }
 
+  // thesis 3.4: the robot's next action on the map.
+  RobotSearchHistory history = s.robot_history;
+  Json action = nullptr;
+  if (s.map) {
+    const ScenarioMap& m = *s.map;
+    PlanningInput in;
+    in.map = &m.labels;
+    in.frontiers = m.frontiers;
+    in.robot_m = s.robot_m;
+    in.voxels = m.voxels.get();
+    const PlannedAction a = plan_action(in, s.planning);
+    if (a.kind != ActionKind::kNone) {
+      // thesis 4.3.3: "Where will you search?" points at the planned viewpoint unless given.
+      if (!s.next_viewpoint_given) history.next_viewpoint = a.position_m;
+    }
+    const PlanningStats& st = a.stats;
+    action = Json{{"kind", to_string(a.kind)}};
+    action["target"] =
+        a.kind == ActionKind::kNone
+            ? Json(nullptr)
+            : Json{{"kind", a.kind == ActionKind::kObjectExploration ? "desk" : "frontier"},
+                   {"id", a.target_id}};
+    action["position"] = a.kind == ActionKind::kNone
+                             ? Json(nullptr)
+                             : Json::array({a.position_m.x(), a.position_m.y()});
+    action["yaw_deg"] = geometry::rad_to_deg(a.yaw_rad);
+    action["tilt_deg"] = geometry::rad_to_deg(a.tilt_rad);
+    action["travel_time_s"] = a.travel_time_s;
+    action["visible_cells"] = a.visible_cells;
+    action["gain"] = a.gain;
+    action["stats"] = Json{{"desks_with_unseen_surface", st.desks_with_unseen_surface},
+                           {"candidate_positions", st.candidate_positions},
+                           {"rejected_footprint", st.rejected_footprint},
+                           {"unreachable", st.unreachable},
+                           {"pruned", st.pruned},
+                           {"evaluated", st.evaluated},
+                           {"rays_cast", st.rays_cast},
+                           {"frontiers_excluded", st.frontiers_excluded},
+                           {"frontiers_unreachable", st.frontiers_unreachable}};
+    action["reason"] = reason_json(a.reason);
+    const geometry::Grid2& g = m.labels.grid();
+    Json mj{{"source", m.description},
+            {"grid", {{"width", g.width}, {"height", g.height}, {"resolution_m", g.resolution}}},
+            {"desks", m.desks.size()},
+            {"frontiers", m.frontiers.size()},
+            {"voxel_occlusion", m.voxels != nullptr},
+            {"robot", {s.robot_m.x(), s.robot_m.y()}}};
+    mj["cells_searched_by_person"] = m.labels.count(mapping::kSearchedByPerson);
+    mj["cells_seen_by_robot"] = m.labels.count(mapping::kSeenByRobot);
+    out["map"] = mj;
+  } else {
+    out["map"] = nullptr;
+  }
+
   // thesis 4.2-4.4: the robot's answer to the person's question, asked from the last position.
   if (s.person_question) {
-    const auto ra = answer_person(s.robot_m, last.position_m, *s.person_question, s.robot_history,
+    const auto ra = answer_person(s.robot_m, last.position_m, *s.person_question, history,
                                   s.person_question_options);
     Json pj{{"answer", to_string(ra.kind)},
             {"face_deg", geometry::rad_to_deg(ra.face_yaw_rad)},
@@ -552,6 +941,11 @@ std::string reason_about(const Scenario& s) {
   } else {
     out["person_question"] = nullptr;
   }
+  out["action"] = action;
+  if (!s.map)
+    out["action_note"] =
+        "no map in the scenario, so no action is planned (add map: {scene: NAME} or map: {dir: "
+        "PATH})";
   return out.dump(2) + "\n";
 }
 
