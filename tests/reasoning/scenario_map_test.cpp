@@ -14,7 +14,7 @@
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/reasoning/action_planning.hpp"
 #include "coseek/reasoning/scenario.hpp"
-#include "run_coseek.hpp"
+#include "support/run_coseek.hpp"
 
 namespace coseek::reasoning {
 namespace {
@@ -38,6 +38,7 @@ void write(const fs::path& path, const std::string& text) {
 // A 10 m x 8 m room at 0.1 m, walls round it; x > 8 m unknown (one frontier at x = 8); desk 1 at
 // x 2..4, y 4..5 and desk 2 at x 5..7, y 4..5 (their legs occupied at the corners).
 void write_map_dir(const fs::path& dir) {
+  fs::create_directories(dir);
   const geometry::Grid2 grid = geometry::Grid2::covering({0.0, 0.0}, {10.0, 8.0}, 0.1);
   std::vector<mapping::CellState> states(grid.size(), mapping::CellState::kFree);
   for (int y = 0; y < grid.height; ++y) {

@@ -56,10 +56,11 @@ TEST(Scenario, ParsesAndReasonsOnAMinimalFile) {
 }
 
 TEST(Scenario, ErrorsNameLineAndColumn) {
-  EXPECT_EQ(error_of(std::string(kMinimal) + "polcy: thesis\n"),
-            "s.yaml:7:1: unknown key 'polcy' in the scenario (expected one of: answer, desks, "
-            "estimation, frontiers, min_stays, now_s, observations, person_question, policy, "
-            "prediction, question, robot, travel_times, walking_speed_mps)");
+  EXPECT_EQ(
+      error_of(std::string(kMinimal) + "polcy: thesis\n"),
+      "s.yaml:7:1: unknown key 'polcy' in the scenario (expected one of: answer, desks, "
+      "estimation, frontiers, map, min_stays, now_s, observations, person_question, planning, "
+      "policy, prediction, question, robot, travel_times, walking_speed_mps)");
   EXPECT_EQ(error_of(std::string(kMinimal) + "policy: sometimes\n"),
             "s.yaml:7:9: unknown policy 'sometimes' (never, thesis)");
   EXPECT_EQ(error_of("observations:\n  - {position: [0, x], time_s: 0}\n"),
