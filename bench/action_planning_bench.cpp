@@ -105,7 +105,7 @@ void BM_PlanAction(benchmark::State& state) {
   }
   state.counters["evaluated"] = static_cast<double>(a.stats.evaluated);
   state.counters["rays"] = static_cast<double>(a.stats.rays_cast);
-  state.counters["gain"] = a.gain;
+  state.counters["gain"] = benchmark::Counter(a.gain);
   state.counters["visible_cells"] = static_cast<double>(a.visible_cells);
   state.counters["target_desk"] = a.target_id;
   state.SetLabel(std::string(with_voxels ? "voxel occlusion" : "grid occlusion") +

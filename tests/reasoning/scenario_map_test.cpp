@@ -3,6 +3,7 @@
 // Object then Frontier Exploration, bad map input, and the shipped scene scenarios end to end.
 
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include "coseek/geometry/error.hpp"
 #include "coseek/mapping/map_io.hpp"
+#include "coseek/mapping/voxel_map.hpp"
 #include "coseek/reasoning/action_planning.hpp"
 #include "coseek/reasoning/scenario.hpp"
 #include "support/run_coseek.hpp"
@@ -110,6 +112,34 @@ TEST(ScenarioMap, MapDirGivesDesksFrontiersCoverageAndTheAction) {
   EXPECT_EQ(j2["action"]["target"]["id"], s2.map->frontiers[0].id);
   EXPECT_NEAR(j2["action"]["position"][0].get<double>(), 7.95, 1e-9);  // last known column
   EXPECT_GT(j2["action"]["travel_time_s"].get<double>(), 6.9 / 0.5);
+}
+
+TEST(ScenarioMap, OctomapInTheDirectoryGivesVoxelOcclusion) {
+  const fs::path dir = scratch("scenario_map_voxels");
+  write_map_dir(dir / "office_map");
+  // A 1.5 m high box wall south of desk 2 (x 4.5..7.5, y 3.0..3.3), 0.05 m voxels.
+  octomap::OcTree tree(0.05);
+  for (double x = 4.525; x < 7.5; x += 0.05)
+    for (double y = 3.025; y < 3.3; y += 0.05)
+      for (double z = 0.025; z < 1.5; z += 0.05) tree.updateNode(octomap::point3d(x, y, z), true);
+  tree.writeBinary((dir / "office_map" / "octomap.bt").string());
+  const Scenario s = parse_scenario(kScenario, (dir / "s.yaml").string());
+  ASSERT_TRUE(s.map->voxels);
+  const json j = json::parse(reason_about(s));
+  EXPECT_EQ(j["map"]["voxel_occlusion"], true);
+  const json& a = j["action"];
+  ASSERT_EQ(a["kind"], "object-exploration") << a.dump(2);
+  PlanningInput in{&s.map->labels, s.map->frontiers, s.robot_m, nullptr, s.map->voxels.get()};
+  const PlannedAction p = plan_action(in);
+  EXPECT_EQ(a["visible_cells"].get<std::size_t>(), p.visible_cells);
+  EXPECT_EQ(a["position"][0].get<double>(), p.position_m.x());
+  EXPECT_NE(a["reason"]["detail"].get<std::string>().find("voxel map"), std::string::npos);
+  EXPECT_GT(a["stats"]["rays_cast"].get<int>(), 0);
+  // voxels: false ignores the file.
+  const std::string rest = std::string(kScenario).substr(std::string(kScenario).find('\n') + 1);
+  const Scenario off =
+      parse_scenario("map: {dir: office_map, voxels: false}\n" + rest, (dir / "s.yaml").string());
+  EXPECT_FALSE(off.map->voxels);
 }
 
 TEST(ScenarioMap, WithoutAMapTheActionIsNullWithANote) {
