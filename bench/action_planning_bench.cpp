@@ -1,12 +1,14 @@
 // plan_action (thesis 3.4) on the office scene at the robot's 0.05 m grid, with the occlusion on
 // the occupancy grid (2D) and in a voxel map built from the rendered office tour (3D). Cases: all
 // 15 desks unseen (the first plan of a search) and one desk left (desk 8; the others seen).
-// Counters: positions evaluated, rays cast, and the chosen gain.
+// Counters: positions evaluated, rays cast, the chosen desk and its visible cells (the gain in
+// the label).
 
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "coseek/mapping/label_map.hpp"
@@ -101,15 +103,15 @@ void BM_PlanAction(benchmark::State& state) {
   reasoning::PlannedAction a;
   for (auto _ : state) {
     a = reasoning::plan_action(in);
-    benchmark::DoNotOptimize(a.gain);
+    benchmark::DoNotOptimize(a.visible_cells);  // (an integer: the inline asm can garble doubles)
   }
   state.counters["evaluated"] = static_cast<double>(a.stats.evaluated);
   state.counters["rays"] = static_cast<double>(a.stats.rays_cast);
-  state.counters["gain"] = benchmark::Counter(a.gain);
   state.counters["visible_cells"] = static_cast<double>(a.visible_cells);
   state.counters["target_desk"] = a.target_id;
   state.SetLabel(std::string(with_voxels ? "voxel occlusion" : "grid occlusion") +
-                 (one_desk_left ? ", desk 8 left" : ", all desks unseen"));
+                 (one_desk_left ? ", desk 8 left" : ", all desks unseen") + ", gain " +
+                 std::to_string(a.gain) + ", travel " + std::to_string(a.travel_time_s) + " s");
 }
 BENCHMARK(BM_PlanAction)
     ->ArgsProduct({{0, 1}, {0, 1}})
