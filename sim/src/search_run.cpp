@@ -515,10 +515,19 @@ RunResult run_search(const Scene& scene, const RunOptions& options, const RunPro
   RunTiming& timing = result.timing;
   timing.wall_s = seconds_since(wall0);
   timing.real_time_factor = timing.wall_s > 0.0 ? t / timing.wall_s : 0.0;
+  const RobotTiming& rt = robot->timing();
+  const double robot_own_s = robot_s - sensors.render_s() - sensors.laser_s();
+  const double robot_staged_s =
+      rt.laser_s + rt.mapping_s + rt.perception_s + rt.reasoning_s + rt.navigation_s;
   timing.stage_s = {{"render", sensors.render_s()},
                     {"laser_raycast", sensors.laser_s()},
                     {"person", person_s},
-                    {"robot", robot_s - sensors.render_s() - sensors.laser_s()},
+                    {"robot_laser", rt.laser_s},
+                    {"robot_mapping", rt.mapping_s},
+                    {"robot_perception", rt.perception_s},
+                    {"robot_reasoning", rt.reasoning_s},
+                    {"robot_navigation", rt.navigation_s},
+                    {"robot_other", std::max(0.0, robot_own_s - robot_staged_s)},
                     {"world", std::max(0.0, timing.wall_s - person_s - robot_s)}};
   if (robot_out) *robot_out = std::move(robot);
   return result;
