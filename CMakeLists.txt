@@ -55,4 +55,5 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coseekConfig.cmake
   DESTINATION lib/cmake/coseek)
 install(DIRECTORY datasets/scenes DESTINATION share/coseek)
 install(FILES config/default.yaml DESTINATION share/coseek)
+install(PROGRAMS scripts/plot_experiment.py DESTINATION share/coseek/scripts)
 export(EXPORT coseekTargets NAMESPACE coseek:: FILE ${CMAKE_CURRENT_BINARY_DIR}/coseekTargets.cmake)

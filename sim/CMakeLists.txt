@@ -4,4 +4,7 @@ coseek_add_module(sim
                opencv_imgcodecs TBB::tbb
   # scenes_dir(): the source tree's scenes, else the installed ones.
   DEFINITIONS COSEEK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/datasets/scenes"
-              COSEEK_INSTALL_SCENES_DIR="${CMAKE_INSTALL_PREFIX}/share/coseek/scenes")
+              COSEEK_INSTALL_SCENES_DIR="${CMAKE_INSTALL_PREFIX}/share/coseek/scenes"
+  # plot_script_path(): scripts/plot_experiment.py of the source tree, else the installed one.
+              COSEEK_SOURCE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+              COSEEK_INSTALL_SCRIPTS_DIR="${CMAKE_INSTALL_PREFIX}/share/coseek/scripts")
