@@ -89,10 +89,7 @@ const coseek::app::CommandRegistration kExperiment{
         a->options.conditions = parse_conditions(a->conditions);
         if (!a->shard.empty()) a->options.shard = sim::parse_shard(a->shard);
         a->options.plots = !a->no_plots;
-        // TODO(lead): wire the config: a->options.run = sim::load_run_options(a->config, a->sets);
-        if (!a->config.empty() || !a->sets.empty()) {
-          throw coseek::Error("experiment: --config and --set are not available yet");
-        }
+        a->options.run = sim::load_run_options(a->config, a->sets);
         const sim::Scene scene = sim::load_scene(sim::resolve_scene(a->scene));
         const std::size_t runs = sim::shard_trials(a->options.trials, a->options.shard).size() *
                                  a->options.conditions.size();

@@ -272,14 +272,16 @@ void draw_plots(const fs::path& dir, fs::path script, const std::string& python,
 ExperimentReport write_outputs(const fs::path& out_dir, const Json& identity,
                                const std::function<TrialTable(const fs::path&)>& produce,
                                const std::vector<Condition>& conditions,
-                               const std::string& scene_name, bool complete, bool plots,
-                               const fs::path& script, const std::string& python) {
+                               const std::string& config_yaml, const std::string& scene_name,
+                               bool complete, bool plots, const fs::path& script,
+                               const std::string& python) {
   ExperimentReport report;
   StagedDirectory staged(out_dir);
   const fs::path& dir = staged.staging_path();
   const TrialTable table = produce(dir / "runs");
   report.runs = table.rows.size();
   write_bytes_atomically(dir / "experiment.json", identity.dump(2) + "\n");
+  write_bytes_atomically(dir / "config.yaml", config_yaml);
   write_bytes_atomically(dir / "trials.csv", trials_to_csv(table));
   if (complete) {
     write_bytes_atomically(dir / "summary.json", summary_to_json(table, conditions));
@@ -303,6 +305,7 @@ struct ShardData {
   fs::path dir;
   Json identity;
   TrialTable table;
+  std::string config_yaml;
 };
 
 ShardData read_shard(const fs::path& dir) {
@@ -328,6 +331,12 @@ ShardData read_shard(const fs::path& dir) {
   if (s.identity["format"] != kFormat) {
     throw Error::in_file(json_path.string(),
                          "not a coseek experiment (format is not '" + std::string(kFormat) + "')");
+  }
+  const fs::path config_path = dir / "config.yaml";
+  s.config_yaml = read_text(config_path);
+  if (hex16(fnv1a(s.config_yaml)) != s.identity["options_hash"]) {
+    throw Error::in_file(config_path.string(),
+                         "does not match the options_hash of experiment.json (edited?)");
   }
   const fs::path csv_path = dir / "trials.csv";
   s.table = parse_trials_csv(read_text(csv_path), csv_path.string());
@@ -375,29 +384,9 @@ std::vector<std::string> experiment_metric_names() {
 }
 
 std::string options_hash(const RunOptions& options) {
-  RunOptions o = options;
-  std::string text;
-  auto line = [&text](const std::string& section) {
-    return [&text, section](const char* key, const auto& value) {
-      text += section + "." + key + "=" + number_text(static_cast<double>(value)) + "\n";
-    };
-  };
-  // The `run:` and `dialogue:` sections (condition and seed are per run).
-  auto run = line("run");
-  run("dt_s", o.dt_s);
-  run("time_cap_s", o.time_cap_s);
-  run("target_match_m", o.target_match_m);
-  run("coverage_sample_s", o.coverage_sample_s);
-  auto dialogue = line("dialogue");
-  dialogue("robot_asks_mean_s", o.dialogue.robot_asks_mean_s);
-  dialogue("person_asks_mean_s", o.dialogue.person_asks_mean_s);
-  dialogue("robot_asks_bidirectional_mean_s", o.dialogue.robot_asks_bidirectional_mean_s);
-  dialogue("person_asks_bidirectional_mean_s", o.dialogue.person_asks_bidirectional_mean_s);
-  dialogue("sigma_log", o.dialogue.sigma_log);
-  dialogue("minimum_s", o.dialogue.minimum_s);
-  visit_options(o.person, line("person"));
-  visit_options(o.robot, line("robot"));
-  return hex16(fnv1a(text));
+  // Every section of the config (run, dialogue, person, robot); condition and seed are per run
+  // and not in it.
+  return hex16(fnv1a(run_options_to_yaml(options)));
 }
 
 fs::path plot_script_path() {
@@ -508,9 +497,9 @@ ExperimentReport run_experiment(const Scene& scene, const ExperimentOptions& opt
   const auto produce = [&](const fs::path& runs_dir) {
     return run_trials(scene, options, trial, progress, options.keep_runs ? runs_dir : fs::path());
   };
-  return write_outputs(out_dir, identity, produce, options.conditions, scene.name,
-                       options.shard.count == 1, options.plots, options.plot_script,
-                       options.python);
+  return write_outputs(out_dir, identity, produce, options.conditions,
+                       run_options_to_yaml(options.run), scene.name, options.shard.count == 1,
+                       options.plots, options.plot_script, options.python);
 }
 
 ExperimentReport merge_experiments(const std::vector<fs::path>& shard_dirs, const fs::path& out_dir,
@@ -636,8 +625,8 @@ ExperimentReport merge_experiments(const std::vector<fs::path>& shard_dirs, cons
     }
     return table;
   };
-  return write_outputs(out_dir, identity, produce, conditions, scene_name, true, options.plots,
-                       options.plot_script, options.python);
+  return write_outputs(out_dir, identity, produce, conditions, first.config_yaml, scene_name, true,
+                       options.plots, options.plot_script, options.python);
 }
 
 std::string trials_to_csv(const TrialTable& table) {

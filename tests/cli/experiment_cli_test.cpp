@@ -38,6 +38,9 @@ TEST(ExperimentCli, BadArguments) {
   expect_usage_error("experiment --trials 2 --jobs 0" + o, "--jobs", out);
   expect_usage_error("experiment --trials 2", "--out", out);
   expect_usage_error("experiment --trials 2 --scene no_such_scene" + o, "no_such_scene", out);
+  expect_usage_error("experiment --trials 2 --set person.no_such_key=1" + o, "no_such_key", out);
+  expect_usage_error("experiment --trials 2 --config " + (root / "none.yaml").string() + o,
+                     "none.yaml", out);
   expect_usage_error("experiment merge" + o, "DIR", out);
   expect_usage_error("experiment merge " + (root / "nowhere").string() + o, "nowhere", out);
   fs::create_directories(root / "empty");
@@ -73,7 +76,8 @@ TEST(ExperimentCli, MergeShards) {
       run_coseek("--quiet experiment merge --no-plots " + (root / "s1").string() + " " +
                  (root / "s2").string() + " --out " + (root / "merged").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"experiment.json", "trials.csv", "summary.json", "summary.md"}) {
+  for (const char* f :
+       {"experiment.json", "config.yaml", "trials.csv", "summary.json", "summary.md"}) {
     EXPECT_EQ(file_bytes(root / "full" / f), file_bytes(root / "merged" / f)) << f;
   }
   // One shard alone: refused, exit 2, nothing written.

@@ -84,7 +84,8 @@ ExperimentOptions small_options(int trials) {
   return o;
 }
 
-const char* kTables[] = {"experiment.json", "trials.csv", "summary.json", "summary.md"};
+const char* kTables[] = {"experiment.json", "config.yaml", "trials.csv", "summary.json",
+                         "summary.md"};
 
 void expect_same_tables(const fs::path& a, const fs::path& b) {
   for (const char* f : kTables) {
@@ -226,6 +227,11 @@ TEST(Experiment, MergeRefusesOtherExperimentsDuplicatesAndGaps) {
   csv.replace(third_field, csv.find(',', third_field) - third_field, "sideways");
   test::put_file(root / "damaged" / "trials.csv", csv);
   refuses({root / "a1", root / "damaged"}, "trials.csv:2:");
+  // Hand-edited options: config.yaml no longer matches the recorded hash.
+  fs::copy(root / "a2", root / "edited", fs::copy_options::recursive);
+  test::put_file(root / "edited" / "config.yaml",
+                 file_bytes(root / "a2" / "config.yaml") + "# edited\n");
+  refuses({root / "a1", root / "edited"}, "config.yaml: does not match");
 
   // The good pair merges.
   (void)merge_experiments({root / "a1", root / "a2"}, root / "good", no_plots);
@@ -372,6 +378,9 @@ TEST(Experiment, OptionsHash) {
   RunOptions b;
   EXPECT_EQ(options_hash(a), options_hash(b));
   EXPECT_EQ(options_hash(a).size(), 16u);
+  // config.yaml of an experiment reads back to the same options, hence the same hash.
+  EXPECT_EQ(options_hash(load_run_options({}, {"person.speed_mps=1.0"})), options_hash(a));
+  EXPECT_NE(options_hash(load_run_options({}, {"person.speed_mps=1.1"})), options_hash(a));
   b.seed = 99;  // per run, not part of the experiment's options
   b.condition = Condition::kOracle;
   EXPECT_EQ(options_hash(a), options_hash(b));

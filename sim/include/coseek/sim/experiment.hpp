@@ -8,13 +8,14 @@
 //
 // Output directory (written staged, appearing complete or not at all):
 //   experiment.json  identity: scene, scene and options hashes, seed, trials, conditions, shard
+//   config.yaml      the base run options (run_options_to_yaml; options_hash is its hash)
 //   trials.csv       a row per trial and condition: trial, seed, condition, every scalar metric
 //   summary.json     {"conditions": {NAME: {METRIC: {mean, sd, ci95, n}}}, "tests": {...}}
 //   summary.md       the thesis's Table 5.1 and Tables 5.2-5.4 layouts, paired tests, the thesis
 //   box_<metric>.png box plots of time, duplicates and distance (thesis Figures 5.2-5.4)
 //   runs/<condition>/trial_<i>/  each run's own outputs, when keep_runs is set
-// A shard (count > 1) writes experiment.json, trials.csv and runs/ only; merge_experiments joins
-// shards into the full outputs.
+// A shard (count > 1) writes experiment.json, config.yaml, trials.csv and runs/ only;
+// merge_experiments joins shards into the full outputs.
 
 #include <cstddef>
 #include <cstdint>
@@ -118,8 +119,8 @@ ExperimentReport merge_experiments(const std::vector<std::filesystem::path>& sha
                                               const std::vector<Condition>& conditions,
                                               const std::string& scene_name);
 
-// A hash of every base option that changes results (not the condition and seed set per run), as
-// 16 hex digits; shards of one experiment agree on it.
+// The FNV-1a hash of run_options_to_yaml(options) (every option but the condition and seed, which
+// are per run), as 16 hex digits; shards of one experiment agree on it.
 [[nodiscard]] std::string options_hash(const RunOptions& options);
 // scripts/plot_experiment.py: $COSEEK_SCRIPTS_DIR, else the source tree's scripts, else the
 // installed share/coseek/scripts.
