@@ -22,7 +22,60 @@ dialogue:
   minimum_s: 2.0                         # one question and one answer take at least this
 
 # ---- person: the simulated person (sim/person.hpp) ----
-person: {}
+person:
+  # The model and every rule: docs/person_model.md.
+  speed_mps: 1.0                # issue F: about 1.0 m/s, a calm indoor walking pace
+  fov_deg: 110.0                # issue F: ~110 degree field of view
+  view_range_m: 10.0            # issue F: up to ~10 m (the office is 14 m x 10 m)
+  eye_height_m: 1.6             # a standing adult; sight is checked in the plane
+  occluder_min_height_m: 1.2    # walls, boxes this tall hide what is behind them; desks do not
+  body_radius_m: 0.25           # about half a person's shoulder width: clearance from obstacles
+  search_distance_m: 1.0        # issue F: steps within ~1 m of the desk top's edge to search it
+  search_time_s: 4.0            # issue F: "looking for a few seconds"
+  other_choice_probability: 0.1 # issue F: a small seeded chance of not taking the nearest desk
+  pointing_noise_deg: 8.0       # issue F: ~8 degree sigma of pointing answers
+  answer_error_rate: 0.05       # issue F: a small error rate (a flipped yes/no, a wrong desk)
+  # The robot this near a desk's edge, looking at it, in view: "it searched that desk" (the
+  # robot's viewpoints lie 0.8-1.5 m from a desk's edge, sim/tour.hpp).
+  saw_robot_at_desk_m: 1.5
+  ask_cooldown_s: 30.0          # issue F asks for a cooldown: a few questions per run (thesis 5.4)
+  ask_back_probability: 0.5     # thesis 5.4: people often asked back after answering the robot
+  attention_range_m: 7.6        # thesis 4.2: the outer bound of public distance
+  sight_rate_hz: 4.0            # sight refreshed every 0.25 m of walking
+  nav_resolution_m: 0.1         # walking raster: 1 m aisles stay 5 cells wide, solves stay cheap
+  sight_resolution_m: 0.1       # occluder and seen-space raster: walls are 0.1-0.15 m thick
+  # "Did you search here?": Yes when a desk searched in the asked interval is centred within this
+  # of the pointed point (about one desk pitch), or the point lies in the hull of those desks.
+  did_you_search_radius_m: 1.5
+  # A point the robot indicates (a viewpoint, a desk centre) stands for the nearest desk whose
+  # edge is within this: a viewpoint lies up to 1.5 m from its desk.
+  indicated_desk_radius_m: 1.5
+  # After a minute without seeing the robot, ask "Where have you searched?" (thesis 5.4: asking
+  # helped most when the robot had been out of sight).
+  long_unseen_s: 60.0
+  explore_replan_s: 2.0         # least time between two exploration goals
 
 # ---- robot: the robot agent (sim/robot_agent.hpp) ----
-robot: {}
+robot:
+  speed_mps: 0.3                # thesis 5.1 / issue F: HSR-like base, about 0.3 m/s
+  turn_rate_rad_s: 0.8          # HSR-like yaw rate (sim::MotionOptions)
+  head_rate_rad_s: 1.5          # pan/tilt speed limit (sim::MotionOptions)
+  radius_m: 0.25                # issue F: 0.25 m footprint; the planning grid is inflated by it
+  laser_rate_hz: 10.0           # issue F: laser ~10 Hz
+  camera_rate_hz: 2.0           # issue F: RGB-D ~2 Hz
+  decision_rate_hz: 1.0         # issue F: decisions about 1 Hz and on events
+  grid_resolution_m: 0.05       # the mapping pipeline's default (docs/map_command.md)
+  voxel_resolution_m: 0.05      # the mapping pipeline's default
+  camera_max_range_m: 3.5       # Xtion depth range (thesis 5.1)
+  depth_stride: 2               # every 2nd depth pixel into the voxel map: the robot's time budget
+  searched_fraction: 0.9        # issue F: a desk is searched once 90 % of its top was seen
+  ask_distance_m: 2.0           # walks this near the person (in view) to ask
+  ask_cooldown_s: 20.0          # issue F: cooldown between questions; 20 s lets the person search a desk and walk on
+  person_unseen_after_s: 2.0    # thesis 3.3.1: a gap this long starts a route estimation at the next sighting
+  searched_min_area_m2: 0.3     # the desk detector's smallest desk: smaller polygons are never searched
+  searched_ring_fraction: 0.9   # of the 0.15 m ring around the polygon in camera view: a desk cut by the image border does not count
+  viewpoint_dwell_s: 4.0        # waiting at a desk viewpoint for the top to be covered (2 Hz: 8 frames)
+  desk_view_attempts: 3         # viewpoints per desk before its unseen rest is left to the person
+  approach_timeout_s: 30.0      # gives up walking to the person (1 m/s against 0.3 m/s)
+  obstacle_min_z_m: 0.35        # voxel band added to the laser plane (0.3 m): chair seats, desk tops
+  obstacle_max_z_m: 1.5         # up to the HSR's height while driving
