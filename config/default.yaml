@@ -72,6 +72,9 @@ robot:
   ask_distance_m: 2.0           # walks this near the person (in view) to ask
   ask_cooldown_s: 20.0          # issue F: cooldown between questions; 20 s lets the person search a desk and walk on
   person_unseen_after_s: 2.0    # thesis 3.3.1: a gap this long starts a route estimation at the next sighting
+  observed_search_distance_m: 1.3  # a person standing this near a desk (its 1 m search distance plus
+                                   # detection error) ...
+  observed_search_min_s: 3.0       # ... for this long is seen searching it (person search_time_s is 4 s)
   searched_min_area_m2: 0.3     # the desk detector's smallest desk: smaller polygons are never searched
   searched_ring_fraction: 0.9   # of the 0.15 m ring around the polygon in camera view: a desk cut by the image border does not count
   viewpoint_dwell_s: 4.0        # waiting at a desk viewpoint for the top to be covered (2 Hz: 8 frames)

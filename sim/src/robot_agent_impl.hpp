@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <string>
@@ -145,6 +146,8 @@ struct RobotAgent::Impl {
   // ---- person ----
   std::vector<PersonSighting> sightings;
   std::optional<PersonSighting> last_seen;
+  std::map<int, double> person_near_since;  // desk id -> start of the current stay near it
+  std::set<int> person_seen_searching;      // desks the robot saw the person search
   bool person_in_last_frame = false;
   double last_prediction_s = -1e9;
   double last_question_s = -1e9;
@@ -192,6 +195,7 @@ struct RobotAgent::Impl {
 
   // ---- robot_person.cpp ----
   void person_detected(double t, const Eigen::Vector2d& p);
+  void observe_person_searching(double t, const Eigen::Vector2d& p);
   void estimate_route(double t, const PersonSighting& from, const PersonSighting& to);
   void predict_route(double t);
   void offer_question(double t, PendingQuestion q);

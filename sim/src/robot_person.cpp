@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "coseek/geometry/pointing.hpp"
 #include "coseek/reasoning/from_mapping.hpp"
@@ -120,6 +121,24 @@ void mark_polygon(mapping::LabelMap& map, const std::vector<Eigen::Vector2d>& po
   }
 }
 
+// Distance from a point to a polygon's outline, 0 inside.
+double polygon_distance(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  if (poly.size() < 3) return std::numeric_limits<double>::infinity();
+  bool inside = false;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
+      inside = !inside;
+    const Eigen::Vector2d ab = a - b;
+    const double s = std::clamp((p - b).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+    best = std::min(best, (p - (b + s * ab)).norm());
+  }
+  return inside ? 0.0 : best;
+}
+
 }  // namespace
 
 std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
@@ -176,7 +195,11 @@ void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
     return;
   }
   const double unseen_s = t - before->time_s;
-  if (unseen_s <= options.person_unseen_after_s) return;
+  if (unseen_s <= options.person_unseen_after_s) {
+    observe_person_searching(t, p);
+    return;
+  }
+  person_near_since.clear();
   event(t, "person-seen",
         {{"position_m", {p.x(), p.y()}}, {"unseen_s", unseen_s}, {"first", false}});
   decide_now = true;
@@ -186,6 +209,29 @@ void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   const auto t0 = Clock::now();
   estimate_route(t, *before, *last_seen);
   timing.reasoning_s += seconds_since(t0);
+}
+
+// Seen stretches: the person's path and the desks it was seen standing at (thesis 3.1.1 person
+// path layer; the desk counts as searched by the person).
+void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d& p) {
+  if (sightings.size() >= 2 && labels.grid().size() > 0) {
+    labels.mark_path({sightings[sightings.size() - 2].position_m, p}, mapping::kPersonPath);
+  }
+  for (const perception::Desk& d : desks) {
+    if (person_seen_searching.count(d.id)) continue;
+    if (polygon_distance(d.polygon, p) > options.observed_search_distance_m) {
+      person_near_since.erase(d.id);
+      continue;
+    }
+    const auto [it, fresh] = person_near_since.emplace(d.id, t);
+    if (fresh || t - it->second < options.observed_search_min_s) continue;
+    person_seen_searching.insert(d.id);
+    mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
+    event(t, "person-seen-searching",
+          {{"desk", d.id}, {"position_m", {p.x(), p.y()}}, {"stay_s", t - it->second}});
+    decide_now = true;
+    decide_reason = "person-seen-searching";
+  }
 }
 
 void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,

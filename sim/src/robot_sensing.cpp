@@ -308,7 +308,8 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     if (!cell_box(g, lo.array() - kRingM - g.resolution, hi.array() + kRingM + g.resolution, c0,
                   c1))
       continue;
-    std::size_t cells = 0, seen = 0, ring = 0, ring_seen = 0;
+    std::size_t cells = 0, seen = 0, ring = 0, ring_seen = 0, person_cells = 0;
+    const geometry::Grid2& lg = labels.grid();
     // Seen from above: a depth point at the top's height (within 6 cm below it).
     const float top_min = static_cast<float>(d.top_height_m - 0.06);
     for (int y = c0.y; y <= c1.y; ++y) {
@@ -317,6 +318,10 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
         if (inside_convex(poly, p, tol)) {
           ++cells;
           if (top_z.at({x, y}) >= top_min) ++seen;
+          if (lg.size() > 0) {
+            const auto lc = lg.cell_in_grid(p);
+            if (lc && (labels.coverage(*lc) & mapping::kSearchedByPerson)) ++person_cells;
+          }
         } else if (distance_to_polygon(poly, p) <= kRingM) {
           ++ring;
           if (plane_in_view.at({x, y})) ++ring_seen;
@@ -332,6 +337,19 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
         rec.ring_in_view < options.searched_ring_fraction)
       continue;
     rec.searched = true;
+    // A desk the robot believes the person searched (estimated, seen, told or the oracle) is not
+    // searched again when the robot's camera happens to cover it: no search is reported.
+    if (2 * person_cells >= cells && cells > 0) {
+      event(t, "desk-covered",
+            {{"desk", d.id},
+             {"seen_fraction", fraction},
+             {"reason",
+              {{"rule", "known-searched-by-person"},
+               {"detail", "the top was covered, but the person is believed to have searched it"},
+               {"value", static_cast<double>(person_cells) / static_cast<double>(cells)},
+               {"threshold", 0.5}}}});
+      continue;
+    }
     RobotSearchedDesk s;
     s.robot_desk_id = d.id;
     s.polygon = d.polygon;

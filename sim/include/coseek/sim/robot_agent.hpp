@@ -63,6 +63,11 @@ struct RobotOptions {
   // The person is "unseen" after this long without a detection; the next sighting starts a route
   // estimation (thesis 3.3.1).
   double person_unseen_after_s = 2.0;
+  // A person seen standing within this of a detected desk for at least observed_search_min_s is
+  // seen searching it: the desk is marked searched by the person (the estimation of thesis 3.3.1
+  // covers the unseen stretches; this covers the seen ones).
+  double observed_search_distance_m = 1.3;
+  double observed_search_min_s = 3.0;
   // Searched-desk rule (docs/robot_agent.md): besides searched_fraction of its polygon cells seen
   // from above, the polygon must be at least this large and this fraction of the ring of cells
   // around it (0.15 m wide) must have been inside the camera's view at desk-top height, so that
@@ -100,6 +105,8 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("ask_distance_m", o.ask_distance_m);
   v("ask_cooldown_s", o.ask_cooldown_s);
   v("person_unseen_after_s", o.person_unseen_after_s);
+  v("observed_search_distance_m", o.observed_search_distance_m);
+  v("observed_search_min_s", o.observed_search_min_s);
   v("searched_min_area_m2", o.searched_min_area_m2);
   v("searched_ring_fraction", o.searched_ring_fraction);
   v("viewpoint_dwell_s", o.viewpoint_dwell_s);
