@@ -87,7 +87,10 @@ Cloud filter_cloud(const Cloud& sensor_cloud, const Eigen::Isometry3d& world_T_s
     cloud = kept;
   }
   PclCloud world;
-  pcl::transformPointCloud(*cloud, world, world_T_sensor.matrix().cast<float>());
+  // An empty cloud would make PCL warn about a zero width; there is nothing to transform.
+  if (!cloud->empty()) {
+    pcl::transformPointCloud(*cloud, world, world_T_sensor.matrix().cast<float>());
+  }
 
   Cloud out;
   out.points.reserve(world.size());

@@ -196,6 +196,7 @@ struct RobotAgent::Impl {
   // ---- robot_person.cpp ----
   void person_detected(double t, const Eigen::Vector2d& p);
   void observe_person_searching(double t, const Eigen::Vector2d& p);
+  [[nodiscard]] Eigen::Vector2d snap_to_free(const Eigen::Vector2d& p) const;
   void estimate_route(double t, const PersonSighting& from, const PersonSighting& to);
   void predict_route(double t);
   void offer_question(double t, PendingQuestion q);

@@ -211,6 +211,33 @@ void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   timing.reasoning_s += seconds_since(t0);
 }
 
+// The person stands where the robot's map has its body as an obstacle (the laser sees it) or
+// next to a desk edge: travel times are taken from the nearest free cell within 0.75 m.
+Eigen::Vector2d RobotAgent::Impl::snap_to_free(const Eigen::Vector2d& p) const {
+  if (grid.size() == 0 || nav_states.size() != grid.size()) return p;
+  const auto free_at = [&](const geometry::Cell& c) {
+    return grid.contains(c) &&
+           static_cast<mapping::CellState>(nav_states[grid.index(c)]) == mapping::CellState::kFree;
+  };
+  const geometry::Cell c0 = grid.cell_of(p);
+  if (free_at(c0)) return p;
+  const int max_r = static_cast<int>(std::ceil(0.75 / grid.resolution));
+  std::optional<geometry::Cell> best;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int r = 1; r <= max_r && !best; ++r) {
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        if (std::max(std::abs(dx), std::abs(dy)) != r) continue;  // the ring of radius r
+        const geometry::Cell c{c0.x + dx, c0.y + dy};
+        if (!free_at(c)) continue;
+        const double d2 = (grid.center_of(c) - p).squaredNorm();
+        if (d2 < best_d2) best_d2 = d2, best = c;
+      }
+    }
+  }
+  return best ? grid.center_of(*best) : p;
+}
+
 // Seen stretches: the person's path and the desks it was seen standing at (thesis 3.1.1 person
 // path layer; the desk counts as searched by the person).
 void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d& p) {
@@ -241,8 +268,8 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
   if (!person_travel) return;
   ++counters.estimations;
   reasoning::EstimationProblem problem;
-  problem.origin = reasoning::Place::point(0, from.position_m);
-  problem.destination = reasoning::Place::point(1, to.position_m);
+  problem.origin = reasoning::Place::point(0, snap_to_free(from.position_m));
+  problem.destination = reasoning::Place::point(1, snap_to_free(to.position_m));
   problem.elapsed_s = to.time_s - from.time_s;
   problem.desks = desk_infos();
   problem.frontiers = frontier_infos;
@@ -286,7 +313,7 @@ void RobotAgent::Impl::predict_route(double t) {
   if (!person_travel) return;
   ++counters.predictions;
   last_prediction_s = t;
-  const reasoning::Place person = reasoning::Place::point(2, last_seen->position_m);
+  const reasoning::Place person = reasoning::Place::point(2, snap_to_free(last_seen->position_m));
   const reasoning::PredictionResult r = reasoning::predict_routes(
       person, t - last_seen->time_s, desk_infos(), frontier_infos, *person_travel);
   json fields = {{"person_m", {last_seen->position_m.x(), last_seen->position_m.y()}},
