@@ -90,6 +90,9 @@ RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& senso
     if (m.next_camera_s < time_s) m.next_camera_s = time_s + 1.0 / m.options.camera_rate_hz;
   }
   const auto t0 = Clock::now();
+  // Prediction runs inside decide() and counts as reasoning: navigation gets the rest, so that
+  // the stages add up.
+  const double reasoning_before_s = m.timing.reasoning_s;
   if (!m.talking) {
     if (m.path_blocked()) {
       m.decide_now = true;
@@ -100,7 +103,8 @@ RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& senso
     m.move(time_s, dt_s);
   }
   m.aim(time_s, dt_s);
-  m.timing.navigation_s += std::chrono::duration<double>(Clock::now() - t0).count();
+  m.timing.navigation_s += std::chrono::duration<double>(Clock::now() - t0).count() -
+                           (m.timing.reasoning_s - reasoning_before_s);
   return result;
 }
 

@@ -150,12 +150,13 @@ std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
 
 void RobotAgent::Impl::ensure_person_travel() {
   if (grid.size() == 0) return;
-  if (rebuild_travel || !person_travel) {
+  // A map change rebuilds the fields: the exploring robot changes cells (mostly unknown to free)
+  // on every scan, and the incremental update reopens so much of each field through its heap
+  // that fresh uniform marches are 2-3x cheaper (measured on the office run); the times are the
+  // same (an update equals a fresh solve).
+  if (rebuild_travel || !person_travel || !pending_person_changes.empty()) {
     person_travel = std::make_unique<reasoning::FmmTravelTimes>(grid, occupancy_of(nav_states));
     rebuild_travel = false;
-    pending_person_changes.clear();
-  } else if (!pending_person_changes.empty()) {
-    person_travel->apply(pending_person_changes);
     pending_person_changes.clear();
   }
   // Unchanged outlines and frontier cells keep their fields (geometry::TravelTimeCache).

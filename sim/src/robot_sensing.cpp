@@ -205,6 +205,7 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
   timing.mapping_s += seconds_since(t0);
 
   t0 = Clock::now();
+  const double reasoning_before_s = timing.reasoning_s;  // route estimation counts as reasoning
   // Apples: targets resting on a detected desk, each reported once (0.3 m apart, issue F).
   std::vector<perception::DeskSurface> surfaces;
   surfaces.reserve(desks.size());
@@ -229,7 +230,7 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
     }
   }
   person_in_last_frame = person_seen;
-  timing.perception_s += seconds_since(t0);
+  timing.perception_s += seconds_since(t0) - (timing.reasoning_s - reasoning_before_s);
 }
 
 void RobotAgent::Impl::mark_top_and_view(const perception::RgbdFrame& frame) {
