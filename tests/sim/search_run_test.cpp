@@ -57,13 +57,13 @@ TEST(SearchRun, SmallSceneWithOneAppleFinishesAndMetricsMatchTheLog) {
   const fs::path dir = coseek::test::scratch_dir("search_run_small");
   coseek::test::put_file(dir / "small.yaml", kSmallScene);
   const fs::path out = dir / "run";
-  const auto r = coseek::test::run_coseek("run --scene " + (dir / "small.yaml").string() +
-                                          " --condition bidirectional --seed 3 --time-cap 300 --out " +
-                                          out.string());
+  const auto r = coseek::test::run_coseek(
+      "run --scene " + (dir / "small.yaml").string() +
+      " --condition bidirectional --seed 3 --time-cap 300 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* f : {"metrics.json", "events.jsonl", "trajectories.csv", "timing.json",
-                        "config.yaml", "paths.png", "occupancy.yaml", "octomap.bt", "desks.json",
-                        "labelmap.png"}) {
+  for (const char* f :
+       {"metrics.json", "events.jsonl", "trajectories.csv", "timing.json", "config.yaml",
+        "paths.png", "occupancy.yaml", "octomap.bt", "desks.json", "labelmap.png"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
   }
   const json m = json::parse(coseek::test::file_bytes(out / "metrics.json"));
@@ -167,8 +167,7 @@ TEST_P(ShippedSceneRun, CompletesWithoutError) {
   EXPECT_GT(m.human_distance_m, 0.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, ShippedSceneRun,
-                         ::testing::ValuesIn(sim::shipped_scene_names()));
+INSTANTIATE_TEST_SUITE_P(Scenes, ShippedSceneRun, ::testing::ValuesIn(sim::shipped_scene_names()));
 
 // 20 generated scenes (seeds 1..20), conditions cycled: no error, sane numbers.
 class GeneratedSceneRun : public ::testing::TestWithParam<int> {};

@@ -25,10 +25,10 @@ namespace coseek::sim {
 // match the thesis's interaction times (5.4: 9.21 s robot-to-person, 13.3 s person-to-robot in the
 // one-way conditions; 15.9 s and 11.9 s in the bidirectional one). docs/experiments.md says how.
 struct DialogueTimingOptions {
-  double robot_asks_mean_s = 7.0;
-  double person_asks_mean_s = 11.0;
-  double robot_asks_bidirectional_mean_s = 12.0;
-  double person_asks_bidirectional_mean_s = 10.0;
+  double robot_asks_mean_s = 8.0;
+  double person_asks_mean_s = 13.5;
+  double robot_asks_bidirectional_mean_s = 18.0;
+  double person_asks_bidirectional_mean_s = 16.0;
   double sigma_log = 0.35;  // spread of the log-normal
   double minimum_s = 2.0;
 };
