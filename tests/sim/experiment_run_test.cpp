@@ -25,7 +25,7 @@ TEST(ExperimentRun, TinyExperimentWithTheRealRun) {
   o.conditions = {Condition::kNone, Condition::kBidirectional};
   o.jobs = 2;
   o.plots = false;
-  o.run.time_cap_s = 300.0;
+  o.run.time_cap_s = 900.0;  // the default cap; bidirectional dialogue can take minutes
   const ExperimentReport report = run_experiment(scene, o, root / "e");
   EXPECT_EQ(report.runs, 4u);
   const TrialTable t = parse_trials_csv(test::file_bytes(root / "e" / "trials.csv"), "trials.csv");
