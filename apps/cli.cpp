@@ -64,6 +64,12 @@ CommandRegistration::CommandRegistration(std::string name, std::string descripti
 
 Verbosity verbosity() { return g_verbosity; }
 
+std::string format_number(const char* fmt, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, value);
+  return buf;
+}
+
 void info(const std::string& line) {
   if (g_verbosity != Verbosity::kQuiet) std::cerr << line << '\n';
 }
@@ -130,7 +136,8 @@ int run_main(int argc, char** argv) {
       auto it = nodes.find(key);
       if (it == nodes.end()) {
         const bool leaf = i + 1 == path.size();
-        CLI::App* sub = parent->add_subcommand(path[i], leaf ? description : group_description(key));
+        CLI::App* sub =
+            parent->add_subcommand(path[i], leaf ? description : group_description(key));
         sub->fallthrough();
         it = nodes.emplace(key, sub).first;
       } else if (i + 1 == path.size()) {

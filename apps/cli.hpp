@@ -36,6 +36,8 @@ enum class Verbosity { kQuiet = 0, kNormal = 1, kVerbose = 2 };
 void info(const std::string& line);
 // Extra detail on stderr, shown with --verbose.
 void detail(const std::string& line);
+// One number formatted with a printf format ("%.1f s") for summary lines.
+[[nodiscard]] std::string format_number(const char* fmt, double value);
 
 // A progress bar on stderr when it is a terminal and not --quiet; silent otherwise.
 class Progress {

@@ -15,12 +15,6 @@ namespace {
 using coseek::Error;
 namespace sim = coseek::sim;
 
-std::string format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), fmt, v);
-  return buf;
-}
-
 const coseek::app::CommandRegistration kRecord{
     "record",
     "Record a simulated sequence (TUM RGB-D, laser scans, scene ground truth) along a tour of "
@@ -74,9 +68,10 @@ const coseek::app::CommandRegistration kRecord{
             coseek::app::info("warning: no clear viewpoint for desk(s) " + ids +
                               "; the tour skips them");
           }
-          coseek::app::detail("tour: " + std::to_string(plan.viewpoints.size()) + " viewpoints, " +
-                              format("%.1f m", plan.trajectory.path_length_m()) + ", " +
-                              format("%.1f s", plan.trajectory.duration_s()));
+          coseek::app::detail(
+              "tour: " + std::to_string(plan.viewpoints.size()) + " viewpoints, " +
+              coseek::app::format_number("%.1f m", plan.trajectory.path_length_m()) + ", " +
+              coseek::app::format_number("%.1f s", plan.trajectory.duration_s()));
           trajectory = plan.trajectory;
         }
         std::size_t total = static_cast<std::size_t>(
@@ -87,11 +82,12 @@ const coseek::app::CommandRegistration kRecord{
         const sim::RecordSummary s =
             sim::record_sequence(scene, trajectory, a->options, a->out, bar.callback());
         bar.finish();
-        coseek::app::info("recorded " + std::to_string(s.frames) + " frames, " +
-                          std::to_string(s.scans) + " scans, " + format("%.1f s", s.duration_s) +
-                          " simulated, wall " + format("%.1f s", s.wall_s) + ", " +
-                          format("%.1f MB", static_cast<double>(s.bytes) / 1e6) + " in " +
-                          s.dir.string());
+        coseek::app::info(
+            "recorded " + std::to_string(s.frames) + " frames, " + std::to_string(s.scans) +
+            " scans, " + coseek::app::format_number("%.1f s", s.duration_s) + " simulated, wall " +
+            coseek::app::format_number("%.1f s", s.wall_s) + ", " +
+            coseek::app::format_number("%.1f MB", static_cast<double>(s.bytes) / 1e6) + " in " +
+            s.dir.string());
         return 0;
       };
     }};

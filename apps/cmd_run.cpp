@@ -17,12 +17,6 @@ namespace {
 using coseek::Error;
 namespace sim = coseek::sim;
 
-std::string format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), fmt, v);
-  return buf;
-}
-
 std::string condition_names() {
   std::string s;
   for (const sim::Condition c : sim::all_conditions())
@@ -81,13 +75,16 @@ const coseek::app::CommandRegistration kRun{
                          : "not completed, " +
                                std::to_string(m.targets_found_robot + m.targets_found_person) +
                                " of " + std::to_string(m.targets) + " apples in ") +
-            format("%.1f s", m.time_s) + "; duplicates " + std::to_string(m.duplicate_searches) +
-            ", distance " + format("%.1f m", m.total_distance_m) + " (robot " +
-            format("%.1f", m.robot_distance_m) + ", person " + format("%.1f", m.human_distance_m) +
-            "), questions robot->person " + std::to_string(m.questions_robot_to_human) +
-            ", person->robot " + std::to_string(m.questions_human_to_robot) + "; wall " +
-            format("%.1f s", result.timing.wall_s) + " (" +
-            format("%.0fx real time", result.timing.real_time_factor) + ") -> " + a->out);
+            coseek::app::format_number("%.1f s", m.time_s) + "; duplicates " +
+            std::to_string(m.duplicate_searches) + ", distance " +
+            coseek::app::format_number("%.1f m", m.total_distance_m) + " (robot " +
+            coseek::app::format_number("%.1f", m.robot_distance_m) + ", person " +
+            coseek::app::format_number("%.1f", m.human_distance_m) + "), questions robot->person " +
+            std::to_string(m.questions_robot_to_human) + ", person->robot " +
+            std::to_string(m.questions_human_to_robot) + "; wall " +
+            coseek::app::format_number("%.1f s", result.timing.wall_s) + " (" +
+            coseek::app::format_number("%.0fx real time", result.timing.real_time_factor) +
+            ") -> " + a->out);
         return 0;
       };
     }};
