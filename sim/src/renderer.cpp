@@ -1,14 +1,23 @@
-// Ray-cast RGB-D camera and planar laser over the scene primitives with Embree 3.
+// Simulated RGB-D camera and planar laser over the scene primitives.
 //
-// Geometry: boxes become one triangle mesh (12 triangles each); spheres and vertical cylinders are
-// one Embree user geometry with exact analytic intersection; the person is a second user geometry
-// that set_person() updates and enables or disables. Each call is single-threaded and uses no
-// mutable state besides the Embree scene, so one Renderer can be used const from one thread while
-// other renderers run on other threads.
+// Camera: primary visibility is rasterised exactly, with no sampling approximation. Pixel (u, v)
+// sees the camera-frame ray r = (a_u, b_v, 1), a_u = (u - cx) / fx, b_v = (v - cy) / fy. A box face
+// is a convex polygon in a plane n . x = d; a pixel sees it where r lies inside the cone of the
+// (near-clipped) polygon, i.e. (e_i . r) >= 0 for the plane e_i through the camera centre and
+// each edge, and there 1 / z = q . r is linear in (a_u, b_v): the face is drawn row by row as
+// spans, keeping the larger 1 / z (nearer) per pixel. Only faces turned towards the camera are
+// drawn (the box is convex and closed), and boxes wholly outside the view frustum are skipped.
+// Spheres and vertical cylinders (apples, the person) are then ray cast analytically in double
+// precision over the pixels their bounding box projects to, against the depth found so far. A
+// final pass turns 1 / z into depth, adds the noise and writes colour and labels row by row.
+// The depth z along the optical axis equals the ray parameter t of r, so it is the depth image.
 //
-// Camera rays are traced in coherent 4x4 pixel packets (rtcIntersect16). A ray through pixel
-// (u, v) has the world direction R ((u - cx) / fx, (v - cy) / fy, 1), so Embree's hit distance t
-// is the depth along the optical axis directly.
+// Laser: Embree 3. Boxes are one triangle mesh (12 triangles each), spheres and cylinders one
+// user geometry with exact analytic intersection; the person is a second user geometry in a scene
+// of its own that set_person() updates and enables or disables.
+//
+// Each call is single-threaded and uses no mutable state besides the Embree scene and per-thread
+// scratch buffers, so one Renderer can be used const from several threads at once.
 
 #include <embree3/rtcore.h>
 
@@ -16,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -28,12 +38,15 @@ namespace coseek::sim {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-// Rays of the camera end here: far beyond any indoor scene, short enough for float precision.
-constexpr float kCameraFarM = 1000.0f;
-// Geometry id of the person in its own scene (distinct from every static geometry id).
+// Camera rays end here: far beyond any indoor scene.
+constexpr double kCameraFarM = 1000.0;
+// Geometry id of the person in its own Embree scene (distinct from every static geometry id).
 constexpr unsigned kPersonGeomId = 8;
-// Surface table slots: geometry ids below this, then the background (RTC_INVALID_GEOMETRY_ID).
-constexpr unsigned kBackgroundSlot = 9;
+// Box faces nearer to the camera plane than this (m) are clipped away (the camera never gets
+// this close to a surface; it keeps the projected polygon finite).
+constexpr double kNearM = 1e-4;
+// A face whose plane passes closer than this to the camera centre (m) is seen edge-on: skipped.
+constexpr double kEdgeOnM = 1e-9;
 
 // Shading: ambient plus Lambertian against one fixed light (world frame, pointing towards the
 // light: from above, slightly oblique so that wall orientations differ), with a slight falloff.
@@ -42,25 +55,47 @@ constexpr float kDiffuse = 0.65f;
 constexpr float kFalloffPerM = 0.04f;
 const Eigen::Vector3f kLightDir = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
 
-// Colour and label of one Embree primitive. Flat faces (box triangles, seen from outside) have
-// a constant normal, so their shaded colour is computed once.
-struct Surface {
-  std::array<float, 3> albedo{0.0f, 0.0f, 0.0f};
-  std::array<float, 3> shaded{0.0f, 0.0f, 0.0f};  // albedo * (ambient + diffuse * lambert)
-  bool flat = false;
-  Label label = 0;
-};
-
 [[nodiscard]] float lambert_shade(const Eigen::Vector3f& unit_normal) {
   return kAmbient + kDiffuse * std::max(0.0f, unit_normal.dot(kLightDir));
 }
 
-// One analytic primitive of a user geometry: a sphere or a vertical cylinder with caps.
+// Colour and label of a camera primitive. Box faces are flat: their colour is shaded once.
+struct Surface {
+  std::array<float, 3> albedo{0.0f, 0.0f, 0.0f};
+  std::array<float, 3> shaded{0.0f, 0.0f, 0.0f};  // albedo * (ambient + diffuse * lambert)
+  Label label = 0;
+};
+
+Surface surface_of(const Rgb& color, Label label) {
+  Surface s;
+  for (int c = 0; c < 3; ++c) s.albedo[c] = static_cast<float>(color[c]);
+  s.label = label;
+  return s;
+}
+
+// A box for the camera: world corners (bit 0 = +x, bit 1 = +y, bit 2 = +z in the box frame) and
+// its six faces as outward unit normals n with offsets d (n . x = d on the face).
+struct RasterBox {
+  std::array<Eigen::Vector3d, 8> corners;
+  std::array<Eigen::Vector3d, 6> normals;
+  std::array<double, 6> offsets{};
+};
+
+// Corners of face f in order around it, and the face's outward normal, in the box frame.
+constexpr int kFaceCorners[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                    {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+constexpr double kFaceNormals[6][3] = {{0, 0, -1}, {0, 0, 1},  {0, -1, 0},
+                                       {0, 1, 0},  {-1, 0, 0}, {1, 0, 0}};
+
+// One analytic primitive: a sphere or a vertical cylinder with caps.
 struct Analytic {
   enum class Kind { kSphere, kCylinder } kind = Kind::kSphere;
   double cx = 0.0, cy = 0.0, cz = 0.0;  // sphere centre; cylinder axis at (cx, cy)
   double radius = 0.0;
   double z_min = 0.0, z_max = 0.0;  // cylinder only
+
+  [[nodiscard]] double bottom() const { return kind == Kind::kSphere ? cz - radius : z_min; }
+  [[nodiscard]] double top() const { return kind == Kind::kSphere ? cz + radius : z_max; }
 };
 
 // Nearest intersection of the ray with `a` in [tnear, tfar]; returns false if none. `n` gets the
@@ -121,18 +156,15 @@ void analytic_bounds(const RTCBoundsFunctionArguments* args) {
   const auto* prims = static_cast<const Analytic*>(args->geometryUserPtr);
   const Analytic& a = prims[args->primID];
   RTCBounds* b = args->bounds_o;
-  const double zlo = a.kind == Analytic::Kind::kSphere ? a.cz - a.radius : a.z_min;
-  const double zhi = a.kind == Analytic::Kind::kSphere ? a.cz + a.radius : a.z_max;
   // Pad by a float ulp-scale margin so that the float box encloses the double surface.
   constexpr double kPad = 1e-4;
   b->lower_x = static_cast<float>(a.cx - a.radius - kPad);
   b->lower_y = static_cast<float>(a.cy - a.radius - kPad);
-  b->lower_z = static_cast<float>(zlo - kPad);
+  b->lower_z = static_cast<float>(a.bottom() - kPad);
   b->upper_x = static_cast<float>(a.cx + a.radius + kPad);
   b->upper_y = static_cast<float>(a.cy + a.radius + kPad);
-  b->upper_z = static_cast<float>(zhi + kPad);
+  b->upper_z = static_cast<float>(a.top() + kPad);
 }
-
 void analytic_intersect(const RTCIntersectFunctionNArguments* args) {
   const auto* prims = static_cast<const Analytic*>(args->geometryUserPtr);
   const Analytic& a = prims[args->primID];
@@ -183,11 +215,162 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
                            std::to_string(static_cast<int>(code)) + ")");
 }
 
-Surface surface_of(const Rgb& color, Label label) {
-  Surface s;
-  for (int c = 0; c < 3; ++c) s.albedo[c] = static_cast<float>(color[c]);
-  s.label = label;
-  return s;
+// The image being rasterised: pixel centres' ray coordinates and the per-pixel nearest surface.
+struct RasterTarget {
+  int width = 0, height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  const float* a = nullptr;      // a_u, one per column
+  const float* b = nullptr;      // b_v, one per row
+  float* inv_depth = nullptr;    // 1 / z of the nearest surface so far; 0 where nothing yet
+  std::uint32_t* ids = nullptr;  // which surface (valid where inv_depth > 0)
+};
+
+// Keeps the part of the polygon `in` (n vertices, camera frame) with z >= kNearM; returns the
+// number of vertices written to `out` (room for 2 n).
+int clip_near(const Eigen::Vector3d* in, int n, Eigen::Vector3d* out) {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = in[i];
+    const Eigen::Vector3d& q = in[(i + 1) % n];
+    const bool p_in = p.z() >= kNearM, q_in = q.z() >= kNearM;
+    if (p_in) out[m++] = p;
+    if (p_in != q_in) {
+      Eigen::Vector3d x = p + (kNearM - p.z()) / (q.z() - p.z()) * (q - p);
+      x.z() = kNearM;
+      out[m++] = x;
+    }
+  }
+  return m;
+}
+
+// Draws the convex polygon `poly` (n vertices, camera frame, z >= kNearM) as surface `id` with
+// inverse depth 1 / z = q . (a, b, 1), wherever it is nearer than what the target holds.
+void fill_polygon(const RasterTarget& t, const Eigen::Vector3d* poly, int n,
+                  const Eigen::Vector3d& q, std::uint32_t id) {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) centroid += poly[i];
+  // Edge planes through the camera centre, oriented so that rays inside the cone give >= 0.
+  std::array<float, 8> ex{}, ey{}, ez{};
+  int m = 0;
+  double v_lo = std::numeric_limits<double>::infinity(), v_hi = -v_lo;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = poly[i];
+    const double v = t.cy + t.fy * p.y() / p.z();
+    v_lo = std::min(v_lo, v);
+    v_hi = std::max(v_hi, v);
+    Eigen::Vector3d e = p.cross(poly[(i + 1) % n]);
+    const double len = e.norm();
+    if (!(len > 1e-12 * p.squaredNorm())) continue;  // repeated vertex
+    e /= e.dot(centroid) >= 0.0 ? len : -len;
+    ex[m] = static_cast<float>(e.x());
+    ey[m] = static_cast<float>(e.y());
+    ez[m] = static_cast<float>(e.z());
+    ++m;
+  }
+  if (m < 3) return;
+  const int v0 = static_cast<int>(std::clamp(std::floor(v_lo), 0.0, t.height - 1.0));
+  const int v1 = static_cast<int>(std::clamp(std::ceil(v_hi), 0.0, t.height - 1.0));
+  const float qx = static_cast<float>(q.x()), qy = static_cast<float>(q.y());
+  const float qz = static_cast<float>(q.z());
+  const float* const a = t.a;
+  const int last = t.width - 1;
+  for (int v = v0; v <= v1; ++v) {
+    const float bv = t.b[v];
+    std::array<float, 8> ec{};
+    // The row's span from the edges (a >= or <= a bound each), then made exact against the
+    // per-pixel test below, which alone decides coverage.
+    double a_lo = -std::numeric_limits<double>::infinity(), a_hi = -a_lo;
+    bool empty = false;
+    for (int k = 0; k < m; ++k) {
+      ec[k] = ey[k] * bv + ez[k];
+      if (ex[k] > 0.0f) {
+        a_lo = std::max(a_lo, -static_cast<double>(ec[k]) / ex[k]);
+      } else if (ex[k] < 0.0f) {
+        a_hi = std::min(a_hi, -static_cast<double>(ec[k]) / ex[k]);
+      } else if (ec[k] < 0.0f) {
+        empty = true;
+      }
+    }
+    if (empty || a_lo > a_hi) continue;
+    auto inside = [&](int u) {
+      const float au = a[u];
+      for (int k = 0; k < m; ++k) {
+        if (ex[k] * au + ec[k] < 0.0f) return false;
+      }
+      return true;
+    };
+    int lo = static_cast<int>(std::clamp(std::ceil(t.cx + t.fx * a_lo), 0.0, 1.0 * last));
+    int hi = static_cast<int>(std::clamp(std::floor(t.cx + t.fx * a_hi), 0.0, 1.0 * last));
+    if (lo > hi) continue;
+    while (lo <= hi && !inside(lo)) ++lo;
+    if (lo > hi) continue;
+    while (lo > 0 && inside(lo - 1)) --lo;
+    while (!inside(hi)) --hi;
+    while (hi < last && inside(hi + 1)) ++hi;
+    float* __restrict row_inv = t.inv_depth + static_cast<std::size_t>(v) * t.width;
+    std::uint32_t* __restrict row_ids = t.ids + static_cast<std::size_t>(v) * t.width;
+    const float base = qy * bv + qz;
+    // Written branch-free (with masks) so that the compiler vectorises it.
+    for (int u = lo; u <= hi; ++u) {
+      const float inv = qx * a[u] + base;
+      const float held = row_inv[u];
+      const std::uint32_t nearer = 0u - static_cast<std::uint32_t>(inv > held);
+      row_inv[u] = held < inv ? inv : held;
+      row_ids[u] = (id & nearer) | (row_ids[u] & ~nearer);
+    }
+  }
+}
+
+// Pixels [u0, u1] x [v0, v1] (inclusive, inside the image) where the axis-aligned box [lo, hi]
+// (world) may be seen; false when it is wholly behind the camera or outside the image.
+bool projected_rect(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                    const Eigen::Isometry3d& camera_T_world, const RasterTarget& t,
+                    std::array<int, 4>& rect) {
+  double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
+  double u_max = -u_min, v_max = -u_min;
+  int behind = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d w((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                            (corner & 4) ? hi.z() : lo.z());
+    const Eigen::Vector3d c = camera_T_world * w;
+    if (c.z() <= kNearM) {
+      ++behind;
+      continue;
+    }
+    u_min = std::min(u_min, t.cx + t.fx * c.x() / c.z());
+    u_max = std::max(u_max, t.cx + t.fx * c.x() / c.z());
+    v_min = std::min(v_min, t.cy + t.fy * c.y() / c.z());
+    v_max = std::max(v_max, t.cy + t.fy * c.y() / c.z());
+  }
+  if (behind == 8) return false;
+  if (behind > 0) {  // straddles the camera plane: the whole image
+    rect = {0, t.width - 1, 0, t.height - 1};
+    return true;
+  }
+  // One pixel of margin for rounding.
+  if (u_max + 1.0 < 0.0 || v_max + 1.0 < 0.0 || u_min - 1.0 > t.width - 1.0 ||
+      v_min - 1.0 > t.height - 1.0) {
+    return false;
+  }
+  rect = {static_cast<int>(std::max(0.0, std::floor(u_min - 1.0))),
+          static_cast<int>(std::min(t.width - 1.0, std::ceil(u_max + 1.0))),
+          static_cast<int>(std::max(0.0, std::floor(v_min - 1.0))),
+          static_cast<int>(std::min(t.height - 1.0, std::ceil(v_max + 1.0)))};
+  return true;
+}
+
+// Per-thread buffers of the camera (kept between frames: no allocation once sized).
+struct CameraScratch {
+  std::vector<std::uint32_t> ids;
+  std::vector<float> a, b;                        // a_u, b_v
+  std::vector<Eigen::Vector3d> col_dir, row_dir;  // world R (a_u, 0, 1) and R (0, b_v, 0)
+  std::vector<float> t, red, green, blue, gauss;  // one row
+  std::vector<std::uint32_t> packed;              // one row of colours
+};
+
+CameraScratch& camera_scratch() {
+  thread_local CameraScratch scratch;
+  return scratch;
 }
 
 }  // namespace
@@ -217,18 +400,20 @@ Eigen::Isometry3d camera_pose(const geometry::Pose2& base, double pan_rad, doubl
 struct Renderer::Impl {
   CameraOptions camera;
   LaserOptions laser;
+  // The laser's Embree scenes: the static geometry is built once (high quality); the person
+  // lives in a scene of its own, rebuilt in microseconds by set_person.
   RTCDevice device = nullptr;
-  // The static geometry is built once (high quality); the person lives in a scene of its own
-  // (rebuilt in microseconds by set_person) that camera rays visit only near its projection.
   RTCScene static_scene = nullptr;
   RTCScene person_scene = nullptr;
-  // Static surfaces; static geometry g's primitive p is surfaces[surface_offset[g] + p].
-  std::vector<Surface> surfaces;
-  std::vector<std::size_t> surface_offset;
-  std::array<Surface, 2> person_surfaces;
-  std::vector<Analytic> static_analytic;  // spheres and cylinders of the static scene
-  std::vector<Analytic> person_analytic;  // body cylinder and head sphere
   RTCGeometry person_geometry = nullptr;
+  // The camera's primitives. Surface ids: box b's face f is 6 b + f, then the static analytic
+  // primitives, then the person's body and head.
+  std::vector<RasterBox> boxes;
+  std::vector<Surface> face_surfaces;
+  std::vector<Analytic> static_analytic;  // spheres and cylinders of the static scene
+  std::vector<Surface> analytic_surfaces;
+  std::vector<Analytic> person_analytic;  // body cylinder and head sphere
+  std::array<Surface, 2> person_surfaces;
   bool person_enabled = false;
   const detail::QuantileNormal* normal = nullptr;
 
@@ -236,29 +421,6 @@ struct Renderer::Impl {
     if (person_scene) rtcReleaseScene(person_scene);
     if (static_scene) rtcReleaseScene(static_scene);
     if (device) rtcReleaseDevice(device);
-  }
-
-  unsigned attach(RTCGeometry geometry, const std::vector<Surface>& geometry_surfaces) {
-    const unsigned id = rtcAttachGeometry(static_scene, geometry);
-    rtcReleaseGeometry(geometry);
-    if (surface_offset.size() <= id) surface_offset.resize(id + 1, 0);
-    surface_offset[id] = surfaces.size();
-    surfaces.insert(surfaces.end(), geometry_surfaces.begin(), geometry_surfaces.end());
-    return id;
-  }
-
-  // First surface of each geometry id (static ones, the person), and a black background with
-  // label 0 for rays that hit nothing (slot kBackgroundSlot); filled once after building.
-  std::array<const Surface*, kBackgroundSlot + 1> surface_base{};
-  Surface background;
-
-  void fill_surface_base() {
-    background.flat = true;
-    surface_base.fill(&background);
-    for (std::size_t g = 0; g < surface_offset.size() && g < kBackgroundSlot; ++g) {
-      surface_base[g] = surfaces.data() + surface_offset[g];
-    }
-    surface_base[kPersonGeomId] = person_surfaces.data();
   }
 
   RTCGeometry new_analytic_geometry(std::vector<Analytic>& prims) {
@@ -272,61 +434,56 @@ struct Renderer::Impl {
     return g;
   }
 
-  void add_boxes(const std::vector<BoxPrimitive>& boxes) {
-    if (boxes.empty()) return;
+  void add_boxes(const std::vector<BoxPrimitive>& prims) {
+    if (prims.empty()) return;
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     if (!g) throw_embree(device, "rtcNewGeometry(triangle)");
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 8 * boxes.size()));
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 8 * prims.size()));
     auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 12 * boxes.size()));
+        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), 12 * prims.size()));
     if (!vertices || !indices) throw_embree(device, "rtcSetNewGeometryBuffer");
-    // Corner k has bit 0 = +x, bit 1 = +y, bit 2 = +z (box frame); two triangles per face.
-    static constexpr unsigned kFaces[12][3] = {
-        {0, 2, 3}, {0, 3, 1},  // -z
-        {4, 5, 7}, {4, 7, 6},  // +z
-        {0, 1, 5}, {0, 5, 4},  // -y
-        {2, 6, 7}, {2, 7, 3},  // +y
-        {0, 4, 6}, {0, 6, 2},  // -x
-        {1, 3, 7}, {1, 7, 5},  // +x
-    };
-    // Outward normal of each face pair in the box frame.
-    static constexpr float kFaceNormals[6][3] = {{0, 0, -1}, {0, 0, 1},  {0, -1, 0},
-                                                 {0, 1, 0},  {-1, 0, 0}, {1, 0, 0}};
-    std::vector<Surface> box_surfaces;
-    box_surfaces.reserve(12 * boxes.size());
-    for (std::size_t b = 0; b < boxes.size(); ++b) {
-      const BoxPrimitive& box = boxes[b];
+    boxes.reserve(prims.size());
+    face_surfaces.reserve(6 * prims.size());
+    for (std::size_t b = 0; b < prims.size(); ++b) {
+      const BoxPrimitive& box = prims[b];
       const double c = std::cos(box.yaw_rad), s = std::sin(box.yaw_rad);
+      RasterBox raster;
       for (unsigned k = 0; k < 8; ++k) {
         const double lx = (k & 1u) ? box.half_extents.x() : -box.half_extents.x();
         const double ly = (k & 2u) ? box.half_extents.y() : -box.half_extents.y();
         const double lz = (k & 4u) ? box.half_extents.z() : -box.half_extents.z();
+        raster.corners[k] = Eigen::Vector3d(box.center.x() + c * lx - s * ly,
+                                            box.center.y() + s * lx + c * ly, box.center.z() + lz);
         float* v = vertices + 3 * (8 * b + k);
-        v[0] = static_cast<float>(box.center.x() + c * lx - s * ly);
-        v[1] = static_cast<float>(box.center.y() + s * lx + c * ly);
-        v[2] = static_cast<float>(box.center.z() + lz);
+        for (int a = 0; a < 3; ++a) v[a] = static_cast<float>(raster.corners[k][a]);
       }
-      for (unsigned f = 0; f < 12; ++f) {
-        unsigned* tri = indices + 3 * (12 * b + f);
-        for (int j = 0; j < 3; ++j) tri[j] = static_cast<unsigned>(8 * b) + kFaces[f][j];
-        const float* ln = kFaceNormals[f / 2];
-        const Eigen::Vector3f normal(static_cast<float>(c * ln[0] - s * ln[1]),
-                                     static_cast<float>(s * ln[0] + c * ln[1]), ln[2]);
+      for (int f = 0; f < 6; ++f) {
+        // Two triangles per face for the laser: corners 0 1 2 and 0 2 3 in order around it.
+        for (int half = 0; half < 2; ++half) {
+          unsigned* tri = indices + 3 * (12 * b + 2 * f + half);
+          const int* fc = kFaceCorners[f];
+          tri[0] = static_cast<unsigned>(8 * b + fc[0]);
+          tri[1] = static_cast<unsigned>(8 * b + fc[1 + half]);
+          tri[2] = static_cast<unsigned>(8 * b + fc[2 + half]);
+        }
+        const double* ln = kFaceNormals[f];
+        raster.normals[f] = Eigen::Vector3d(c * ln[0] - s * ln[1], s * ln[0] + c * ln[1], ln[2]);
+        raster.offsets[f] = raster.normals[f].dot(raster.corners[kFaceCorners[f][0]]);
         Surface surf = surface_of(box.color, box.label);
-        surf.flat = true;
-        const float shade = lambert_shade(normal);
+        const float shade = lambert_shade(raster.normals[f].cast<float>());
         for (int ch = 0; ch < 3; ++ch) surf.shaded[ch] = surf.albedo[ch] * shade;
-        box_surfaces.push_back(surf);
+        face_surfaces.push_back(surf);
       }
+      boxes.push_back(raster);
     }
     rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
     rtcCommitGeometry(g);
-    attach(g, box_surfaces);
+    rtcAttachGeometry(static_scene, g);
+    rtcReleaseGeometry(g);
   }
 
   void add_static_analytic(const ScenePrimitives& primitives) {
-    std::vector<Surface> prim_surfaces;
     for (const SpherePrimitive& s : primitives.spheres) {
       Analytic a;
       a.kind = Analytic::Kind::kSphere;
@@ -335,7 +492,7 @@ struct Renderer::Impl {
       a.cz = s.center.z();
       a.radius = s.radius_m;
       static_analytic.push_back(a);
-      prim_surfaces.push_back(surface_of(s.color, s.label));
+      analytic_surfaces.push_back(surface_of(s.color, s.label));
     }
     for (const CylinderPrimitive& cyl : primitives.cylinders) {
       Analytic a;
@@ -346,12 +503,13 @@ struct Renderer::Impl {
       a.z_min = cyl.z_min;
       a.z_max = cyl.z_max;
       static_analytic.push_back(a);
-      prim_surfaces.push_back(surface_of(cyl.color, cyl.label));
+      analytic_surfaces.push_back(surface_of(cyl.color, cyl.label));
     }
     if (static_analytic.empty()) return;
     RTCGeometry g = new_analytic_geometry(static_analytic);
     rtcCommitGeometry(g);
-    attach(g, prim_surfaces);
+    rtcAttachGeometry(static_scene, g);
+    rtcReleaseGeometry(g);
   }
 
   // The person geometry always exists (two primitives); set_person moves and enables it.
@@ -371,16 +529,13 @@ struct Renderer::Impl {
     if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw_embree(device, "rtcCommitScene");
   }
 
-  // Pixels [u_min, u_max] x [v_min, v_max] that may see the person (the whole image when its box
-  // straddles the camera plane), or nothing.
-  [[nodiscard]] std::optional<std::array<int, 4>> person_pixels(
-      const Eigen::Isometry3d& world_T_camera) const;
-
   void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
               perception::RgbdFrame& frame) const;
-  template <bool kNoise>
-  void render_tiles(const Eigen::Isometry3d& world_T_camera, geometry::Rng& rng,
-                    perception::RgbdFrame& frame) const;
+  void rasterize_boxes(const Eigen::Isometry3d& world_T_camera, const RasterTarget& target) const;
+  void cast_analytic(const Analytic& a, std::uint32_t id, const Eigen::Isometry3d& world_T_camera,
+                     const RasterTarget& target, const CameraScratch& scratch) const;
+  void shade(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+             CameraScratch& scratch, perception::RgbdFrame& frame) const;
 };
 
 Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, LaserOptions laser)
@@ -400,10 +555,10 @@ Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, Lase
   m.commit(m.static_scene);
   m.add_person_geometry();
   m.commit(m.person_scene);
-  if (m.surface_offset.size() > kPersonGeomId) {
-    throw std::runtime_error("renderer: too many static geometries");
+  const std::size_t n_ids = m.face_surfaces.size() + m.static_analytic.size() + 2;
+  if (n_ids >= std::numeric_limits<std::uint32_t>::max()) {
+    throw std::runtime_error("renderer: too many primitives");
   }
-  m.fill_surface_base();
 }
 
 Renderer::~Renderer() = default;
@@ -446,43 +601,6 @@ void Renderer::set_person(const std::optional<Eigen::Vector2d>& position,
   m.commit(m.person_scene);
 }
 
-std::optional<std::array<int, 4>> Renderer::Impl::person_pixels(
-    const Eigen::Isometry3d& world_T_camera) const {
-  if (!person_enabled) return std::nullopt;
-  const perception::CameraIntrinsics& k = camera.intrinsics;
-  const Analytic& body = person_analytic[0];
-  const Analytic& head = person_analytic[1];
-  const double r = std::max(body.radius, head.radius) + 0.01;
-  const Eigen::Vector3d lo(body.cx - r, body.cy - r, std::min(body.z_min, head.cz - head.radius));
-  const Eigen::Vector3d hi(body.cx + r, body.cy + r, std::max(body.z_max, head.cz + head.radius));
-  const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
-  double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
-  double u_max = -u_min, v_max = -u_min;
-  int behind = 0;
-  for (int corner = 0; corner < 8; ++corner) {
-    const Eigen::Vector3d w((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
-                            (corner & 4) ? hi.z() : lo.z());
-    const Eigen::Vector3d c = camera_T_world * w;
-    if (c.z() <= 0.0) {
-      ++behind;
-      continue;
-    }
-    const Eigen::Vector2d px = k.project(c);
-    u_min = std::min(u_min, px.x());
-    u_max = std::max(u_max, px.x());
-    v_min = std::min(v_min, px.y());
-    v_max = std::max(v_max, px.y());
-  }
-  if (behind == 8) return std::nullopt;  // wholly behind the camera
-  if (behind > 0) return std::array<int, 4>{0, k.width, 0, k.height};
-  // One pixel of margin for rounding; clamp to the image so that the ints cannot overflow.
-  auto clamp_to = [](double x, int limit) {
-    return static_cast<int>(std::clamp(std::floor(x), -1.0, static_cast<double>(limit)));
-  };
-  return std::array<int, 4>{clamp_to(u_min - 1.0, k.width), clamp_to(u_max + 1.0, k.width),
-                            clamp_to(v_min - 1.0, k.height), clamp_to(v_max + 1.0, k.height)};
-}
-
 void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double timestamp_s,
                             geometry::Rng& rng, perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
@@ -496,156 +614,230 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   frame.depth_m.resize(n_pixels);
   frame.labels.resize(n_pixels);
   if (n_pixels == 0) return;
-  if (camera.depth_noise) {
-    render_tiles<true>(world_T_camera, rng, frame);
-  } else {
-    render_tiles<false>(world_T_camera, rng, frame);
+  // One draw per frame seeds the noise of every pixel (see shade).
+  const std::uint64_t noise_seed = camera.depth_noise ? rng() : 0;
+
+  CameraScratch& s = camera_scratch();
+  s.ids.resize(n_pixels);
+  s.a.resize(width);
+  s.b.resize(height);
+  s.col_dir.resize(width);
+  s.row_dir.resize(height);
+  for (std::vector<float>* row : {&s.t, &s.red, &s.green, &s.blue, &s.gauss}) row->resize(width);
+  s.packed.resize(width);
+  const Eigen::Matrix3d world_R_camera = world_T_camera.linear();
+  for (int u = 0; u < width; ++u) {
+    s.a[u] = static_cast<float>((u - k.cx) / k.fx);
+    s.col_dir[u] = world_R_camera.col(2) + static_cast<double>(s.a[u]) * world_R_camera.col(0);
+  }
+  for (int v = 0; v < height; ++v) {
+    s.b[v] = static_cast<float>((v - k.cy) / k.fy);
+    s.row_dir[v] = static_cast<double>(s.b[v]) * world_R_camera.col(1);
+  }
+  // The depth image holds 1 / z while rasterising (0: nothing hit).
+  std::fill(frame.depth_m.begin(), frame.depth_m.end(), 0.0f);
+  RasterTarget target;
+  target.width = width;
+  target.height = height;
+  target.fx = k.fx;
+  target.fy = k.fy;
+  target.cx = k.cx;
+  target.cy = k.cy;
+  target.a = s.a.data();
+  target.b = s.b.data();
+  target.inv_depth = frame.depth_m.data();
+  target.ids = s.ids.data();
+  rasterize_boxes(world_T_camera, target);
+  auto id = static_cast<std::uint32_t>(face_surfaces.size());
+  for (const Analytic& a : static_analytic) cast_analytic(a, id++, world_T_camera, target, s);
+  if (person_enabled) {
+    for (const Analytic& a : person_analytic) cast_analytic(a, id++, world_T_camera, target, s);
+  }
+  shade(world_T_camera, noise_seed, s, frame);
+}
+
+void Renderer::Impl::rasterize_boxes(const Eigen::Isometry3d& world_T_camera,
+                                     const RasterTarget& target) const {
+  const perception::CameraIntrinsics& k = camera.intrinsics;
+  const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
+  const Eigen::Matrix3d camera_R_world = camera_T_world.linear();
+  const Eigen::Vector3d origin = world_T_camera.translation();
+  // The view frustum with two pixels of margin: a_min z <= x <= a_max z, b_min z <= y <= b_max z.
+  const double a_min = (-2.0 - k.cx) / k.fx, a_max = (k.width + 1.0 - k.cx) / k.fx;
+  const double b_min = (-2.0 - k.cy) / k.fy, b_max = (k.height + 1.0 - k.cy) / k.fy;
+  std::array<Eigen::Vector3d, 8> corners;
+  std::array<Eigen::Vector3d, 4> quad;
+  std::array<Eigen::Vector3d, 8> poly;
+  for (std::size_t b = 0; b < boxes.size(); ++b) {
+    const RasterBox& box = boxes[b];
+    // Skipped when all corners lie outside one plane of the frustum.
+    unsigned outside_all = 0x1fu;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d& p = corners[c] = camera_T_world * box.corners[c];
+      const unsigned outside = (p.z() < kNearM ? 1u : 0u) | (p.x() < a_min * p.z() ? 2u : 0u) |
+                               (p.x() > a_max * p.z() ? 4u : 0u) |
+                               (p.y() < b_min * p.z() ? 8u : 0u) |
+                               (p.y() > b_max * p.z() ? 16u : 0u);
+      outside_all &= outside;
+    }
+    if (outside_all != 0u) continue;
+    // The camera's signed distance outside each face plane; inside the box it sees the inner
+    // faces.
+    std::array<double, 6> side{};
+    bool inside = true;
+    for (int f = 0; f < 6; ++f) {
+      side[f] = box.normals[f].dot(origin) - box.offsets[f];
+      inside = inside && side[f] < 0.0;
+    }
+    for (int f = 0; f < 6; ++f) {
+      if (inside ? side[f] > -kEdgeOnM : side[f] < kEdgeOnM) continue;
+      for (int i = 0; i < 4; ++i) quad[i] = corners[kFaceCorners[f][i]];
+      const int n = clip_near(quad.data(), 4, poly.data());
+      if (n < 3) continue;
+      // On the face n . x = d; the ray t r (camera frame) meets it at 1 / t = -(n_c . r) / side.
+      const Eigen::Vector3d q = -(camera_R_world * box.normals[f]) / side[f];
+      fill_polygon(target, poly.data(), n, q, static_cast<std::uint32_t>(6 * b + f));
+    }
   }
 }
 
-template <bool kNoise>
-void Renderer::Impl::render_tiles(const Eigen::Isometry3d& world_T_camera, geometry::Rng& rng,
-                                  perception::RgbdFrame& frame) const {
+void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
+                                   const Eigen::Isometry3d& world_T_camera,
+                                   const RasterTarget& target, const CameraScratch& scratch) const {
+  std::array<int, 4> rect{};
+  const Eigen::Vector3d lo(a.cx - a.radius, a.cy - a.radius, a.bottom());
+  const Eigen::Vector3d hi(a.cx + a.radius, a.cy + a.radius, a.top());
+  if (!projected_rect(lo, hi, world_T_camera.inverse(), target, rect)) return;
+  const Eigen::Vector3d o = world_T_camera.translation();
+  for (int v = rect[2]; v <= rect[3]; ++v) {
+    const std::size_t p0 = static_cast<std::size_t>(v) * target.width;
+    for (int u = rect[0]; u <= rect[1]; ++u) {
+      const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
+      const std::size_t p = p0 + static_cast<std::size_t>(u);
+      const float inv = target.inv_depth[p];
+      const double t_far = inv > 0.0f ? 1.0 / inv : kCameraFarM;
+      double t = 0.0, nrm[3];
+      if (intersect_analytic(a, o.x(), o.y(), o.z(), d.x(), d.y(), d.z(), 0.0, t_far, t, nrm) &&
+          t > 0.0) {
+        target.inv_depth[p] = static_cast<float>(1.0 / t);
+        target.ids[p] = id;
+      }
+    }
+  }
+}
+
+void Renderer::Impl::shade(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+                           CameraScratch& scratch, perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
   const int width = k.width, height = k.height;
-  // Pixel (u, v) looks along world_R_camera (a_u, b_v, 1) = col_dir[u] + row_dir[v].
-  const Eigen::Matrix3f rot = world_T_camera.linear().cast<float>();
-  std::vector<Eigen::Vector3f> col_dir(static_cast<std::size_t>(width) + 1);
-  std::vector<Eigen::Vector3f> row_dir(static_cast<std::size_t>(height) + 1);
-  for (int u = 0; u <= width; ++u) {
-    col_dir[u] = rot.col(2) + static_cast<float>((u - k.cx) / k.fx) * rot.col(0);
-  }
-  for (int v = 0; v <= height; ++v) row_dir[v] = static_cast<float>((v - k.cy) / k.fy) * rot.col(1);
-  // The same per axis, padded past the image edge by a tile (the last column / row repeated),
-  // so that a packet's directions are plain sums of contiguous floats.
-  std::vector<float> col_xyz(3 * (static_cast<std::size_t>(width) + 8));
-  std::vector<float> row_xyz(3 * (static_cast<std::size_t>(height) + 8));
-  const std::size_t col_stride = static_cast<std::size_t>(width) + 8;
-  const std::size_t row_stride = static_cast<std::size_t>(height) + 8;
-  for (std::size_t u = 0; u < col_stride; ++u) {
-    const Eigen::Vector3f& c = col_dir[std::min<std::size_t>(u, width)];
-    for (int a = 0; a < 3; ++a) col_xyz[a * col_stride + u] = c[a];
-  }
-  for (std::size_t v = 0; v < row_stride; ++v) {
-    const Eigen::Vector3f& r = row_dir[std::min<std::size_t>(v, height)];
-    for (int a = 0; a < 3; ++a) row_xyz[a * row_stride + v] = r[a];
-  }
-  const float* const col_x = col_xyz.data();
-  const float* const col_y = col_x + col_stride;
-  const float* const col_z = col_y + col_stride;
-  const float* const row_x = row_xyz.data();
-  const float* const row_y = row_x + row_stride;
-  const float* const row_z = row_y + row_stride;
-  const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
   const float min_depth = static_cast<float>(k.min_depth_m);
   const float max_depth = static_cast<float>(k.max_depth_m);
-  // Kinect axial noise sigma(z) = a + b (z - c)^2, drawn in the order pixels are shaded below.
+  // Kinect axial noise sigma(z) = a + b (z - c)^2.
+  const bool noise = camera.depth_noise;
   const float noise_a = static_cast<float>(camera.noise_a_m);
   const float noise_b = static_cast<float>(camera.noise_b_per_m);
   const float noise_c = static_cast<float>(camera.noise_c_m);
-  detail::NormalStream gauss(*normal, rng);
-
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-
-  // 8x8 pixel tiles traced as one coherent stream of four 16-ray packets (4x4 pixels each).
-  constexpr int kSide = 2;
-  constexpr int kTile = 4 * kSide;
-  constexpr int kPackets = kSide * kSide;
-  alignas(64) RTCRayHit16 packets[kPackets];
-  for (RTCRayHit16& packet : packets) {
-    for (int j = 0; j < 16; ++j) {
-      packet.ray.org_x[j] = origin.x();
-      packet.ray.org_y[j] = origin.y();
-      packet.ray.org_z[j] = origin.z();
-      packet.ray.time[j] = 0.0f;
-      packet.ray.mask[j] = 0xffffffffu;
-      packet.ray.id[j] = static_cast<unsigned>(j);
-      packet.ray.flags[j] = 0;
-      packet.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+  const float* const levels = normal->levels();
+  const std::size_t n_faces = face_surfaces.size(), n_static = static_analytic.size();
+  const std::size_t groups = (static_cast<std::size_t>(width) + 3) / 4;
+  const Eigen::Vector3d o = world_T_camera.translation();
+  float* const t = scratch.t.data();
+  float* const red = scratch.red.data();
+  float* const green = scratch.green.data();
+  float* const blue = scratch.blue.data();
+  float* const gauss = scratch.gauss.data();
+  std::uint32_t* const packed = scratch.packed.data();
+  for (int v = 0; v < height; ++v) {
+    const std::size_t p0 = static_cast<std::size_t>(v) * width;
+    float* const depth = frame.depth_m.data() + p0;  // holds 1 / z until overwritten below
+    const std::uint32_t* const ids = scratch.ids.data() + p0;
+    std::uint16_t* const labels = frame.labels.data() + p0;
+    // Surface and colour of each pixel.
+    for (int u = 0; u < width; ++u) {
+      if (!(depth[u] > 0.0f)) {  // nothing hit: black, label 0, no depth
+        red[u] = green[u] = blue[u] = 0.0f;
+        labels[u] = 0;
+        continue;
+      }
+      const std::uint32_t id = ids[u];
+      if (id < n_faces) {
+        const Surface& s = face_surfaces[id];
+        red[u] = s.shaded[0];
+        green[u] = s.shaded[1];
+        blue[u] = s.shaded[2];
+        labels[u] = s.label;
+        continue;
+      }
+      // Curved surface: the hit again for its normal, Lambertian with the normal turned
+      // towards the camera.
+      const std::size_t i = id - n_faces;
+      const Analytic& a = i < n_static ? static_analytic[i] : person_analytic[i - n_static];
+      const Surface& s = i < n_static ? analytic_surfaces[i] : person_surfaces[i - n_static];
+      const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
+      double hit = 0.0, nrm[3] = {0.0, 0.0, 0.0};
+      static_cast<void>(intersect_analytic(a, o.x(), o.y(), o.z(), d.x(), d.y(), d.z(), 0.0,
+                                           kCameraFarM, hit, nrm));
+      Eigen::Vector3f n(static_cast<float>(nrm[0]), static_cast<float>(nrm[1]),
+                        static_cast<float>(nrm[2]));
+      const Eigen::Vector3f df = d.cast<float>();
+      const float norm = n.norm();
+      n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-df.normalized());
+      if (n.dot(df) > 0.0f) n = -n;
+      const float shade = lambert_shade(n);
+      red[u] = s.albedo[0] * shade;
+      green[u] = s.albedo[1] * shade;
+      blue[u] = s.albedo[2] * shade;
+      labels[u] = s.label;
     }
-  }
-  std::uint8_t* const rgb_out = frame.rgb.data();
-  float* const depth_out = frame.depth_m.data();
-  std::uint16_t* const label_out = frame.labels.data();
-  const std::optional<std::array<int, 4>> person_rect = person_pixels(world_T_camera);
-  for (int ty = 0; ty < height; ty += kTile) {
-    for (int tx = 0; tx < width; tx += kTile) {
-      for (int q = 0; q < kPackets; ++q) {
-        RTCRayHit16& packet = packets[q];
-        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
-        for (int row = 0; row < 4; ++row) {
-          const int v = v0 + row;
-          const float rx = row_x[v], ry = row_y[v], rz = row_z[v];
-          for (int col = 0; col < 4; ++col) {
-            const int j = 4 * row + col;
-            packet.ray.dir_x[j] = col_x[u0 + col] + rx;
-            packet.ray.dir_y[j] = col_y[u0 + col] + ry;
-            packet.ray.dir_z[j] = col_z[u0 + col] + rz;
-            packet.ray.tnear[j] = 0.0f;
-            // tnear > tfar: inactive (outside the image).
-            packet.ray.tfar[j] = (u0 + col < width && v < height) ? kCameraFarM : -1.0f;
-            packet.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
-          }
-        }
+    // Depth (the ray parameter, 0 where nothing is hit) and the shaded colour with falloff,
+    // packed as R | G << 8 | B << 16. This and the depth loops below are branch-free (selects
+    // as products with 0 / 1) so that the compiler vectorises them.
+    for (int u = 0; u < width; ++u) {
+      const float inv = depth[u];
+      const float hit = static_cast<float>(inv > 0.0f);
+      const float tu = hit / (inv + (1.0f - hit));
+      t[u] = tu;
+      const float falloff = 1.0f / (1.0f + kFalloffPerM * tu);
+      const float r = std::min(red[u] * falloff + 0.5f, 255.0f);
+      const float g = std::min(green[u] * falloff + 0.5f, 255.0f);
+      const float b = std::min(blue[u] * falloff + 0.5f, 255.0f);
+      packed[u] = static_cast<std::uint32_t>(static_cast<std::int32_t>(r)) |
+                  (static_cast<std::uint32_t>(static_cast<std::int32_t>(g)) << 8) |
+                  (static_cast<std::uint32_t>(static_cast<std::int32_t>(b)) << 16);
+    }
+    // Three bytes per pixel: four-byte stores, each overwriting the spare byte of the one
+    // before; the row's last pixel byte by byte (the image may end there).
+    std::uint8_t* const rgb = frame.rgb.data() + 3 * p0;
+    for (int u = 0; u + 1 < width; ++u) std::memcpy(rgb + 3 * u, &packed[u], 4);
+    const std::uint32_t last = packed[width - 1];
+    for (int c = 0; c < 3; ++c)
+      rgb[3 * (width - 1) + c] = static_cast<std::uint8_t>(last >> (8 * c));
+    if (!noise) {
+      for (int u = 0; u < width; ++u) {
+        depth[u] = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
       }
-      rtcIntersectNM(static_scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, kPackets,
-                     sizeof(RTCRayHit16));
-      // The same rays, now limited to the static hit, against the person.
-      if (person_rect && tx <= (*person_rect)[1] && tx + kTile > (*person_rect)[0] &&
-          ty <= (*person_rect)[3] && ty + kTile > (*person_rect)[2]) {
-        rtcIntersectNM(person_scene, &context, reinterpret_cast<RTCRayHitN*>(packets), 16, kPackets,
-                       sizeof(RTCRayHit16));
+      continue;
+    }
+    // Counter-based noise: pixel u of row v takes the 12-bit field u % 4 of
+    // mix64(noise_seed + v * groups + u / 4), so every pixel's sample depends only on the frame's
+    // seed and the pixel, not on the order pixels are visited.
+    for (std::size_t g = 0; g < groups; ++g) {
+      const std::uint64_t bits =
+          geometry::mix64(noise_seed + static_cast<std::uint64_t>(v) * groups + g);
+      const std::size_t u0 = 4 * g;
+      const std::size_t n = std::min<std::size_t>(4, width - u0);
+      for (std::size_t j = 0; j < n; ++j) {
+        gauss[u0 + j] = levels[(bits >> (detail::QuantileNormal::kBits * j)) &
+                               (detail::QuantileNormal::kLevels - 1)];
       }
-      for (int q = 0; q < kPackets; ++q) {
-        const RTCRayHit16& packet = packets[q];
-        const int u0 = tx + 4 * (q % kSide), v0 = ty + 4 * (q / kSide);
-        for (int row = 0; row < 4; ++row) {
-          const int v = v0 + row;
-          if (v >= height) break;
-          const std::size_t p0 = static_cast<std::size_t>(v) * width;
-          const int n_cols = std::min(4, width - u0);
-          for (int col = 0; col < n_cols; ++col) {
-            const int j = 4 * row + col;
-            const std::size_t p = p0 + static_cast<std::size_t>(u0 + col);
-            // A miss keeps tfar = kCameraFarM (no depth) and reads the black background.
-            const unsigned geom = packet.hit.geomID[j];
-            const unsigned slot = std::min(geom, kBackgroundSlot);
-            const Surface& s =
-                surface_base[slot][slot == kBackgroundSlot ? 0u : packet.hit.primID[j]];
-            const float t = packet.ray.tfar[j];
-            float z = (t >= min_depth && t <= max_depth) ? t : 0.0f;
-            if (kNoise && z != 0.0f) {
-              // A reading pushed outside [min, max] by the noise becomes invalid.
-              const float dz = z - noise_c;
-              z += (noise_a + noise_b * dz * dz) * gauss.next();
-              if (!(z >= min_depth && z <= max_depth)) z = 0.0f;
-            }
-            depth_out[p] = z;
-            label_out[p] = s.label;
-            const float falloff = 1.0f / (1.0f + kFalloffPerM * t);
-            float r = s.shaded[0], g = s.shaded[1], bl = s.shaded[2];
-            if (!s.flat) {
-              // Curved surface: Lambertian with the normal turned towards the camera.
-              Eigen::Vector3f n(packet.hit.Ng_x[j], packet.hit.Ng_y[j], packet.hit.Ng_z[j]);
-              const Eigen::Vector3f d(packet.ray.dir_x[j], packet.ray.dir_y[j],
-                                      packet.ray.dir_z[j]);
-              const float norm = n.norm();
-              n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-d.normalized());
-              if (n.dot(d) > 0.0f) n = -n;
-              const float shade = lambert_shade(n);
-              r = s.albedo[0] * shade;
-              g = s.albedo[1] * shade;
-              bl = s.albedo[2] * shade;
-            }
-            std::uint8_t* rgb = rgb_out + 3 * p;
-            rgb[0] = static_cast<std::uint8_t>(std::min(255.0f, r * falloff + 0.5f));
-            rgb[1] = static_cast<std::uint8_t>(std::min(255.0f, g * falloff + 0.5f));
-            rgb[2] = static_cast<std::uint8_t>(std::min(255.0f, bl * falloff + 0.5f));
-          }
-        }
-      }
+    }
+    for (int u = 0; u < width; ++u) {
+      const float z = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
+      const float dz = z - noise_c;
+      const float noisy = z + (noise_a + noise_b * dz * dz) * gauss[u];
+      // A reading pushed outside [min, max] by the noise becomes invalid.
+      depth[u] =
+          noisy * static_cast<float>((z != 0.0f) & (noisy >= min_depth) & (noisy <= max_depth));
     }
   }
 }
