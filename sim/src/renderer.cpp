@@ -709,6 +709,15 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
   const Eigen::Vector3d hi(a.cx + a.radius, a.cy + a.radius, a.top());
   if (!projected_rect(lo, hi, world_T_camera.inverse(), target, rect)) return;
   const Eigen::Vector3d o = world_T_camera.translation();
+  // Every point of the primitive lies at least `clear` (m) from the camera (its bounding
+  // sphere's nearest point): a pixel whose nearer surface is closer cannot see it.
+  const double half_height = 0.5 * (a.top() - a.bottom());
+  const double bound = a.kind == Analytic::Kind::kSphere
+                           ? a.radius
+                           : std::sqrt(a.radius * a.radius + half_height * half_height);
+  const double clear =
+      std::max(0.0, (Eigen::Vector3d(a.cx, a.cy, a.bottom() + half_height) - o).norm() - bound);
+  const double clear2 = clear * clear * (1.0 - 1e-6);  // rounding margin: never skip a hit
   for (int v = rect[2]; v <= rect[3]; ++v) {
     const std::size_t p0 = static_cast<std::size_t>(v) * target.width;
     for (int u = rect[0]; u <= rect[1]; ++u) {
@@ -716,6 +725,7 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
       const std::size_t p = p0 + static_cast<std::size_t>(u);
       const float inv = target.inv_depth[p];
       const double t_far = inv > 0.0f ? 1.0 / inv : kCameraFarM;
+      if (t_far * t_far * d.squaredNorm() < clear2) continue;  // the ray's length to the surface
       double t = 0.0, nrm[3];
       if (intersect_analytic(a, o.x(), o.y(), o.z(), d.x(), d.y(), d.z(), 0.0, t_far, t, nrm) &&
           t > 0.0) {
