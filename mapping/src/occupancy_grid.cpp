@@ -42,6 +42,20 @@ OccupancyGrid::OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOpt
   cells_.assign(grid_.size(), PackedCell{});
   stamp_.assign(grid_.size(), 0);
   states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
+  rebuild_blocks();
+}
+
+void OccupancyGrid::rebuild_blocks() {
+  const unsigned w = static_cast<unsigned>(grid_.width), h = static_cast<unsigned>(grid_.height);
+  blocks_w_ = (w + (1u << kBlockShift) - 1) >> kBlockShift;
+  const std::size_t blocks_h = (h + (1u << kBlockShift) - 1) >> kBlockShift;
+  live_.assign(blocks_w_ * blocks_h, 0);
+  for (unsigned y = 0; y < h; ++y) {
+    const std::uint8_t* row = stamp_.data() + static_cast<std::size_t>(y) * w;
+    for (unsigned x = 0; x < w; ++x) {
+      if (!(row[x] & kAtMinFlag)) ++live_[block_of(x, y)];
+    }
+  }
 }
 
 double OccupancyGrid::probability(const geometry::Cell& c) const {
@@ -55,8 +69,11 @@ void OccupancyGrid::set_state(const geometry::Cell& c, CellState s) {
   states_[i] = static_cast<std::uint8_t>(s);
   cells_[i].state = states_[i];
   cells_[i].log_odds = s == CellState::kOccupied ? max_ : (s == CellState::kFree ? min_ : 0.f);
-  stamp_[i] = static_cast<std::uint8_t>((stamp_[i] & kStampMask) |
-                                        (s == CellState::kFree ? kAtMinFlag : 0));
+  const bool was_at_min = stamp_[i] & kAtMinFlag, at_min = s == CellState::kFree;
+  stamp_[i] = static_cast<std::uint8_t>((stamp_[i] & kStampMask) | (at_min ? kAtMinFlag : 0));
+  std::uint8_t& live = live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
+  if (was_at_min && !at_min) ++live;
+  if (!was_at_min && at_min) --live;
 }
 
 bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
@@ -68,6 +85,7 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
     cells_.assign(grid_.size(), PackedCell{});
     stamp_.assign(grid_.size(), 0);
     states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
+    rebuild_blocks();
     return true;
   }
   const Eigen::Vector2d lo = grid_.min_corner(), hi = grid_.max_corner();
@@ -100,6 +118,7 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
   cells_.swap(cells);
   stamp_.swap(sp);
   states_.swap(st);
+  rebuild_blocks();
   return true;
 }
 
@@ -197,6 +216,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     if (!inside(c)) continue;
     const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
     if ((stamp_[idx] & kStampMask) == stamp) continue;
+    if (stamp_[idx] & kAtMinFlag)
+      ++live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
     stamp_[idx] = stamp;  // a hit lifts the log-odds off the lower clamp
     update_cell(idx, hit_);
     ++updated;
@@ -224,7 +245,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         std::min(length_scratch_[l], length_scratch_[r]) - 0.01 * grid_.resolution;
     return std::min(angular_m, neighbours_m);
   };
-  std::size_t visited = 0;
+  std::size_t visited = 0, skipped = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
@@ -236,8 +257,12 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         if (!inside(c)) return true;
         const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
         if ((stamps[idx] & kStampMask) != stamp) {
-          if (!(stamps[idx] & kAtMinFlag)) update_cell(idx, miss_);
-          stamps[idx] = stamp | (cells_[idx].log_odds <= min_ ? kAtMinFlag : 0);
+          const bool was_at_min = stamps[idx] & kAtMinFlag;
+          if (!was_at_min) update_cell(idx, miss_);
+          const bool at_min = cells_[idx].log_odds <= min_;
+          stamps[idx] = stamp | (at_min ? kAtMinFlag : 0);
+          if (at_min && !was_at_min)
+            --live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
           ++updated;
         }
         return true;
@@ -265,55 +290,113 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       if ((end.y - from.y) * sy_sign < 0) from.y = end.y;
       if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
     }
-    int left_x = std::abs(end.x - from.x), left_y = std::abs(end.y - from.y);
+    // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
+    // coordinate), on cell indices, the end cell excluded, a block at the lower clamp per step.
+    int x = from.x, y = from.y;
+    int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
+    const double inv_dx = left_x > 0 ? 1.0 / dx : 0.0, inv_dy = left_y > 0 ? 1.0 / dy : 0.0;
+    const double bstep_x = sx_sign, bstep_y = sy_sign;
+    // Coordinates of the next x / y boundary and their parameters along the beam.
+    double bound_x = x + (sx_sign > 0 ? 1 : 0), bound_y = y + (sy_sign > 0 ? 1 : 0);
+    double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
     const long step_x = sx_sign;
     const long step_y = sy_sign > 0 ? static_cast<long>(w) : -static_cast<long>(w);
-    constexpr double kInf = std::numeric_limits<double>::infinity();
-    double t_max_x = kInf, t_max_y = kInf, t_delta_x = 0.0, t_delta_y = 0.0;
-    if (left_x > 0) {
-      t_delta_x = 1.0 / std::abs(dx);
-      t_max_x = (step_x > 0 ? (from.x + 1 - ux) : (ux - from.x)) * t_delta_x;
-    }
-    if (left_y > 0) {
-      t_delta_y = 1.0 / std::abs(dy);
-      t_max_y = (step_y > 0 ? (from.y + 1 - uy) : (uy - from.y)) * t_delta_y;
-    }
-    visited += static_cast<std::size_t>(left_x + left_y);
-    long idx = static_cast<long>(from.y) * static_cast<long>(w) + from.x;
     // Locals only in the loop: byte stores may alias members, locals they cannot.
     const float miss = miss_, lo_min = min_, occ = occupied_;
     const std::uint8_t sb_flag_stamp = stamp | kAtMinFlag;
-    for (int k = left_x + left_y; k > 0; --k) {
-      const std::uint8_t sb = stamps[idx];
-      if ((sb & kStampMask) != stamp) {
-        ++updated;
-        if (sb & kAtMinFlag) {
-          stamps[idx] = sb_flag_stamp;  // free at the lower clamp: a miss changes nothing
+    constexpr int kBlockMask = (1 << kBlockShift) - 1;
+    while (left_x + left_y > 0) {
+      // Steps the traversal can take in each axis without leaving the current block.
+      const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
+      const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
+      std::uint8_t& live = live_[block_of(static_cast<unsigned>(x), static_cast<unsigned>(y))];
+      if (live == 0) {
+        // Every cell here is free at the lower clamp: jump to the step that leaves the block.
+        ++skipped;
+        if (left_x <= in_x && left_y <= in_y) break;  // the beam ends in this block
+        constexpr double kInf = std::numeric_limits<double>::infinity();
+        const double exit_x = left_x > in_x ? (bound_x + bstep_x * in_x - ux) * inv_dx : kInf;
+        const double exit_y = left_y > in_y ? (bound_y + bstep_y * in_y - uy) * inv_dy : kInf;
+        if (exit_x <= exit_y) {
+          // Leaves through x; the y steps before it are those with t < exit_x (ties: x first).
+          const int m = std::min(in_y, left_y);
+          int ny = 0;
+          for (int k = 0; k < kBlockMask; ++k) {  // fixed trip count: unrolled, branch-free
+            ny += (k < m) & ((bound_y + bstep_y * k - uy) * inv_dy < exit_x);
+          }
+          x += sx_sign * (in_x + 1);
+          bound_x += bstep_x * (in_x + 1);
+          left_x -= in_x + 1;
+          y += sy_sign * ny;
+          bound_y += bstep_y * ny;
+          left_y -= ny;
         } else {
-          PackedCell& c = pc[idx];
-          const std::uint8_t old = c.state;
-          float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
-          l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
-          c.log_odds = l;
-          stamps[idx] = l <= lo_min ? sb_flag_stamp : stamp;
-          const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
-          c.state = now;
-          if (now != old) record_change(static_cast<std::uint32_t>(idx));
+          // Leaves through y; the x steps before it are those with t <= exit_y.
+          const int m = std::min(in_x, left_x);
+          int nx = 0;
+          for (int k = 0; k < kBlockMask; ++k) {
+            nx += (k < m) & ((bound_x + bstep_x * k - ux) * inv_dx <= exit_y);
+          }
+          y += sy_sign * (in_y + 1);
+          bound_y += bstep_y * (in_y + 1);
+          left_y -= in_y + 1;
+          x += sx_sign * nx;
+          bound_x += bstep_x * nx;
+          left_x -= nx;
         }
+        t_max_x = (bound_x - ux) * inv_dx;
+        t_max_y = (bound_y - uy) * inv_dy;
+        continue;
       }
-      // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
-      const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
-      const long mask = -static_cast<long>(sx);
-      idx += (step_x & mask) | (step_y & ~mask);
-      left_x -= sx;
-      left_y -= !sx;
-      t_max_x += sx ? t_delta_x : 0.0;
-      t_max_y += sx ? 0.0 : t_delta_y;
+      // A block with live cells: cell by cell until the traversal leaves it or ends.
+      long idx = static_cast<long>(y) * static_cast<long>(w) + x;
+      int room_x = in_x, room_y = in_y;
+      for (;;) {
+        ++visited;
+        const std::uint8_t sb = stamps[idx];
+        if ((sb & kStampMask) != stamp) {
+          ++updated;
+          if (sb & kAtMinFlag) {
+            stamps[idx] = sb_flag_stamp;  // free at the lower clamp: a miss changes nothing
+          } else {
+            PackedCell& c = pc[idx];
+            const std::uint8_t old = c.state;
+            float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+            l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+            c.log_odds = l;
+            if (l <= lo_min) {
+              stamps[idx] = sb_flag_stamp;
+              --live;
+            } else {
+              stamps[idx] = stamp;
+            }
+            const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+            c.state = now;
+            if (now != old) record_change(static_cast<std::uint32_t>(idx));
+          }
+        }
+        // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
+        const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
+        const int ax = sx, ay = !sx;
+        idx += sx ? step_x : step_y;
+        x += sx ? sx_sign : 0;
+        y += sx ? 0 : sy_sign;
+        left_x -= ax;
+        left_y -= ay;
+        room_x -= ax;
+        room_y -= ay;
+        bound_x += sx ? bstep_x : 0.0;
+        bound_y += sx ? 0.0 : bstep_y;
+        t_max_x = (bound_x - ux) * inv_dx;
+        t_max_y = (bound_y - uy) * inv_dy;
+        if ((left_x + left_y == 0) | (room_x < 0) | (room_y < 0)) break;
+      }
     }
   }
   result.changed = changed_box_;
   result.cells_updated = updated;
   result.cells_visited = visited;
+  result.blocks_skipped = skipped;
   return result;
 }
 

@@ -371,14 +371,20 @@ TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
       if (now != ref_s[i]) changed.insert(i);
       ref_s[i] = now;
     };
+    // Misses on cells free at the lower clamp change nothing; the grid may skip them uncounted.
+    std::size_t want_updates = hits.size(), no_op_misses = 0;
+    for (std::size_t i : misses) {
+      if (hits.count(i)) continue;
+      ++want_updates;
+      if (ref_s[i] == CellState::kFree && ref_l[i] <= lo) ++no_op_misses;
+    }
     for (std::size_t i : hits) apply(i, hit);
     for (std::size_t i : misses) {
       if (!hits.count(i)) apply(i, miss);
     }
     const ScanUpdate u = grid.integrate(scan);
-    std::size_t want_updates = hits.size();
-    for (std::size_t i : misses) want_updates += hits.count(i) ? 0 : 1;
-    EXPECT_EQ(u.cells_updated, want_updates) << "scan " << k;
+    EXPECT_LE(u.cells_updated, want_updates) << "scan " << k;
+    EXPECT_GE(u.cells_updated + no_op_misses, want_updates) << "scan " << k;
     for (std::size_t i = 0; i < g.size(); ++i) {
       ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
       if (ref_s[i] != CellState::kUnknown) {
@@ -499,6 +505,94 @@ TEST(OccupancyGrid, DenseScansEqualWholeTraversalsWithFewerVisits) {
   // Beams overlap near the sensor: at least a third of the whole traversals' visits is saved.
   EXPECT_LT(3 * total_visits, 2 * total_reference_visits)
       << total_visits << " visits, whole traversals " << total_reference_visits;
+}
+
+// Block skipping at the lower clamp: a robot-like walk in a cluttered room maps most cells to the
+// lower clamp, then clutter comes and goes (hits inside clamped blocks lift cells off it again),
+// from random poses and from cell centres with axis-aligned yaw (beams along cell rows, block
+// edges and through corners). After every scan every cell equals the plain per-beam model's
+// (traverse_ray, hits first, each cell once per scan) bit for bit, and blocks were skipped.
+TEST(OccupancyGrid, BlockSkipsAtTheLowerClampEqualThePlainModelBitForBit) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  std::vector<float> ref_l(g.size(), 0.f);
+  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
+  geometry::Rng rng(geometry::derive_seed(17, "grid-block-skips"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  std::size_t skipped = 0;
+  for (int k = 0; k < 48; ++k) {
+    LaserScan scan;
+    if (k % 4 == 3) {  // a cell centre or a cell corner, yaw a multiple of 90 degrees
+      const Cell c{88 + static_cast<int>(24 * u01()), 88 + static_cast<int>(24 * u01())};
+      const Eigen::Vector2d p =
+          g.center_of(c) - (k % 8 == 3 ? 0.5 * g.resolution : 0.0) * Eigen::Vector2d::Ones();
+      scan.world_T_laser = {p.x(), p.y(), 1.5707963267948966 * static_cast<int>(4 * u01())};
+    } else {
+      scan.world_T_laser = {-0.6 + 1.2 * u01(), -0.6 + 1.2 * u01(), 6.283 * u01() - 3.1415};
+    }
+    scan.angle_min_rad = -0.75 * 3.141592653589793;
+    scan.angle_increment_rad = 1.5 * 3.141592653589793 / 720;
+    scan.range_max_m = k % 5 == 2 ? 1.2 : 8.0;
+    scan.ranges_m.resize(721);
+    // A room [-2.6, 2.4] x [-2.3, 2.7]; a doorway without returns; clutter in 1 scan of 3.
+    const Eigen::Vector2d o2 = scan.world_T_laser.position();
+    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+      const double a = scan.world_T_laser.yaw + scan.bearing(i);
+      const double c = std::cos(a), s = std::sin(a);
+      double t = std::numeric_limits<double>::infinity();
+      if (c > 0) t = std::min(t, (2.4 - o2.x()) / c);
+      if (c < 0) t = std::min(t, (-2.6 - o2.x()) / c);
+      if (s > 0) t = std::min(t, (2.7 - o2.y()) / s);
+      if (s < 0) t = std::min(t, (-2.3 - o2.y()) / s);
+      const Eigen::Vector2d wall = o2 + t * Eigen::Vector2d(c, s);
+      if (wall.y() > 2.6 && wall.x() > -0.4 && wall.x() < 0.6) t = LaserScan::no_return();
+      scan.ranges_m[i] = static_cast<float>(t);
+    }
+    if (k % 3 == 1) {
+      for (int run = 0; run < 8; ++run) {
+        const auto first = static_cast<std::size_t>(700 * u01());
+        const float r = static_cast<float>(0.2 + 2.0 * u01());
+        for (std::size_t i = first; i < std::min<std::size_t>(first + 10, 721); ++i) {
+          scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
+        }
+      }
+    }
+    scan.ranges_m[static_cast<std::size_t>(720 * u01())] = std::numeric_limits<float>::quiet_NaN();
+
+    const ReferenceSets ref = reference_sets(g, scan);
+    std::set<std::size_t> changed;
+    auto apply = [&](std::size_t i, float delta) {
+      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
+      l = std::min(std::max(l, lo), hi);
+      ref_l[i] = l;
+      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
+      if (now != ref_s[i]) changed.insert(i);
+      ref_s[i] = now;
+    };
+    for (std::size_t i : ref.hits) apply(i, hit);
+    for (std::size_t i : ref.misses) {
+      if (!ref.hits.count(i)) apply(i, miss);
+    }
+    const ScanUpdate u = grid.integrate(scan);
+    skipped += u.blocks_skipped;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
+      if (ref_s[i] != CellState::kUnknown) {
+        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
+      }
+    }
+    const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
+    EXPECT_EQ(got, changed) << "scan " << k;
+    EXPECT_EQ(grid.changed_cells().size(), changed.size()) << "scan " << k;
+  }
+  // The shortcut was taken (most of the room sits at the lower clamp after a few scans).
+  EXPECT_GT(skipped, 48u * 200u);
 }
 
 }  // namespace

@@ -16,6 +16,12 @@
 // D of the sensor, D < 1 / (angle_r - angle_l) cells and below both neighbours' lengths: every
 // such cell subtends more than that angle, so l or r passes through its interior before ending.
 // The cells updated are exactly those of a traversal of every beam; only the visits drop.
+//
+// A miss leaves a cell at the lower clamp as it is, and within one scan only a hit (applied
+// first) lifts a cell off it. So the grid keeps, per block of 8 x 8 cells, how many are not free
+// at the lower clamp; a beam crosses a block where none is in one step (the traversal's boundary
+// parameters are computed afresh at each boundary, never accumulated, so jumping to the block's
+// exit gives the same cells as stepping through it).
 
 #include <cstdint>
 #include <limits>
@@ -79,8 +85,11 @@ struct ScanUpdate {
   bool grew = false;      // the grid was enlarged first (cell indices shifted)
   int beams_used = 0;     // returns and no-return beams
   int beams_ignored = 0;  // NaN or below range_min
+  // Cells given a hit or a miss one by one (misses on cells in a block wholly at the lower clamp,
+  // which change nothing, are skipped with the block and not counted).
   std::size_t cells_updated = 0;
-  std::size_t cells_visited = 0;  // traversal steps (each a per-scan stamp check)
+  std::size_t cells_visited = 0;   // cells checked one by one (each a per-scan stamp check)
+  std::size_t blocks_skipped = 0;  // block crossings skipped (every cell at the lower clamp)
 };
 
 class OccupancyGrid {
@@ -130,6 +139,10 @@ class OccupancyGrid {
   void update_cell(std::uint32_t index, float delta);
   void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
+  void rebuild_blocks();
+  [[nodiscard]] std::size_t block_of(unsigned x, unsigned y) const {
+    return static_cast<std::size_t>(y >> kBlockShift) * blocks_w_ + (x >> kBlockShift);
+  }
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
@@ -144,6 +157,11 @@ class OccupancyGrid {
   // (a miss leaves such a cell as it is, so most visits of a mapped area touch nothing else).
   std::vector<std::uint8_t> stamp_;
   std::vector<std::uint8_t> states_;  // copy of the states, written on change
+  // Per 8 x 8 block (row-major over the blocks): cells inside the grid without the lower-clamp
+  // flag. 0: every miss on the block changes nothing.
+  static constexpr int kBlockShift = 3;
+  std::vector<std::uint8_t> live_;
+  std::size_t blocks_w_ = 0;
   std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
   CellBox changed_box_;

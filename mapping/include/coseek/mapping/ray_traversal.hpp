@@ -40,27 +40,26 @@ int traverse_ray(const geometry::Grid2& grid, const Eigen::Vector2d& from,
   int left_x = std::abs(end_x - x);
   int left_y = std::abs(end_y - y);
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  // Parameter t in [0, 1] along the segment at the next x / y boundary, and per-cell increments.
-  double t_max_x = kInf, t_max_y = kInf, t_delta_x = kInf, t_delta_y = kInf;
-  if (step_x != 0) {
-    t_delta_x = 1.0 / std::abs(dx);
-    t_max_x = (step_x > 0 ? (x + 1 - ux) : (ux - x)) * t_delta_x;
-  }
-  if (step_y != 0) {
-    t_delta_y = 1.0 / std::abs(dy);
-    t_max_y = (step_y > 0 ? (y + 1 - uy) : (uy - y)) * t_delta_y;
-  }
+  // Parameter t in [0, 1] along the segment at the next x / y boundary. Each is computed afresh
+  // from the boundary's coordinate (never accumulated), so t at a given boundary does not depend
+  // on how the traversal got there: one can jump ahead (OccupancyGrid does) and stay exact.
+  const double inv_dx = step_x != 0 ? 1.0 / dx : 0.0, inv_dy = step_y != 0 ? 1.0 / dy : 0.0;
+  double bound_x = x + (step_x > 0 ? 1 : 0), bound_y = y + (step_y > 0 ? 1 : 0);
+  double t_max_x = step_x != 0 ? (bound_x - ux) * inv_dx : kInf;
+  double t_max_y = step_y != 0 ? (bound_y - uy) * inv_dy : kInf;
   int visited = 1;
   if (!visit(geometry::Cell{x, y})) return visited;
   while (left_x + left_y > 0) {
     // Step in x on ties (a corner crossing), unless x has no steps left.
     if (left_y == 0 || (left_x > 0 && t_max_x <= t_max_y)) {
       x += step_x;
-      t_max_x += t_delta_x;
+      bound_x += step_x;
+      t_max_x = (bound_x - ux) * inv_dx;
       --left_x;
     } else {
       y += step_y;
-      t_max_y += t_delta_y;
+      bound_y += step_y;
+      t_max_y = (bound_y - uy) * inv_dy;
       --left_y;
     }
     ++visited;
