@@ -102,7 +102,7 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
   go.grow_on_demand = false;
   mapping::OccupancyGrid grid(big, go);
   mapping::FrontierMap incremental, full;
-  std::vector<double> scan_ms, scan_cpu_ms, visits, inc_ms, full_ms;
+  std::vector<double> scan_ms, scan_cpu_ms, visits, skips, inc_ms, full_ms;
   for (std::size_t k = 0; k < scans.size(); ++k) {
     const double c0 = thread_cpu_ms();
     auto t0 = std::chrono::steady_clock::now();
@@ -119,16 +119,19 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
     scan_ms.push_back(integrate);
     scan_cpu_ms.push_back(integrate_cpu);
     visits.push_back(static_cast<double>(update.cells_visited));
+    skips.push_back(static_cast<double>(update.blocks_skipped));
     inc_ms.push_back(inc);
     full_ms.push_back(fl);
   }
   if (incremental.frontiers().size() != full.frontiers().size()) {
     throw std::runtime_error("bench mapping: incremental and full frontiers differ");
   }
-  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: traversal steps per scan.
+  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: cells checked one by one per scan;
+  // laser_blocks_skipped: 8 x 8 blocks at the lower clamp crossed in one step per scan.
   return {{"laser_scan_ms", median(scan_ms)},
           {"laser_scan_cpu_ms", median(scan_cpu_ms)},
           {"laser_cells_visited", median(visits)},
+          {"laser_blocks_skipped", median(skips)},
           {"frontier_update", {{"incremental_ms", median(inc_ms)}, {"full_ms", median(full_ms)}}}};
 }
 

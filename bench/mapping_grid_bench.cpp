@@ -76,14 +76,17 @@ void BM_LaserScanIntegration(benchmark::State& state) {
   o.grow_on_demand = false;
   mapping::OccupancyGrid grid(w.grid, o);
   for (const auto& s : w.scans) (void)grid.integrate(s);  // a mapped office: steady state
-  std::size_t k = 0, visited = 0;
+  std::size_t k = 0, visited = 0, skipped = 0;
   for (auto _ : state) {
     const mapping::ScanUpdate u = grid.integrate(w.scans[k++ % w.scans.size()]);
     visited += u.cells_visited;
+    skipped += u.blocks_skipped;
     benchmark::DoNotOptimize(u);
   }
   state.counters["cells_visited"] =
       benchmark::Counter(static_cast<double>(visited), benchmark::Counter::kAvgIterations);
+  state.counters["blocks_skipped"] =
+      benchmark::Counter(static_cast<double>(skipped), benchmark::Counter::kAvgIterations);
   state.SetLabel("1081 beams, 20 m, 0.05 m cells");
 }
 BENCHMARK(BM_LaserScanIntegration)->Unit(benchmark::kMicrosecond);
