@@ -74,8 +74,16 @@ struct DeskTracker::Impl {
   std::vector<std::uint8_t> flag;  // scratch, all zero between uses
   std::vector<std::uint8_t> dirty_flag;
 
+  // A desk id that no region holds any more, with the cells it last held (ascending): a region
+  // that appears there again takes the id back.
+  struct LostDesk {
+    int id = 0;
+    std::vector<std::uint32_t> cells;
+  };
+
   std::vector<Region> regions;
   std::vector<int> free_regions;
+  std::vector<LostDesk> lost;  // ascending id
   std::vector<Desk> desks;
   std::vector<DeskMerge> merges;
   DeskUpdateStats stats;
@@ -340,6 +348,40 @@ struct DeskTracker::Impl {
     return true;
   }
 
+  // The id of a new desk region (cells ascending): the lost id whose cells it overlaps most, when
+  // the overlap is at least half of the smaller of the two (ties: the smaller id), else a new one.
+  int revive_or_new(const std::vector<std::uint32_t>& cells) {
+    std::size_t best_k = lost.size(), best_n = 0;
+    for (std::size_t k = 0; k < lost.size(); ++k) {
+      const std::vector<std::uint32_t>& lc = lost[k].cells;
+      if (lc.empty() || lc.back() < cells.front() || lc.front() > cells.back()) continue;
+      std::size_t n = 0;
+      for (auto a = cells.begin(), b = lc.begin(); a != cells.end() && b != lc.end();) {
+        if (*a < *b) {
+          ++a;
+        } else if (*b < *a) {
+          ++b;
+        } else {
+          ++n;
+          ++a;
+          ++b;
+        }
+      }
+      if (2 * n >= std::min(cells.size(), lc.size()) && n > best_n) {
+        best_k = k;
+        best_n = n;
+      }
+    }
+    if (best_k == lost.size()) return next_id++;
+    const int id = lost[best_k].id;
+    lost.erase(lost.begin() + static_cast<std::ptrdiff_t>(best_k));
+    // A merged id that parts again is no longer merged.
+    merges.erase(std::remove_if(merges.begin(), merges.end(),
+                                [&](const DeskMerge& m) { return m.from_id == id; }),
+                 merges.end());
+    return id;
+  }
+
   // Assigns ids to the examined regions (tracking) and rewrites their desk cells. `old` holds
   // the cells and ids of the destroyed regions.
   void track(const std::vector<int>& examined,
@@ -381,6 +423,27 @@ struct DeskTracker::Impl {
       }
       for (const auto& [id, n] : counts) claim(id, {examined[e], n, reg.cells.front()});
     }
+    // The cells of every previous id in play, before they are cleared.
+    std::vector<LostDesk> previous;
+    auto note_previous = [&](std::uint32_t i) {
+      const int id = desk_layer[i];
+      if (id == 0) return;
+      auto it = std::find_if(previous.begin(), previous.end(),
+                             [&](const LostDesk& l) { return l.id == id; });
+      if (it == previous.end()) {
+        previous.push_back({id, {}});
+        it = previous.end() - 1;
+      }
+      it->cells.push_back(i);
+    };
+    for (const auto& [cells, id] : old) {
+      if (id == 0) continue;
+      for (std::uint32_t i : cells) note_previous(i);
+    }
+    for (int r : examined) {
+      if (regions[r].desk_id == 0) continue;
+      for (std::uint32_t i : regions[r].cells) note_previous(i);
+    }
     // Clear the previous desk cells of everything examined or destroyed.
     for (const auto& [cells, id] : old) {
       if (id == 0) continue;
@@ -414,7 +477,21 @@ struct DeskTracker::Impl {
     std::sort(need_new.begin(), need_new.end(), [&](std::size_t a, std::size_t b) {
       return regions[examined[a]].cells.front() < regions[examined[b]].cells.front();
     });
-    for (std::size_t e : need_new) regions[examined[e]].desk_id = next_id++;
+    for (std::size_t e : need_new) {
+      regions[examined[e]].desk_id = revive_or_new(regions[examined[e]].cells);
+    }
+    // Previous ids that no region holds now (gone, or merged into another) are lost: a region
+    // that appears where one was takes it back (a desk missed for some updates, or two desks
+    // that the closing joined for some updates and that part again).
+    for (LostDesk& l : previous) {
+      const bool held = std::any_of(examined.begin(), examined.end(),
+                                    [&](int r) { return regions[r].desk_id == l.id; });
+      if (held) continue;
+      std::sort(l.cells.begin(), l.cells.end());
+      lost.push_back(std::move(l));
+    }
+    std::sort(lost.begin(), lost.end(),
+              [](const LostDesk& a, const LostDesk& b) { return a.id < b.id; });
     for (std::size_t e = 0; e < examined.size(); ++e) {
       Region& reg = regions[examined[e]];
       if (reg.desk_id == 0) continue;
@@ -457,6 +534,18 @@ struct DeskTracker::Impl {
           const Cell n{c.x + dx, c.y + dy};
           if (g.contains(n)) previous_layer[g.index(n)] = desk_layer[i];
         }
+        // A shift keeps the row-major order of the cells.
+        for (LostDesk& l : lost) {
+          std::vector<std::uint32_t> moved;
+          for (std::uint32_t i : l.cells) {
+            const Cell c = grid.cell_at(i);
+            const Cell n{c.x + dx, c.y + dy};
+            if (g.contains(n)) moved.push_back(static_cast<std::uint32_t>(g.index(n)));
+          }
+          l.cells = std::move(moved);
+        }
+      } else {
+        lost.clear();
       }
     }
     std::vector<std::pair<std::vector<std::uint32_t>, int>> old;

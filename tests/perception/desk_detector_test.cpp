@@ -360,6 +360,85 @@ TEST(DeskTracking, AGrowingDeskKeepsItsId) {
   EXPECT_TRUE(tracker.merges().empty());
 }
 
+// Two desks a few cells apart, the second seen later: noisy voxels in the gap join them for one
+// update (the second id merges into the first), then the gap is seen free again and they part. Each
+// desk keeps the id it had before the join (the sequence of a desk id switch in the office tour).
+TEST(DeskTracking, TwoDesksJoinedForAnUpdateGetTheirIdsBackWhenTheyPart) {
+  World w(room());
+  DeskTracker tracker;
+  const Footprint big{{3.0, 3.0}, {1.2, 0.7}, 0.0};
+  const Footprint small{{4.05, 3.0}, {0.6, 0.7}, 0.0};  // 0.15 m gap between x 3.6 and 3.75
+  const Footprint bridge{{3.675, 3.0}, {0.3, 0.05}, 0.0};
+  const double top_centre = w.tree().keyToCoord(w.tree().coordToKey(0.72 - 1e-3));
+  auto id_at = [&](const Eigen::Vector2d& p) {
+    const Grid2& g = tracker.grid();
+    return static_cast<int>(tracker.desk_id_layer()[g.index(g.cell_of(p))]);
+  };
+  w.fill(big, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  w.fill(small, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 2u);
+  const int big_id = id_at(big.center), small_id = id_at(small.center);
+  ASSERT_NE(big_id, 0);
+  ASSERT_NE(small_id, 0);
+  ASSERT_NE(big_id, small_id);
+  // Noise bridges the gap: one region, the later id merged into the earlier.
+  w.fill(bridge, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  EXPECT_EQ(id_at(small.center), big_id);
+  ASSERT_EQ(tracker.merges().size(), 1u);
+  EXPECT_EQ(tracker.merges()[0].from_id, small_id);
+  // The gap seen free again: two desks with their former ids, the merge undone.
+  w.fill(bridge, 0.0, top_centre, top_centre, VoxelState::kFree);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 2u);
+  EXPECT_EQ(id_at(big.center), big_id);
+  EXPECT_EQ(id_at(small.center), small_id);
+  EXPECT_TRUE(tracker.merges().empty());
+  // A further desk elsewhere gets a fresh id.
+  w.desk({{6.0, 1.5}, {1.2, 0.7}, 0.0}, 0.72);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 3u);
+  EXPECT_EQ(id_at({6.0, 1.5}), std::max(big_id, small_id) + 1);
+}
+
+// A desk that is not detected for some updates (its top seen free, as when noise or an occluder
+// takes it out of the slice) and then seen again in the same place comes back with its id.
+TEST(DeskTracking, ADeskMissedForSomeUpdatesComesBackWithItsId) {
+  World w(room());
+  DeskTracker tracker;
+  const Footprint a{{2.0, 2.0}, {1.2, 0.7}, 0.0}, b{{5.5, 4.0}, {1.0, 0.8}, 0.3};
+  const double top_centre = w.tree().keyToCoord(w.tree().coordToKey(0.72 - 1e-3));
+  w.fill(a, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  const int a_id = tracker.desks()[0].id;
+  w.fill(a, 0.0, top_centre, top_centre, VoxelState::kFree);
+  w.fill(b, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  const int b_id = tracker.desks()[0].id;
+  EXPECT_NE(b_id, a_id);
+  tracker.update(w.slice(), w.tree(), w.commit());  // nothing new
+  EXPECT_EQ(tracker.desks().size(), 1u);
+  // Seen again, first only in part (a 0.7 m piece), then whole.
+  w.fill(a, 0.0, top_centre, top_centre, VoxelState::kOccupied,
+         [&](const Eigen::Vector2d& p) { return a.local(p).x() < 0.1; });
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 2u);
+  EXPECT_EQ(tracker.desks()[0].id, a_id);
+  w.fill(a, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 2u);
+  EXPECT_EQ(tracker.desks()[0].id, a_id);
+  EXPECT_EQ(tracker.desks()[1].id, b_id);
+  expect_polygon_near(tracker.desks()[0].polygon, a);
+  EXPECT_TRUE(tracker.merges().empty());
+}
+
 TEST(DeskTracking, WritesIdsIntoTheLabelMap) {
   World w(room());
   DeskTracker tracker;
