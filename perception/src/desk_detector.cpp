@@ -423,26 +423,43 @@ struct DeskTracker::Impl {
       }
       for (const auto& [id, n] : counts) claim(id, {examined[e], n, reg.cells.front()});
     }
-    // The cells of every previous id in play, before they are cleared.
-    std::vector<LostDesk> previous;
-    auto note_previous = [&](std::uint32_t i) {
+    // The previous ids that an accepted region keeps: for each region, the smallest of the ids
+    // it inherits (the others merge into it).
+    std::vector<int> kept;
+    for (const auto& [id, c] : best) {
+      const bool smallest = std::none_of(best.begin(), best.end(), [&](const auto& other) {
+        return other.second.region == c.region && other.first < id;
+      });
+      if (smallest) kept.push_back(id);
+    }
+    // The other previous ids in play (gone, or merged into another) are lost: their cells, before
+    // they are cleared. A desk's cells are contiguous in the lists: one lookup per run of an id.
+    std::vector<LostDesk> newly_lost;
+    int run_id = 0;
+    bool run_lost = false;
+    auto note_lost = [&](std::uint32_t i) {
       const int id = desk_layer[i];
       if (id == 0) return;
-      auto it = std::find_if(previous.begin(), previous.end(),
+      if (id != run_id) {
+        run_id = id;
+        run_lost = std::find(kept.begin(), kept.end(), id) == kept.end();
+      }
+      if (!run_lost) return;
+      auto it = std::find_if(newly_lost.begin(), newly_lost.end(),
                              [&](const LostDesk& l) { return l.id == id; });
-      if (it == previous.end()) {
-        previous.push_back({id, {}});
-        it = previous.end() - 1;
+      if (it == newly_lost.end()) {
+        newly_lost.push_back({id, {}});
+        it = newly_lost.end() - 1;
       }
       it->cells.push_back(i);
     };
     for (const auto& [cells, id] : old) {
       if (id == 0) continue;
-      for (std::uint32_t i : cells) note_previous(i);
+      for (std::uint32_t i : cells) note_lost(i);
     }
     for (int r : examined) {
       if (regions[r].desk_id == 0) continue;
-      for (std::uint32_t i : regions[r].cells) note_previous(i);
+      for (std::uint32_t i : regions[r].cells) note_lost(i);
     }
     // Clear the previous desk cells of everything examined or destroyed.
     for (const auto& [cells, id] : old) {
@@ -480,18 +497,16 @@ struct DeskTracker::Impl {
     for (std::size_t e : need_new) {
       regions[examined[e]].desk_id = revive_or_new(regions[examined[e]].cells);
     }
-    // Previous ids that no region holds now (gone, or merged into another) are lost: a region
-    // that appears where one was takes it back (a desk missed for some updates, or two desks
-    // that the closing joined for some updates and that part again).
-    for (LostDesk& l : previous) {
-      const bool held = std::any_of(examined.begin(), examined.end(),
-                                    [&](int r) { return regions[r].desk_id == l.id; });
-      if (held) continue;
-      std::sort(l.cells.begin(), l.cells.end());
-      lost.push_back(std::move(l));
+    // A region that appears where a lost id was takes it back (a desk missed for some updates, or
+    // two desks that the closing joined for some updates and that part again).
+    if (!newly_lost.empty()) {
+      for (LostDesk& l : newly_lost) {
+        std::sort(l.cells.begin(), l.cells.end());
+        lost.push_back(std::move(l));
+      }
+      std::sort(lost.begin(), lost.end(),
+                [](const LostDesk& a, const LostDesk& b) { return a.id < b.id; });
     }
-    std::sort(lost.begin(), lost.end(),
-              [](const LostDesk& a, const LostDesk& b) { return a.id < b.id; });
     for (std::size_t e = 0; e < examined.size(); ++e) {
       Region& reg = regions[examined[e]];
       if (reg.desk_id == 0) continue;
