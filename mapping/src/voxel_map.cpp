@@ -71,6 +71,20 @@ class FrameGrid {
     for (std::uint32_t i : touched_) cells_[i] = 0;
     touched_.clear();
   }
+  // Linear index and per-axis offsets of a key inside the box.
+  [[nodiscard]] std::size_t index_of(const int d[3]) const {
+    return static_cast<std::size_t>(d[0]) +
+           static_cast<std::size_t>(n_[0]) *
+               (static_cast<std::size_t>(d[1]) + static_cast<std::size_t>(n_[1]) * d[2]);
+  }
+  [[nodiscard]] int lo(int axis) const { return lo_[axis]; }
+  [[nodiscard]] int n(int axis) const { return n_[axis]; }
+  // The flags at a linear index (recorded for clear()).
+  std::uint8_t& at_index(std::size_t i) {
+    std::uint8_t& c = cells_[i];
+    if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
+    return c;
+  }
 
  private:
   std::vector<std::uint8_t> cells_;
@@ -119,6 +133,89 @@ void cast_ray(const octomap::OcTree& tree, const octomap::point3d& origin,
     if (current == key_end) return;
     // Past the end without meeting its voxel (rounding): stop, as computeRayKeys does.
     if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+    visit(current);
+  }
+}
+
+// cast_ray over a FrameGrid: the same keys in the same order, with the linear index stepped
+// along (one bounds test per step, on the axis that moved). Keys not yet flagged occupied or free
+// are flagged free and appended to `free_keys`; keys outside the box are skipped.
+void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
+                    const octomap::OcTreeKey& key_origin, const octomap::point3d& end,
+                    const octomap::OcTreeKey& key_end, FrameGrid& grid,
+                    std::vector<octomap::OcTreeKey>& free_keys) {
+  if (key_origin == key_end) return;
+  constexpr std::uint8_t kSeen = FrameGrid::kOccupied | FrameGrid::kFree;
+  int d[3];
+  bool inside = true;
+  for (int i = 0; i < 3; ++i) {
+    d[i] = static_cast<int>(key_origin[i]) - grid.lo(i);
+    inside = inside && d[i] >= 0 && d[i] < grid.n(i);
+  }
+  std::ptrdiff_t index = inside ? static_cast<std::ptrdiff_t>(grid.index_of(d)) : 0;
+  auto visit = [&](const octomap::OcTreeKey& k) {
+    std::uint8_t& f = grid.at_index(static_cast<std::size_t>(index));
+    if (f & kSeen) return;
+    f |= FrameGrid::kFree;
+    free_keys.push_back(k);
+  };
+  // Off the box (an origin outside it): fall back to full tests for this ray.
+  if (!inside) {
+    cast_ray(tree, origin, key_origin, end, key_end, [&](const octomap::OcTreeKey& k) {
+      int e[3];
+      for (int i = 0; i < 3; ++i) {
+        e[i] = static_cast<int>(k[i]) - grid.lo(i);
+        if (e[i] < 0 || e[i] >= grid.n(i)) return;
+      }
+      index = static_cast<std::ptrdiff_t>(grid.index_of(e));
+      visit(k);
+    });
+    return;
+  }
+  visit(key_origin);
+  const double resolution = tree.getResolution();
+  octomap::point3d direction = end - origin;
+  const float length = static_cast<float>(direction.norm());
+  direction /= length;
+  int step[3];
+  double t_max[3];
+  double t_delta[3];
+  const std::ptrdiff_t stride[3] = {1, grid.n(0),
+                                    static_cast<std::ptrdiff_t>(grid.n(0)) * grid.n(1)};
+  std::ptrdiff_t index_step[3];
+  octomap::OcTreeKey current = key_origin;
+  for (unsigned i = 0; i < 3; ++i) {
+    step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+    index_step[i] = step[i] * stride[i];
+    if (step[i] != 0) {
+      double border = tree.keyToCoord(current[i]);
+      border += static_cast<float>(step[i] * resolution * 0.5);
+      t_max[i] = (border - origin(i)) / direction(i);
+      t_delta[i] = resolution / std::fabs(direction(i));
+    } else {
+      t_max[i] = std::numeric_limits<double>::max();
+      t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  bool in_box = true;
+  while (true) {
+    unsigned dim;
+    if (t_max[0] < t_max[1]) {
+      dim = t_max[0] < t_max[2] ? 0 : 2;
+    } else {
+      dim = t_max[1] < t_max[2] ? 1 : 2;
+    }
+    current[dim] = static_cast<octomap::key_type>(current[dim] + step[dim]);
+    t_max[dim] += t_delta[dim];
+    d[dim] += step[dim];
+    index += index_step[dim];
+    if (current[dim] == key_end[dim] && current == key_end) return;
+    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
+    if (!in_box || static_cast<unsigned>(d[dim]) >= static_cast<unsigned>(grid.n(dim))) {
+      in_box = d[0] >= 0 && d[0] < grid.n(0) && d[1] >= 0 && d[1] < grid.n(1) && d[2] >= 0 &&
+               d[2] < grid.n(2);
+      if (!in_box) continue;
+    }
     visit(current);
   }
 }
@@ -354,13 +451,7 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
     for (const Endpoint& e : s.rays) {
       ++stats.rays_cast;
       if (dense) {
-        cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
-          if (!s.grid.contains(k)) return;
-          std::uint8_t& f = s.grid.at(k);
-          if (f & (FrameGrid::kOccupied | FrameGrid::kFree)) return;
-          f |= FrameGrid::kFree;
-          s.free_keys.push_back(k);
-        });
+        cast_ray_dense(*tree_, origin, key_origin, e.target, e.key, s.grid, s.free_keys);
       } else {
         cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
           const std::uint64_t packed = detail::pack(k);

@@ -92,6 +92,61 @@ Eigen::Vector2d centroid(const std::vector<Eigen::Vector2d>& poly) {
   return c / (3.0 * a);
 }
 
+// Sets to 1 the cells of box [c0, c1] whose centres pass inside_convex(poly, centre, 0): row by
+// row, the cells well inside the row's span between the edges are set directly and only those
+// within two cells of its ends (or whole rows near a horizontal edge) are tested, which gives
+// the same cells as testing each one.
+void fill_convex(const geometry::Grid2& g, const std::vector<Eigen::Vector2d>& poly, Cell c0,
+                 Cell c1, std::vector<std::uint8_t>& cells) {
+  const std::size_t n = poly.size();
+  auto test = [&](int x, int y) {
+    if (inside_convex(poly, g.center_of({x, y}), 0.0)) cells[g.index({x, y})] = 1;
+  };
+  for (int y = c0.y; y <= c1.y; ++y) {
+    const double py = g.center_of({c0.x, y}).y();
+    double x_lo = -std::numeric_limits<double>::infinity();
+    double x_hi = std::numeric_limits<double>::infinity();
+    bool exact_row = false, empty_row = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d& a = poly[i];
+      const Eigen::Vector2d e = poly[(i + 1) % n] - a;
+      if (!(e.norm() > 0.0)) continue;
+      // Inside this edge: e.x (py - a.y) - e.y (px - a.x) >= 0. A (nearly) horizontal edge keeps
+      // or drops the whole row; within a micrometre of it the row is tested cell by cell.
+      if (std::abs(e.y()) <= 1e-9 * std::abs(e.x())) {
+        const double side = e.x() * (py - a.y());
+        if (side < -1e-6 * std::abs(e.x())) empty_row = true;
+        if (std::abs(side) <= 1e-6 * std::abs(e.x())) exact_row = true;
+        continue;
+      }
+      const double at = a.x() + e.x() * (py - a.y()) / e.y();
+      if (e.y() > 0.0) {
+        x_hi = std::min(x_hi, at);
+      } else {
+        x_lo = std::max(x_lo, at);
+      }
+    }
+    if (empty_row) continue;
+    // Cell x has its centre at origin_x + (x + 0.5) resolution.
+    const double fx_lo = (x_lo - g.origin_x) / g.resolution - 0.5;
+    const double fx_hi = (x_hi - g.origin_x) / g.resolution - 0.5;
+    if (!exact_row && !(fx_hi - fx_lo > 6.0)) exact_row = fx_hi >= c0.x - 3 && fx_lo <= c1.x + 3;
+    if (exact_row) {
+      for (int x = c0.x; x <= c1.x; ++x) test(x, y);
+      continue;
+    }
+    if (fx_hi < c0.x - 3 || fx_lo > c1.x + 3) continue;
+    const int a = static_cast<int>(std::max<double>(std::ceil(fx_lo), c0.x - 3));
+    const int b = static_cast<int>(std::min<double>(std::floor(fx_hi), c1.x + 3));
+    const int sure_from = std::max(a + 2, c0.x), sure_to = std::min(b - 2, c1.x);
+    for (int x = std::max(a - 2, c0.x); x < sure_from && x <= c1.x; ++x) test(x, y);
+    if (sure_from <= sure_to)
+      std::fill(cells.begin() + static_cast<std::ptrdiff_t>(g.index({sure_from, y})),
+                cells.begin() + static_cast<std::ptrdiff_t>(g.index({sure_to, y})) + 1, 1);
+    for (int x = std::max(sure_to + 1, sure_from); x <= std::min(b + 2, c1.x); ++x) test(x, y);
+  }
+}
+
 // The cell box covering a world box, clipped to the grid; false when empty.
 bool cell_box(const geometry::Grid2& g, Eigen::Vector2d lo, Eigen::Vector2d hi, Cell& c0,
               Cell& c1) {
@@ -183,6 +238,7 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
     moved = d.translation().norm() > 1e-3 || Eigen::AngleAxisd(d.rotation()).angle() > 1e-3;
   }
   if (moved) {
+    // No PCL voxel grid: the voxel map keeps one endpoint per voxel itself (docs/mapping_voxel.md).
     pipeline.integrate_frame(frame);
     last_integrated_camera = frame.world_T_camera;
     const bool grew = sync_grid();
@@ -286,9 +342,7 @@ void RobotAgent::Impl::mark_top_and_view(const perception::RgbdFrame& frame) {
   }
   Cell c0, c1;
   if (!cell_box(g, lo, hi, c0, c1)) return;
-  for (int y = c0.y; y <= c1.y; ++y)
-    for (int x = c0.x; x <= c1.x; ++x)
-      if (inside_convex(hull, g.center_of({x, y}), 0.0)) plane_in_view.ref({x, y}) = 1;
+  fill_convex(g, hull, c0, c1, plane_in_view.values);
 }
 
 void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
