@@ -34,6 +34,7 @@ void check_probability(double p, const char* name) {
 // Buffers reused across calls on one thread (no allocation and page faults per frame).
 struct Workspace {
   cv::Mat hsv, mask, high, opened, labels, stats, centroids;
+  cv::Mat rgb_even, hsv_even, mask_even, high_even;  // the even pixels (2u, 2v) only
 };
 Workspace& workspace() {
   thread_local Workspace ws;
@@ -67,14 +68,42 @@ struct Region {
   int valid = 0;
 };
 
+// Where the opened mask of `range` can be non-zero, from the HSV of the even pixels: with an
+// opening of side k >= 2 every pixel that survives lies in a k x k square of in-range pixels,
+// which holds an even pixel, so the surviving pixels lie within k - 1 of the even in-range pixels'
+// bounding box. Empty when no even pixel is in range.
+cv::Rect candidate_box(const cv::Mat& hsv_even, const HsvRange& range, int kernel_px, int width,
+                       int height) {
+  Workspace& ws = workspace();
+  in_hsv_range(hsv_even, range, ws.mask_even, ws.high_even);
+  if (cv::countNonZero(ws.mask_even) == 0) return {};
+  const cv::Rect b = cv::boundingRect(ws.mask_even);
+  const int x0 = std::max(0, 2 * b.x - (kernel_px - 1));
+  const int y0 = std::max(0, 2 * b.y - (kernel_px - 1));
+  const int x1 = std::min(width - 1, 2 * (b.x + b.width - 1) + (kernel_px - 1));
+  const int y1 = std::min(height - 1, 2 * (b.y + b.height - 1) + (kernel_px - 1));
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
 // The components of the pixels in `range`, opened, with at least `min_area` pixels, in label
 // (raster) order. Opening and labelling run only on the bounding box of the mask (padded by the
-// kernel), which gives the same result as on the whole image.
+// kernel), which gives the same result as on the whole image. With a candidate box (an opening
+// of side >= 2) the mask is computed inside it only and zero outside: in-range pixels outside it
+// cannot survive the opening, so the components are the same.
 std::vector<Region> regions_of(const cv::Mat& hsv, const HsvRange& range, int kernel_px,
-                               int min_area, const RgbdFrame& frame, bool person,
-                               bool keep_pixels) {
+                               int min_area, const RgbdFrame& frame, bool person, bool keep_pixels,
+                               const cv::Rect* candidates) {
   Workspace& ws = workspace();
-  in_hsv_range(hsv, range, ws.mask, ws.high);
+  if (candidates != nullptr) {
+    if (candidates->empty()) return {};
+    ws.mask.create(hsv.rows, hsv.cols, CV_8UC1);
+    ws.mask.setTo(0);
+    ws.high.create(hsv.rows, hsv.cols, CV_8UC1);
+    cv::Mat mask_box = ws.mask(*candidates), high_box = ws.high(*candidates);
+    in_hsv_range(hsv(*candidates), range, mask_box, high_box);
+  } else {
+    in_hsv_range(hsv, range, ws.mask, ws.high);
+  }
   if (cv::countNonZero(ws.mask) < min_area) return {};
   cv::Rect roi = cv::boundingRect(ws.mask);
   const int pad = std::max(kernel_px, 1);
@@ -191,14 +220,42 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
 
   // OpenCV only reads the buffer here.
   const cv::Mat rgb(h, w, CV_8UC3, const_cast<std::uint8_t*>(frame.rgb.data()));
-  cv::Mat& hsv = workspace().hsv;
-  cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  Workspace& ws = workspace();
+  cv::Mat& hsv = ws.hsv;
+  // With an opening of side >= 2 the HSV image is needed only near in-range even pixels: those are
+  // found first on the even pixels, then the full-resolution HSV is computed in their boxes.
+  const int kernel = options_.opening_kernel_px;
+  const bool boxed = kernel >= 2;
+  cv::Rect target_box, person_box;
+  if (boxed) {
+    const int we = (w + 1) / 2, he = (h + 1) / 2;
+    ws.rgb_even.create(he, we, CV_8UC3);
+    for (int v = 0; v < he; ++v) {
+      const std::uint8_t* src = frame.rgb.data() + 3 * frame.pixel(0, 2 * v);
+      std::uint8_t* dst = ws.rgb_even.ptr<std::uint8_t>(v);
+      for (int u = 0; u < we; ++u) {
+        dst[3 * u] = src[6 * u];
+        dst[3 * u + 1] = src[6 * u + 1];
+        dst[3 * u + 2] = src[6 * u + 2];
+      }
+    }
+    cv::cvtColor(ws.rgb_even, ws.hsv_even, cv::COLOR_RGB2HSV);
+    target_box = candidate_box(ws.hsv_even, options_.target, kernel, w, h);
+    person_box = candidate_box(ws.hsv_even, options_.person, kernel, w, h);
+    hsv.create(h, w, CV_8UC3);
+    for (const cv::Rect& box : {target_box, person_box}) {
+      if (box.empty()) continue;
+      cv::Mat hsv_box = hsv(box);
+      cv::cvtColor(rgb(box), hsv_box, cv::COLOR_RGB2HSV);
+    }
+  } else {
+    cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  }
 
   std::vector<Detection> out;
   // Targets: the centroid pixel at the median depth of the region (robust to rim pixels).
-  for (Region& r :
-       regions_of(hsv, options_.target, options_.opening_kernel_px, options_.target_min_area_px,
-                  frame, false, options_.keep_region_pixels)) {
+  for (Region& r : regions_of(hsv, options_.target, kernel, options_.target_min_area_px, frame,
+                              false, options_.keep_region_pixels, boxed ? &target_box : nullptr)) {
     std::optional<Eigen::Vector3d> world;
     if (!r.depths.empty()) {
       auto mid = r.depths.begin() + static_cast<std::ptrdiff_t>(r.depths.size() / 2);
@@ -216,8 +273,8 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
   // Person: regions in clothing colour; pieces whose mean points are close are one person. Merged
   // largest first, so the result does not depend on where a piece lies in the image.
   std::vector<Region> pieces =
-      regions_of(hsv, options_.person, options_.opening_kernel_px, options_.person_min_area_px,
-                 frame, true, options_.keep_region_pixels);
+      regions_of(hsv, options_.person, kernel, options_.person_min_area_px, frame, true,
+                 options_.keep_region_pixels, boxed ? &person_box : nullptr);
   std::stable_sort(pieces.begin(), pieces.end(),
                    [](const Region& a, const Region& b) { return a.pixel_count > b.pixel_count; });
   std::vector<Region> people;
