@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <utility>
 
 #include "coseek/geometry/error.hpp"
@@ -155,6 +156,89 @@ bool MapPipeline::cover(const Eigen::Vector2d& min_world, const Eigen::Vector2d&
 }
 
 void MapPipeline::integrate_frame(const perception::RgbdFrame& frame) {
+  integrate_frame(frame, FramePrefilter::kFilterPipeline);
+}
+
+void MapPipeline::range_pass_points(const perception::RgbdFrame& frame) {
+  const perception::CameraIntrinsics& k = frame.intrinsics;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(k.width, 0)) *
+                             static_cast<std::size_t>(std::max(k.height, 0));
+  if (k.width <= 0 || k.height <= 0) throw Error("depth to cloud: image size must be positive");
+  if (frame.depth_m.size() != pixels) {
+    throw Error("depth to cloud: depth image has " + std::to_string(frame.depth_m.size()) +
+                " pixels, the intrinsics say " + std::to_string(k.width) + "x" +
+                std::to_string(k.height));
+  }
+  const int stride = options_.depth_stride;
+  // The limits of depth_to_camera_cloud, then the filter's pass-through (both on z).
+  const double min_z = k.min_depth_m;
+  const double max_z = std::min(options_.max_range_m, k.max_depth_m);
+  const double filter_min = options_.filter.min_range_m, filter_max = options_.filter.max_range_m;
+  const Eigen::Matrix4f m = frame.world_T_camera.matrix().cast<float>();
+  const Eigen::Matrix3f rot = m.topLeftCorner<3, 3>();
+  const Eigen::Vector3f trans = m.topRightCorner<3, 1>();
+  world_points_.clear();
+  world_points_.reserve(pixels / (static_cast<std::size_t>(stride) * stride) + 1);
+  std::size_t in = 0, invalid = 0, out_of_range = 0, filtered = 0;
+  const double inv_fx = 1.0 / k.fx, inv_fy = 1.0 / k.fy;
+  for (int v = 0; v < k.height; v += stride) {
+    const double ray_y = (v - k.cy) * inv_fy;
+    const float* row = frame.depth_m.data() + frame.pixel(0, v);
+    for (int u = 0; u < k.width; u += stride) {
+      ++in;
+      const float z = row[u];
+      if (!std::isfinite(z) || z <= 0.0f) {
+        ++invalid;
+        continue;
+      }
+      if (z < min_z || z > max_z) {
+        ++out_of_range;
+        continue;
+      }
+      if (z < filter_min || z > filter_max) {
+        ++filtered;
+        continue;
+      }
+      const Eigen::Vector3f p(static_cast<float>((u - k.cx) * inv_fx * z),
+                              static_cast<float>(ray_y * z), z);
+      world_points_.push_back(rot * p + trans);
+    }
+  }
+  stats_.points_in += in;
+  stats_.dropped_invalid += invalid;
+  stats_.dropped_out_of_range += out_of_range;
+  stats_.dropped_filter += filtered;
+}
+
+void MapPipeline::integrate_frame(const perception::RgbdFrame& frame, FramePrefilter prefilter) {
+  if (prefilter == FramePrefilter::kVoxelKey && !options_.filter.outlier_removal) {
+    range_pass_points(frame);
+  } else {
+    filtered_points(frame);
+  }
+  stats_.points_filtered += world_points_.size();
+  const std::vector<Eigen::Vector3f>& points = world_points_;
+  const Eigen::Vector3d origin = frame.world_T_camera.translation();
+  // The columns this frame can change: its points and the rays to them from the origin.
+  Eigen::Vector2d lo = origin.head<2>(), hi = origin.head<2>();
+  for (const Eigen::Vector3f& p : points) {
+    lo = lo.cwiseMin(p.head<2>().cast<double>());
+    hi = hi.cwiseMax(p.head<2>().cast<double>());
+  }
+  cover(lo, hi);
+  ensure_slices();
+
+  voxels_.integrate(points, origin);
+  slice_->update(voxels_.last_changes());
+  if (projected_mode_) {
+    path_.push_back(origin.head<2>());
+    projected_->update(voxels_.last_changes());
+    update_projected();
+  }
+  ++stats_.frames;
+}
+
+void MapPipeline::filtered_points(const perception::RgbdFrame& frame) {
   perception::DepthToCloudOptions depth;
   depth.max_depth_m = std::min(options_.max_range_m, frame.intrinsics.max_depth_m);
   depth.stride = options_.depth_stride;
@@ -165,31 +249,12 @@ void MapPipeline::integrate_frame(const perception::RgbdFrame& frame) {
   stats_.dropped_out_of_range += cs.dropped_out_of_range;
 
   perception::FilterStats fs;
-  const perception::Cloud world =
+  perception::Cloud world =
       perception::filter_cloud(camera_cloud, frame.world_T_camera, options_.filter, &fs);
   stats_.dropped_filter += fs.dropped_nonfinite + fs.dropped_range;
   stats_.merged_voxel += fs.merged_voxel;
   stats_.dropped_outliers += fs.dropped_outliers;
-  stats_.points_filtered += world.size();
-
-  const Eigen::Vector3d origin = frame.world_T_camera.translation();
-  // The columns this frame can change: its points and the rays to them from the origin.
-  Eigen::Vector2d lo = origin.head<2>(), hi = origin.head<2>();
-  for (const Eigen::Vector3f& p : world.points) {
-    lo = lo.cwiseMin(p.head<2>().cast<double>());
-    hi = hi.cwiseMax(p.head<2>().cast<double>());
-  }
-  cover(lo, hi);
-  ensure_slices();
-
-  voxels_.integrate(world.points, origin);
-  slice_->update(voxels_.last_changes());
-  if (projected_mode_) {
-    path_.push_back(origin.head<2>());
-    projected_->update(voxels_.last_changes());
-    update_projected();
-  }
-  ++stats_.frames;
+  world_points_ = std::move(world.points);
 }
 
 void MapPipeline::update_projected() {

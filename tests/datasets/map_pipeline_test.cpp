@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/mapping/voxel_map.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/recorder.hpp"
 #include "coseek/sim/scene.hpp"
@@ -225,6 +226,66 @@ TEST(MapPipeline, SameInputGivesTheSameMaps) {
   b.voxel_map().save(dir / "b.bt");
   EXPECT_EQ(test::file_bytes(dir / "a.bt"), test::file_bytes(dir / "b.bt"));
   EXPECT_EQ(a.label_map().coverage_layer(), b.label_map().coverage_layer());
+}
+
+// The robot's prefilter: the range pass alone, the voxel map keeping one endpoint per voxel.
+// What matters for the robot is the same as with the PCL pipeline: every desk top appears in the
+// desk-height slice as fully, and nothing appears where the scene has nothing in the band. Rays go
+// to the first point of each voxel instead of to a 2.5 cm centroid, so voxels at grazing angles
+// can end up occupied or free in one and not the other.
+TEST(MapPipeline, VoxelKeyPrefilterMapsLikeThePclPipeline) {
+  MapPipelineOptions o;
+  o.use_scans = false;
+  o.depth_stride = 2;
+  MapPipeline pcl(o), key(o);
+  const SceneTruth truth = read_scene_truth(office_tour() / "scene_truth.json");
+  ASSERT_TRUE(pcl.set_bounds_from_truth(truth));
+  ASSERT_TRUE(key.set_bounds_from_truth(truth));
+  const TumSequence seq = TumSequence::open(office_tour());
+  for (std::size_t i = 0; i < seq.size(); i += 3) {
+    const perception::RgbdFrame frame = seq.load(i);
+    pcl.integrate_frame(frame);
+    key.integrate_frame(frame, FramePrefilter::kVoxelKey);
+  }
+  const mapping::VoxelAgreement a =
+      mapping::compare_voxels(pcl.voxel_map().tree(), key.voxel_map().tree());
+  EXPECT_GT(a.occupied_a, 1000u);
+  EXPECT_GT(a.occupied_jaccard, 0.94);
+  EXPECT_GT(a.free_jaccard, 0.97);
+  ASSERT_EQ(pcl.occupancy().grid(), key.occupancy().grid());
+  const geometry::Grid2& g = pcl.occupancy().grid();
+  for (const DeskTruth& d : truth.desks) {
+    int cells = 0, by_pcl = 0, by_key = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const geometry::Cell c = g.cell_at(i);
+      if (!inside(d.polygon, g.center_of(c))) continue;
+      ++cells;
+      by_pcl += pcl.slice()->occupied(c) ? 1 : 0;
+      by_key += key.slice()->occupied(c) ? 1 : 0;
+    }
+    ASSERT_GT(cells, 100) << "desk " << d.id;
+    EXPECT_GE(by_key, by_pcl - cells / 50)
+        << "desk " << d.id << ": " << by_key << " vs " << by_pcl << " of " << cells;
+  }
+  const std::vector<std::uint8_t> band = truth_mask(g, o.slice.min_z_m, o.slice.max_z_m, 0.05);
+  std::size_t marked = 0, unexplained = 0;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    if (!key.slice()->occupied(g.cell_at(i))) continue;
+    ++marked;
+    unexplained += band[i] ? 0 : 1;
+  }
+  EXPECT_GT(marked, 1000u);
+  EXPECT_EQ(unexplained, 0u) << "of " << marked;
+  // The same pixels are looked at and dropped; none is merged, so more points reach the map.
+  const MapPipelineStats& ps = pcl.stats();
+  const MapPipelineStats& ks = key.stats();
+  EXPECT_EQ(ks.points_in, ps.points_in);
+  EXPECT_EQ(ks.dropped_invalid, ps.dropped_invalid);
+  EXPECT_EQ(ks.dropped_out_of_range, ps.dropped_out_of_range);
+  EXPECT_EQ(ks.dropped_filter, ps.dropped_filter);
+  EXPECT_EQ(ks.merged_voxel, 0u);
+  EXPECT_GT(ps.merged_voxel, 0u);
+  EXPECT_EQ(ks.points_filtered, ps.points_filtered + ps.merged_voxel);
 }
 
 TEST(MapPipeline, BadOptionsAreRejected) {

@@ -6,6 +6,7 @@
 // for the same inputs and options. docs/map_command.md.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -32,6 +33,18 @@ enum class OccupancySource {
   kLaserScans,      // scans.txt through OccupancyGrid::integrate (thesis 3.1.1)
   kProjectedVoxels  // no scans: voxel columns projected over a low height band (octomap_server's
                     // projected map)
+};
+
+// How a frame's points are thinned before they reach the voxel map.
+enum class FramePrefilter : std::uint8_t {
+  // The PCL filter pipeline of MapPipelineOptions::filter (range pass, voxel grid, optional
+  // outlier removal), as `coseek map` configures it.
+  kFilterPipeline,
+  // Only the filter's range pass, in one pass over the stride pixels and straight into the world
+  // frame. The voxel map keeps one endpoint (and one ray) per distinct voxel anyway, so the
+  // occupied set is the voxel grid's; free space differs by sub-voxel ray offsets only. Falls back
+  // to kFilterPipeline when outlier removal is on.
+  kVoxelKey,
 };
 
 struct MapPipelineOptions {
@@ -97,6 +110,8 @@ class MapPipeline {
 
   // The steps run() is made of, for callers feeding their own data.
   void integrate_frame(const perception::RgbdFrame& frame);
+  // The same with a choice of prefilter (integrate_frame(frame) uses kFilterPipeline).
+  void integrate_frame(const perception::RgbdFrame& frame, FramePrefilter prefilter);
   void integrate_scan(const mapping::LaserScan& scan);
   // Sets the grid bounds (before the first frame or scan).
   void set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vector2d& max_world);
@@ -128,6 +143,10 @@ class MapPipeline {
   void ensure_slices();
   void follow_grid();
   void update_projected();
+  // The world points of `frame` by the range pass alone (FramePrefilter::kVoxelKey).
+  void range_pass_points(const perception::RgbdFrame& frame);
+  // The world points of `frame` through depth to cloud and the PCL filter pipeline.
+  void filtered_points(const perception::RgbdFrame& frame);
 
   MapPipelineOptions options_;
   MapPipelineStats stats_;
@@ -139,6 +158,7 @@ class MapPipeline {
   mapping::LabelMap labels_;
   std::optional<SceneTruth> truth_;
   std::vector<Eigen::Vector2d> path_;
+  std::vector<Eigen::Vector3f> world_points_;  // the frame's points, kept to reuse the memory
   bool projected_mode_ = false;
 };
 
