@@ -239,7 +239,8 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
   }
   if (moved) {
     // No PCL voxel grid: the voxel map keeps one endpoint per voxel itself (docs/mapping_voxel.md).
-    pipeline.integrate_frame(frame);
+    // No PCL voxel grid: the voxel map keeps one endpoint per voxel itself (docs/map_command.md).
+    pipeline.integrate_frame(frame, datasets::FramePrefilter::kVoxelKey);
     last_integrated_camera = frame.world_T_camera;
     const bool grew = sync_grid();
     tracker.update(*pipeline.slice(), pipeline.voxel_map());
