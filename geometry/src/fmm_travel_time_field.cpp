@@ -28,6 +28,77 @@ namespace {
 constexpr double kInf = kInfiniteTime;
 // Relative margin below which a re-solve is not a lowering (floating-point noise).
 constexpr double kReopenTolerance = 1e-12;
+
+// Arrays of released fields, per thread, for the next fields to take: a fresh array of a few
+// megabytes costs a page fault per page and the kernel's zeroing, more than the march over it on
+// the robot's maps. Bounded in count and bytes; arrays below kMinPooledBytes go back to malloc.
+template <class T>
+class ArrayPool {
+ public:
+  ArrayPool() = default;
+  ArrayPool(const ArrayPool&) = delete;
+  ArrayPool& operator=(const ArrayPool&) = delete;
+  ~ArrayPool() { destroyed() = true; }
+  // Set once this thread's pool is gone (fields destroyed later free their arrays themselves).
+  static bool& destroyed() {
+    thread_local bool gone = false;
+    return gone;
+  }
+
+  // An empty array with capacity >= n when one is pooled (the smallest such), else an empty one.
+  std::vector<T> take(std::size_t n) {
+    std::size_t best = arrays_.size();
+    for (std::size_t k = 0; k < arrays_.size(); ++k) {
+      if (arrays_[k].capacity() >= n &&
+          (best == arrays_.size() || arrays_[k].capacity() < arrays_[best].capacity())) {
+        best = k;
+      }
+    }
+    if (best == arrays_.size()) return {};
+    std::vector<T> v = std::move(arrays_[best]);
+    arrays_.erase(arrays_.begin() + static_cast<std::ptrdiff_t>(best));
+    bytes_ -= v.capacity() * sizeof(T);
+    return v;
+  }
+  void give(std::vector<T>& v) {
+    const std::size_t b = v.capacity() * sizeof(T);
+    if (b < kMinPooledBytes || b > kMaxPooledBytes) return;
+    // The oldest arrays make room (after a grid grew they are the too-small ones).
+    while (!arrays_.empty() && (arrays_.size() >= kMaxArrays || bytes_ + b > kMaxPooledBytes)) {
+      bytes_ -= arrays_.front().capacity() * sizeof(T);
+      arrays_.erase(arrays_.begin());
+    }
+    v.clear();
+    arrays_.push_back(std::move(v));
+    bytes_ += b;
+    v = std::vector<T>();
+  }
+
+ private:
+  static constexpr std::size_t kMinPooledBytes = std::size_t{1} << 16;
+  static constexpr std::size_t kMaxPooledBytes = std::size_t{96} << 20;
+  static constexpr std::size_t kMaxArrays = 64;
+  std::vector<std::vector<T>> arrays_;
+  std::size_t bytes_ = 0;
+};
+
+template <class T>
+ArrayPool<T>& pool_of() {
+  thread_local ArrayPool<T> pool;
+  return pool;
+}
+
+// v resized to n copies of value, taking a pooled array when v has no room.
+template <class T>
+void assign_pooled(std::vector<T>& v, std::size_t n, T value) {
+  if (v.capacity() < n && !ArrayPool<T>::destroyed()) v = pool_of<T>().take(n);
+  v.assign(n, value);
+}
+
+template <class T>
+void release_pooled(std::vector<T>& v) {
+  if (!ArrayPool<T>::destroyed()) pool_of<T>().give(v);
+}
 }  // namespace
 
 TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
@@ -39,9 +110,11 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
   if (std::isnan(options_.max_time_s)) throw Error("travel time field: max_time_s is NaN");
   stride_ = grid_.width + 2 * kPad;
   const std::size_t n = static_cast<std::size_t>(stride_) * (grid_.height + 2 * kPad);
-  t_.assign(n, kInf);
-  state_.assign(n, kBlocked);
-  speed_class_.assign(n, 0);
+  // Until initialise(): t_ is +inf at passable cells and -inf at blocked ones (the border too),
+  // the layout of the uniform march, written in the same pass as the classes.
+  assign_pooled(t_, n, -kInf);
+  assign_pooled(state_, n, std::uint8_t{kBlocked});
+  assign_pooled(speed_class_, n, std::uint8_t{0});
   palette_ = {kInf};
   palette_speed_ = {0.0};
   const std::vector<double>& sp = speeds.speeds();
@@ -55,18 +128,23 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
     }
   }
   const std::uint8_t first_class = first_speed > 0.0 ? speed_class(first_speed) : 0;
+  std::uint64_t inf_bits;
+  std::memcpy(&inf_bits, &kInf, sizeof inf_bits);
   bool mixed = false;
   for (int y = 0; y < grid_.height; ++y) {
     const double* row = sp.data() + static_cast<std::size_t>(y) * grid_.width;
     const std::size_t p0 = static_cast<std::size_t>(padded({0, y}));
     std::uint8_t* cls = speed_class_.data() + p0;
     std::uint8_t* st = state_.data() + p0;
+    double* t = t_.data() + p0;
     for (int x = 0; x < grid_.width; ++x) {
       const bool pass = row[x] > 0.0;
       mixed |= pass & (row[x] != first_speed);
       const auto mask = static_cast<std::uint8_t>(-static_cast<int>(pass));
       cls[x] = static_cast<std::uint8_t>(first_class & mask);
       st[x] = static_cast<std::uint8_t>(kBlocked & ~mask);  // kUnknown is 0
+      const std::uint64_t bits = inf_bits | (static_cast<std::uint64_t>(!pass) << 63);
+      std::memcpy(t + x, &bits, sizeof bits);
     }
   }
   if (mixed) {
@@ -77,10 +155,18 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
         const std::uint8_t k = speed_class(sp[row + x]);
         speed_class_[pi] = k;
         state_[pi] = k != 0 ? kUnknown : kBlocked;
+        t_[pi] = k != 0 ? kInf : -kInf;
       }
     }
   }
   initialise();
+}
+
+TravelTimeField::~TravelTimeField() {
+  release_pooled(t_);
+  release_pooled(state_);
+  release_pooled(speed_class_);
+  release_pooled(target_flag_);
 }
 
 std::uint8_t TravelTimeField::speed_class(double speed_mps) {
@@ -106,39 +192,32 @@ double TravelTimeField::source_time(std::int32_t i) const {
 
 void TravelTimeField::initialise() {
   heap_reset_bucket_width();
-  seed_sources();
+  collect_sources();
   for (const Cell& c : options_.stop_at_cells) {
     if (!grid_.contains(c)) continue;
-    if (target_flag_.empty()) target_flag_.assign(t_.size(), 0);
+    if (target_flag_.empty()) assign_pooled(target_flag_, t_.size(), std::uint8_t{0});
     if (!target_flag_[padded(c)]) targets_.push_back(padded(c));
     target_flag_[padded(c)] = 1;
   }
+  double* t = t_.data();
+  std::uint8_t* state = state_.data();
+  const std::size_t n = t_.size();
   // A full first-order march with one passable speed from passable sources (every map without
   // passable unknown cells): the bucketed march of fmm_uniform_march.cpp.
   bool uniform = options_.order == 1 && palette_.size() == 2 && options_.max_time_s == kInf &&
                  targets_.empty();
   for (const auto& src : source_list_) uniform = uniform && speed_class_[src.first] != 0;
   if (!uniform) {
+    for (std::size_t k = 0; k < n; ++k) t[k] = std::fabs(t[k]);  // +inf everywhere
+    seed_sources();
     march(false, -kInf);
     return;
   }
-  std::vector<std::pair<std::int32_t, double>> seeds;
-  HeapEntry e;
-  while (heap_top(&e)) {  // the band holds the sources only
-    seeds.emplace_back(e.i, e.t);
-    heap_pop_top();
-    t_[e.i] = kInf;
-  }
-  double* t = t_.data();
-  std::uint8_t* state = state_.data();
-  const std::size_t n = t_.size();
-  // Blocked cells are -inf during the march (bit operations, not branches: clutter is random).
-  std::uint64_t inf_bits;
-  std::memcpy(&inf_bits, &kInf, sizeof inf_bits);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::uint64_t bits = inf_bits | (static_cast<std::uint64_t>(state[k] == kBlocked) << 63);
-    std::memcpy(t + k, &bits, sizeof bits);
-  }
+  // The seeds in the order the band would hand them out (time, then index).
+  std::vector<std::pair<std::int32_t, double>> seeds = source_list_;
+  std::sort(seeds.begin(), seeds.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second < b.second : a.first < b.first;
+  });
   const detail::UniformMarchResult r = detail::uniform_march(t, stride_, palette_[1], seeds);
   // Back to +inf at blocked cells (reached times are >= 0); reached cells are frozen.
   for (std::size_t k = 0; k < n; ++k) {
@@ -154,7 +233,7 @@ void TravelTimeField::initialise() {
   current_bucket_ = static_cast<std::int64_t>(frozen_max_s_ / bucket_s_);
 }
 
-void TravelTimeField::seed_sources() {
+void TravelTimeField::collect_sources() {
   double nominal_slowness = kInf;
   for (std::size_t k = 1; k < palette_.size(); ++k) {
     nominal_slowness = std::min(nominal_slowness, palette_[k]);
@@ -172,9 +251,13 @@ void TravelTimeField::seed_sources() {
     if (grid_.contains(c)) seeds.emplace_back(padded(c), 0.0);
   }
   std::sort(seeds.begin(), seeds.end());  // by index, then time: keep the first (smallest)
+  source_list_.clear();
   for (const auto& s : seeds) {
     if (source_list_.empty() || source_list_.back().first != s.first) source_list_.push_back(s);
   }
+}
+
+void TravelTimeField::seed_sources() {
   // Sources enter the band at their initial time (passable or not); a source cell's time is the
   // smaller of that and what the wave from other sources brings.
   for (const auto& [i, t] : source_list_) {

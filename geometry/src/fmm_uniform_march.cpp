@@ -67,7 +67,9 @@ UniformMarchResult uniform_march(double* t, std::int32_t stride, double slowness
                                  const std::vector<std::pair<std::int32_t, double>>& seeds) {
   const double h = slowness_s;
   const double inv_w = static_cast<double>(kSubdivisions) / h;
-  std::array<std::vector<Entry>, kRing> ring;
+  // The ring's buckets keep their capacity from one march to the next (per thread).
+  thread_local std::array<std::vector<Entry>, kRing> ring;
+  for (auto& bucket : ring) bucket.clear();
   std::size_t pending = 0;
   std::int64_t cur = std::numeric_limits<std::int64_t>::max();
   for (const auto& [i, ti] : seeds) {

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "coseek/geometry/angles.hpp"
@@ -53,6 +54,16 @@ std::vector<geometry::Occupancy> occupancy_of(const mapping::LabelMap& map) {
   return occ;
 }
 
+// The caller's speed map is the one plan_action would build: same grid and speed options (its
+// occupancy follows the label map's states by contract).
+bool usable_speeds(const geometry::SpeedMap* speeds, const geometry::Grid2& g,
+                   const geometry::SpeedOptions& so) {
+  if (speeds == nullptr || !(speeds->grid() == g)) return false;
+  const geometry::SpeedOptions& s = speeds->options();
+  return s.nominal_speed_mps == so.nominal_speed_mps &&
+         s.inflation_radius_m == so.inflation_radius_m && s.unknown_passable == so.unknown_passable;
+}
+
 // Unseen cells of each desk (desk id -> cells), ids ascending.
 std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map) {
   std::map<int, std::vector<Cell>> out;
@@ -66,18 +77,80 @@ std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map)
   return out;
 }
 
+// The cells of geometry::cells_on_segment(grid, a, b), in the same order, handed to `visit`
+// until it returns false (no array per ray: the planner casts thousands). Returns false when
+// `visit` stopped the walk.
+template <class Visit>
+bool walk_segment(const geometry::Grid2& grid, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                  Visit&& visit) {
+  Cell c = grid.cell_of(a);
+  const Cell end = grid.cell_of(b);
+  if (!visit(c)) return false;
+  Cell last = c;
+  const double dx = b.x() - a.x(), dy = b.y() - a.y();
+  const int step_x = dx > 0 ? 1 : (dx < 0 ? -1 : 0);
+  const int step_y = dy > 0 ? 1 : (dy < 0 ? -1 : 0);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double res = grid.resolution;
+  double t_max_x = kInf, t_max_y = kInf, t_delta_x = kInf, t_delta_y = kInf;
+  if (step_x != 0) {
+    const double bx = grid.origin_x + (c.x + (step_x > 0 ? 1 : 0)) * res;
+    t_max_x = (bx - a.x()) / dx;
+    t_delta_x = res / std::abs(dx);
+  }
+  if (step_y != 0) {
+    const double by = grid.origin_y + (c.y + (step_y > 0 ? 1 : 0)) * res;
+    t_max_y = (by - a.y()) / dy;
+    t_delta_y = res / std::abs(dy);
+  }
+  const int max_steps = std::abs(end.x - c.x) + std::abs(end.y - c.y) + 2;
+  constexpr double kTie = 1e-9;
+  for (int k = 0; k < max_steps && c != end; ++k) {
+    const double t_next = std::min(t_max_x, t_max_y);
+    if (t_next > 1.0 + kTie) break;
+    if (std::abs(t_max_x - t_max_y) <= kTie * std::max(1.0, t_next)) {
+      // Through a corner: both side cells are touched.
+      if (!visit(Cell{c.x + step_x, c.y})) return false;
+      if (!visit(Cell{c.x, c.y + step_y})) return false;
+      c.x += step_x;
+      c.y += step_y;
+      t_max_x += t_delta_x;
+      t_max_y += t_delta_y;
+    } else if (t_max_x < t_max_y) {
+      c.x += step_x;
+      t_max_x += t_delta_x;
+    } else {
+      c.y += step_y;
+      t_max_y += t_delta_y;
+    }
+    if (!visit(c)) return false;
+    last = c;
+  }
+  if (last != end && !visit(end)) return false;
+  return true;
+}
+
 // Walls and unknown cells block the view; desk cells (below the camera) do not.
 bool sees(const mapping::LabelMap& map, const Eigen::Vector2d& from, const Cell& target) {
   const auto& g = map.grid();
-  for (const Cell& c : geometry::cells_on_segment(g, from, g.center_of(target))) {
-    if (c == target) return true;
-    if (!g.contains(c)) return false;
+  const auto& ids = map.desk_ids();
+  const auto& states = map.states();
+  bool seen = true;
+  walk_segment(g, from, g.center_of(target), [&](const Cell& c) {
+    if (c == target) return false;  // seen
+    if (!g.contains(c)) {
+      seen = false;
+      return false;
+    }
     const std::size_t i = g.index(c);
-    if (map.desk_ids()[i] != 0) continue;
-    const auto s = static_cast<mapping::CellState>(map.states()[i]);
-    if (s != mapping::CellState::kFree) return false;
-  }
-  return true;
+    if (ids[i] != 0) return true;
+    if (static_cast<mapping::CellState>(states[i]) != mapping::CellState::kFree) {
+      seen = false;
+      return false;
+    }
+    return true;
+  });
+  return seen;
 }
 
 // The voxel states (finest resolution) over a box, copied out of the OcTree once so that each
@@ -222,6 +295,14 @@ std::unique_ptr<VoxelSlab> slab_for(const mapping::VoxelMap* voxels, const geome
                                      Eigen::Vector3d(hi.x() + margin, hi.y() + margin, z1));
 }
 
+// hypot(d, dz) <= range_m, with hypot only near the boundary (d2 = d * d, squared in the caller).
+bool in_view_range(double d2, double dz, double range_m, const Eigen::Vector2d& delta) {
+  const double s2 = d2 + dz * dz, r2 = range_m * range_m;
+  if (s2 < r2 * (1.0 - 1e-9)) return true;
+  if (s2 > r2 * (1.0 + 1e-9)) return false;
+  return std::hypot(delta.norm(), dz) <= range_m;
+}
+
 struct ViewedCell {
   double bearing_rad;
   double elevation_rad;
@@ -235,10 +316,9 @@ std::vector<ViewedCell> in_sight(const mapping::LabelMap& map, const Eigen::Vect
   const double dz = o.desk_height_m - o.camera_height_m;
   for (const Cell& c : unseen) {
     const Eigen::Vector2d q = map.grid().center_of(c);
-    const double d = (q - p).norm();
-    if (std::hypot(d, dz) > o.max_view_range_m) continue;
+    if (!in_view_range((q - p).squaredNorm(), dz, o.max_view_range_m, q - p)) continue;
     if (!sight(p, c, o)) continue;
-    out.push_back({geometry::bearing(p, q), std::atan2(dz, d)});
+    out.push_back({geometry::bearing(p, q), std::atan2(dz, (q - p).norm())});
   }
   return out;
 }
@@ -261,12 +341,83 @@ std::size_t in_range_count(const geometry::Grid2& g, const Eigen::Vector2d& p,
   const double dz = o.desk_height_m - o.camera_height_m;
   std::size_t n = 0;
   for (const Cell& c : unseen) {
-    if (std::hypot((g.center_of(c) - p).norm(), dz) <= o.max_view_range_m) ++n;
+    const Eigen::Vector2d delta = g.center_of(c) - p;
+    if (in_view_range(delta.squaredNorm(), dz, o.max_view_range_m, delta)) ++n;
   }
   return n;
 }
 
+// The view options the counts depend on.
+bool same_view_options(const ActionPlanningOptions& a, const ActionPlanningOptions& b) {
+  return a.candidate_spacing_m == b.candidate_spacing_m &&
+         a.max_desk_distance_m == b.max_desk_distance_m && a.yaw_step_rad == b.yaw_step_rad &&
+         a.tilts_rad == b.tilts_rad && a.horizontal_fov_rad == b.horizontal_fov_rad &&
+         a.vertical_fov_rad == b.vertical_fov_rad && a.camera_height_m == b.camera_height_m &&
+         a.desk_height_m == b.desk_height_m && a.max_view_range_m == b.max_view_range_m;
+}
+
 }  // namespace
+
+struct ViewpointCache::Impl {
+  struct Desk {
+    std::vector<Cell> unseen;
+    Cell box_lo{}, box_hi{};  // the cells view rays can cross (inclusive)
+    std::vector<std::uint8_t> states;
+    std::vector<std::uint16_t> ids;
+    // Per lattice position (iy * nx + ix): the count per (yaw, tilt) in scoring order; empty
+    // while not scored.
+    std::vector<std::vector<std::uint32_t>> counts;
+  };
+  geometry::Grid2 grid;
+  ActionPlanningOptions options;
+  std::map<int, Desk> desks;
+  Stats stats;
+
+  // The entry of a desk, reset unless its key is unchanged. lo / hi: the unseen cells' centre box.
+  Desk& entry(const mapping::LabelMap& map, int desk_id, const std::vector<Cell>& unseen,
+              const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, std::size_t positions) {
+    const geometry::Grid2& g = map.grid();
+    // Rays run from candidates within max_desk_distance_m of the box to cells in it; a cell
+    // of margin covers the supercover's corner cells.
+    const double m = options.max_desk_distance_m + g.resolution;
+    const Cell a = g.cell_of(lo - Eigen::Vector2d::Constant(m));
+    const Cell b = g.cell_of(hi + Eigen::Vector2d::Constant(m));
+    const Cell c0{std::max(a.x - 1, 0), std::max(a.y - 1, 0)};
+    const Cell c1{std::min(b.x + 1, g.width - 1), std::min(b.y + 1, g.height - 1)};
+    std::vector<std::uint8_t> states;
+    std::vector<std::uint16_t> ids;
+    if (c0.x <= c1.x && c0.y <= c1.y) {
+      const std::size_t w = static_cast<std::size_t>(c1.x - c0.x + 1);
+      states.reserve(w * static_cast<std::size_t>(c1.y - c0.y + 1));
+      ids.reserve(states.capacity());
+      for (int y = c0.y; y <= c1.y; ++y) {
+        const std::size_t i0 = g.index({c0.x, y});
+        states.insert(states.end(), map.states().begin() + static_cast<std::ptrdiff_t>(i0),
+                      map.states().begin() + static_cast<std::ptrdiff_t>(i0 + w));
+        ids.insert(ids.end(), map.desk_ids().begin() + static_cast<std::ptrdiff_t>(i0),
+                   map.desk_ids().begin() + static_cast<std::ptrdiff_t>(i0 + w));
+      }
+    }
+    Desk& d = desks[desk_id];
+    if (d.unseen == unseen && d.box_lo == c0 && d.box_hi == c1 && d.states == states &&
+        d.ids == ids && d.counts.size() == positions) {
+      return d;
+    }
+    d.unseen = unseen;
+    d.box_lo = c0;
+    d.box_hi = c1;
+    d.states = std::move(states);
+    d.ids = std::move(ids);
+    d.counts.assign(positions, {});
+    return d;
+  }
+};
+
+ViewpointCache::ViewpointCache() : impl_(std::make_unique<Impl>()) {}
+ViewpointCache::~ViewpointCache() = default;
+ViewpointCache::ViewpointCache(ViewpointCache&&) noexcept = default;
+ViewpointCache& ViewpointCache::operator=(ViewpointCache&&) noexcept = default;
+const ViewpointCache::Stats& ViewpointCache::stats() const { return impl_->stats; }
 
 std::size_t visible_unseen_cells(const mapping::LabelMap& map, const Eigen::Vector2d& position,
                                  double yaw_rad, double tilt_rad, int desk_id,
@@ -298,10 +449,23 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   geometry::SpeedOptions so;
   so.nominal_speed_mps = o.robot_speed_mps;
   so.inflation_radius_m = o.robot_radius_m;
-  const geometry::SpeedMap speeds(g, occupancy_of(map), so);
+  std::optional<geometry::SpeedMap> own_speeds;
+  if (!usable_speeds(input.speeds, g, so)) own_speeds.emplace(g, occupancy_of(map), so);
+  const geometry::SpeedMap& speeds = own_speeds ? *own_speeds : *input.speeds;
   geometry::FieldSources src;
   src.points.push_back(input.robot_m);
   const geometry::TravelTimeField field(speeds, src);
+
+  // Viewpoint counts from earlier calls (grid occlusion only).
+  ViewpointCache::Impl* vc = nullptr;
+  if (input.viewpoint_cache != nullptr && input.voxels == nullptr) {
+    vc = &input.viewpoint_cache->impl();
+    if (!(vc->grid == g) || !same_view_options(vc->options, o)) {
+      vc->desks.clear();
+      vc->grid = g;
+      vc->options = o;
+    }
+  }
 
   // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered.
   const auto unseen = unseen_desk_cells(map);
@@ -325,15 +489,23 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
     const Sight sight{&map, slab.get(),
                       input.voxels ? ray_end_height(o, input.voxels->resolution_m()) : 0.0,
                       &st.rays_cast};
+    const Eigen::Vector2d cells_lo = lo, cells_hi = hi;
     lo.array() -= o.max_desk_distance_m;
     hi.array() += o.max_desk_distance_m;
     const int nx = static_cast<int>(std::floor((hi.x() - lo.x()) / o.candidate_spacing_m)) + 1;
     const int ny = static_cast<int>(std::floor((hi.y() - lo.y()) / o.candidate_spacing_m)) + 1;
+    ViewpointCache::Impl::Desk* cached =
+        vc != nullptr ? &vc->entry(map, desk_id, cells, cells_lo, cells_hi,
+                                   static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))
+                      : nullptr;
+    std::vector<std::uint32_t> local_counts;
     for (int iy = 0; iy < ny; ++iy) {
       for (int ix = 0; ix < nx; ++ix) {
         const Eigen::Vector2d p = lo + o.candidate_spacing_m * Eigen::Vector2d(ix, iy);
-        double dmin = std::numeric_limits<double>::infinity();
-        for (const auto& q : surface) dmin = std::min(dmin, (q - p).norm());
+        // sqrt is monotone: the root of the least squared distance is the least distance.
+        double dmin2 = std::numeric_limits<double>::infinity();
+        for (const auto& q : surface) dmin2 = std::min(dmin2, (q - p).squaredNorm());
+        const double dmin = std::sqrt(dmin2);
         if (dmin < o.min_desk_distance_m || dmin > o.max_desk_distance_m) continue;
         ++st.candidate_positions;
         const auto cell = g.cell_in_grid(p);
@@ -356,12 +528,30 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
           continue;
         }
         ++st.evaluated;
-        const auto viewed = in_sight(map, p, cells, sight, o);
         const int yaws = static_cast<int>(std::ceil(2.0 * geometry::kPi / o.yaw_step_rad - 1e-9));
+        std::vector<std::uint32_t>& counts =
+            cached != nullptr
+                ? cached->counts[static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
+                                 static_cast<std::size_t>(ix)]
+                : local_counts;
+        if (cached != nullptr && !counts.empty()) {
+          ++vc->stats.reused;
+        } else {
+          if (vc != nullptr) ++vc->stats.scored;
+          const auto viewed = in_sight(map, p, cells, sight, o);
+          counts.clear();
+          for (int k = 0; k < yaws; ++k) {
+            const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
+            for (double tilt : o.tilts_rad) {
+              counts.push_back(static_cast<std::uint32_t>(count_in_frustum(viewed, yaw, tilt, o)));
+            }
+          }
+        }
+        std::size_t pose_index = 0;
         for (int k = 0; k < yaws; ++k) {
           const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
           for (double tilt : o.tilts_rad) {
-            const std::size_t n = count_in_frustum(viewed, yaw, tilt, o);
+            const std::size_t n = counts[pose_index++];
             const double gain = static_cast<double>(n) * decay;
             if (gain > best_gain) {
               best_gain = gain;
@@ -393,18 +583,19 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   std::vector<std::uint8_t> person_area(g.size(), 0);
   {
     const int r = static_cast<int>(std::ceil(o.person_area_radius_m / g.resolution));
+    std::vector<Cell> disk;  // offsets within the radius
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        if (std::hypot(dx, dy) * g.resolution <= o.person_area_radius_m) disk.push_back({dx, dy});
+      }
+    }
     const auto& cov = map.coverage_layer();
     for (std::size_t i = 0; i < cov.size(); ++i) {
       if ((cov[i] & kPersonArea) == 0) continue;
       const Cell c = g.cell_at(i);
-      for (int dy = -r; dy <= r; ++dy) {
-        for (int dx = -r; dx <= r; ++dx) {
-          const Cell n{c.x + dx, c.y + dy};
-          if (!g.contains(n)) continue;
-          if (std::hypot(dx, dy) * g.resolution <= o.person_area_radius_m) {
-            person_area[g.index(n)] = 1;
-          }
-        }
+      for (const Cell& d : disk) {
+        const Cell n{c.x + d.x, c.y + d.y};
+        if (g.contains(n)) person_area[g.index(n)] = 1;
       }
     }
   }

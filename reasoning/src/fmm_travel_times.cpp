@@ -165,9 +165,11 @@ void FmmTravelTimes::apply(const std::vector<geometry::SpeedMap::Change>& change
 
 double FmmTravelTimes::time_s(const Place& from, const Place& to) const {
   if (from.same_as(to)) return 0.0;
-  // The source is a registered desk or frontier when there is one (fields are then shared by
-  // every query about it); FMM times are symmetric up to discretisation.
-  const bool swap = impl_->cells_of(from) == nullptr && impl_->cells_of(to) != nullptr;
+  // The field is `from`'s, except for an unregistered desk or frontier (no cells) toward a
+  // registered place: then `to`'s (FMM times are symmetric up to discretisation). A point (the
+  // person) asking about every desk thus marches one field from the point, not one per desk.
+  const bool swap = impl_->cells_of(from) == nullptr && impl_->cells_of(to) != nullptr &&
+                    from.kind != Place::Kind::kPoint;
   const Place& src = swap ? to : from;
   const Place& dst = swap ? from : to;
   const TravelTimeField* f = impl_->field_of(src);

@@ -102,6 +102,9 @@ class TravelTimeField {
   TravelTimeField() = default;
   // Solves from scratch. Sources outside the grid are ignored; sources need not be passable.
   TravelTimeField(const SpeedMap& speeds, FieldSources sources, TravelTimeOptions options = {});
+  // Hands the field's arrays to a per-thread pool that the next fields of this thread take
+  // their arrays from (no fresh allocation and page faults per solve).
+  ~TravelTimeField();
 
   TravelTimeField(const TravelTimeField&) = default;
   TravelTimeField& operator=(const TravelTimeField&) = default;
@@ -149,7 +152,8 @@ class TravelTimeField {
   };
 
   void initialise();
-  void seed_sources();
+  void collect_sources();  // source_list_ from sources_
+  void seed_sources();     // source_list_ into the band
   [[nodiscard]] double solve_cell(std::int32_t i) const;
   void push_or_decrease(std::int32_t i, double t);
   void march(bool reopen, double floor_s);

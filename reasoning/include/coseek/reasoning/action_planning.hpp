@@ -4,6 +4,7 @@
 // frontier outside the person's visited and predicted areas).
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -17,6 +18,9 @@
 
 namespace coseek::mapping {
 class VoxelMap;
+}
+namespace coseek::geometry {
+class SpeedMap;
 }
 
 namespace coseek::reasoning {
@@ -82,6 +86,31 @@ struct PlannedAction {
   Reason reason;
 };
 
+// What plan_action keeps between calls (PlanningInput::viewpoint_cache): per desk, the unseen
+// cells each scored candidate position sees per head pose, reused while the desk's unseen cells,
+// the states and desk ids of every cell its view rays can cross, the grid and the view options
+// are unchanged, so the result is the same as without it. Grid occlusion only: ignored with
+// PlanningInput::voxels.
+class ViewpointCache {
+ public:
+  ViewpointCache();
+  ~ViewpointCache();
+  ViewpointCache(ViewpointCache&&) noexcept;
+  ViewpointCache& operator=(ViewpointCache&&) noexcept;
+
+  struct Stats {
+    std::size_t reused = 0;  // candidate positions whose counts were reused
+    std::size_t scored = 0;  // candidate positions scored (rays cast)
+  };
+  [[nodiscard]] const Stats& stats() const;
+
+  struct Impl;  // action_planning.cpp
+  [[nodiscard]] Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 struct PlanningInput {
   const mapping::LabelMap* map = nullptr;  // states, desk ids and coverage
   std::vector<mapping::Frontier> frontiers;
@@ -92,6 +121,12 @@ struct PlanningInput {
   // from the camera to the point above its desk top crosses no occupied voxel (the 2D grid is
   // then not used for line of sight); without one, the occupancy grid's cells on the segment.
   const mapping::VoxelMap* voxels = nullptr;
+  // Optional: the caller's up-to-date inflated speed map of `map`'s states (same grid, speed
+  // robot_speed_mps, inflation robot_radius_m, unknown cells impassable), so that plan_action
+  // need not build it; ignored (and built) when its grid or options differ.
+  const geometry::SpeedMap* speeds = nullptr;
+  // Optional: viewpoint counts kept between calls (the same result, fewer rays).
+  ViewpointCache* viewpoint_cache = nullptr;
 };
 
 // thesis 3.4: Object Exploration while a detected desk has cells neither seen by the robot nor
