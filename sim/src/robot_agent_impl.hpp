@@ -108,6 +108,7 @@ struct RobotAgent::Impl {
   perception::ColorDetector detector;
   std::unique_ptr<reasoning::QuestionPolicy> policy;
   reasoning::ActionPlanningOptions planning;
+  reasoning::ViewpointCache viewpoint_cache;  // plan_action's viewpoint counts between decisions
 
   // ---- body ----
   geometry::Pose2 pose;
@@ -173,6 +174,7 @@ struct RobotAgent::Impl {
   double dwell_until_s = 0.0;
   bool at_goal = false;
   std::optional<double> face_yaw_rad;  // at a frontier viewpoint: turn the base (and laser) to it
+  std::optional<Eigen::Vector2d> blocked_replan_at;  // where the last path-blocked replan ran
 
   // ---- timers and counters ----
   double next_laser_s = 0.0;

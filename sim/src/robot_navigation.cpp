@@ -89,6 +89,14 @@ bool RobotAgent::Impl::plan_path_to(const Eigen::Vector2d& goal) {
   if (!p) return false;
   path = prefix;
   path.insert(path.end(), p->begin(), p->end());
+  // move() skips waypoints within kWaypointReachedM of the robot and drives straight to the next
+  // one: drop them here, so that the segments checked below are the ones it drives (else the
+  // straight line to the next waypoint can cut a blocked corner no planned segment crosses, and
+  // the same plan is blocked again at every step).
+  std::size_t skip = 0;
+  while (skip + 1 < path.size() && (path[skip] - pose.position()).norm() < kWaypointReachedM)
+    ++skip;
+  path.erase(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(skip));
   path_index = 0;
   at_goal = false;
   path_cells.clear();
@@ -129,6 +137,15 @@ void RobotAgent::Impl::reached_goal(double t) {
 }
 
 void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
+  // A path found blocked again right after a path-blocked replan, the robot not having moved,
+  // waits for the periodic decision: the same map gives the same plan.
+  if (decide_now && decide_reason == "path-blocked" && blocked_replan_at &&
+      (pose.position() - *blocked_replan_at).norm() < 1e-9 && t + 1e-9 < next_decision_s) {
+    decide_now = false;
+    return;
+  }
+  blocked_replan_at.reset();
+  if (decide_now && decide_reason == "path-blocked") blocked_replan_at = pose.position();
   const bool periodic = !decide_now;
   const std::string trigger = periodic ? "periodic" : decide_reason;
   decide_now = false;
@@ -191,6 +208,8 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
   input.map = &labels;
   input.frontiers = pipeline.frontiers().frontiers();
   input.robot_m = pose.position();
+  input.speeds = &robot_speeds;  // the same inflated map of the same states as labels
+  input.viewpoint_cache = &viewpoint_cache;
   reasoning::PlannedAction next = reasoning::plan_action(input, planning);
   ++counters.decisions;
   const bool same = action && next.kind == action->kind && next.target_id == action->target_id &&
