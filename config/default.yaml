@@ -40,7 +40,9 @@ person:
   # The robot this near a desk's edge, looking at it, in view: "it searched that desk" (the
   # robot's viewpoints lie 0.8-1.5 m from a desk's edge, sim/tour.hpp).
   saw_robot_at_desk_m: 1.5
-  ask_cooldown_s: 30.0          # issue F asks for a cooldown: a few questions per run (thesis 5.4)
+  # issue F asks for a cooldown: a few questions per run (thesis 5.4); counted from the end of the
+  # last dialogue either way (while talking the person neither searches nor walks)
+  ask_cooldown_s: 30.0
   ask_back_probability: 0.5     # thesis 5.4: people often asked back after answering the robot
   attention_range_m: 7.6        # thesis 4.2: the outer bound of public distance
   sight_rate_hz: 4.0            # sight refreshed every 0.25 m of walking
@@ -72,7 +74,14 @@ robot:
   depth_stride: 2               # every 2nd depth pixel into the voxel map: the robot's time budget
   searched_fraction: 0.9        # issue F: a desk is searched once 90 % of its top was seen
   ask_distance_m: 2.0           # walks this near the person (in view) to ask
-  ask_cooldown_s: 20.0          # issue F: cooldown between questions; 20 s lets the person search a desk and walk on
+  # issue F: cooldown between questions; 20 s lets the person search a desk and walk on. Counted
+  # from the end of the last dialogue either way: while talking the person does nothing new.
+  ask_cooldown_s: 20.0
+  # The desk the person said it searches next (pointing answer, or its own "Have you searched
+  # there?" answered No) holds as its plan for this long: at 1 m/s the person crosses the 14 m x
+  # 10 m office in about 17 s and searches a desk in 4 s, so a plan not carried out in 30 s has
+  # changed. While it holds the robot does not ask "Where will you search next?" again.
+  told_intention_max_s: 30.0
   person_unseen_after_s: 2.0    # thesis 3.3.1: a gap this long starts a route estimation at the next sighting
   observed_search_distance_m: 1.3  # a person standing this near a desk (its 1 m search distance plus
                                    # detection error) ...

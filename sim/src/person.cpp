@@ -164,6 +164,7 @@ struct SimulatedPerson::Impl {
   double robot_unseen_gap_s = 0.0;  // unseen time before the current sighting
   bool asked_where_since_sighting = false;
   double last_question_s = kNever;
+  double last_dialogue_end_s = kNever;
   std::optional<int> asked_desk;
 
   std::vector<std::pair<double, Eigen::Vector2d>> history;  // position every second
@@ -636,6 +637,7 @@ PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAp
 }
 
 void SimulatedPerson::set_talking(bool talking) { impl_->talking = talking; }
+void SimulatedPerson::dialogue_ended(double time_s) { impl_->last_dialogue_end_s = time_s; }
 
 reasoning::Answer SimulatedPerson::answer(const RobotQuestion& question,
                                           const Eigen::Vector2d& robot_m, double time_s) {
@@ -725,7 +727,11 @@ std::optional<reasoning::PersonQuestion> SimulatedPerson::want_to_ask(double tim
     if (geometry::uniform01(m.rng) >= m.options.ask_back_probability) return std::nullopt;
   } else {
     if (!m.robot_in_view) return std::nullopt;
-    if (time_s - m.last_question_s < m.options.ask_cooldown_s) return std::nullopt;
+    // Time spent talking is no time searching: the cooldown counts from the last dialogue's end,
+    // whoever asked.
+    if (time_s - std::max(m.last_question_s, m.last_dialogue_end_s) < m.options.ask_cooldown_s) {
+      return std::nullopt;
+    }
   }
   std::optional<reasoning::PersonQuestion> q;
   const char* reason = "";

@@ -84,6 +84,9 @@ struct PendingQuestion {
   reasoning::Place origin, destination;
   double created_s = 0.0;
   nlohmann::json reason;
+  // Candidates still open (empty: all); a follow-up is asked in the same encounter, no cooldown.
+  std::vector<std::size_t> remaining;
+  bool follow_up = false;
 };
 
 enum class Activity {
@@ -151,6 +154,13 @@ struct RobotAgent::Impl {
   bool person_in_last_frame = false;
   double last_prediction_s = -1e9;
   double last_question_s = -1e9;
+  double last_dialogue_end_s = -1e9;  // the end of the last dialogue, whoever asked
+  // The desk the person said it searches next (an answer or its own pointing question).
+  struct ToldIntention {
+    int desk = 0;
+    double time_s = 0.0;
+  };
+  std::optional<ToldIntention> told_next;
   std::optional<PendingQuestion> pending;
   std::optional<PendingQuestion> asked;  // the question the run is answering now
   std::size_t oracle_marked = 0;         // searched outlines of the oracle feed already marked
@@ -200,6 +210,9 @@ struct RobotAgent::Impl {
   void estimate_route(double t, const PersonSighting& from, const PersonSighting& to);
   void predict_route(double t);
   void offer_question(double t, PendingQuestion q);
+  [[nodiscard]] std::optional<int> pointed_desk(const Eigen::Vector2d& from, double yaw_rad) const;
+  void person_intends(double t, int desk_id, const char* source);
+  [[nodiscard]] bool intention_known(double t) const;
   void ensure_person_travel();
   [[nodiscard]] std::vector<reasoning::DeskInfo> desk_infos() const;
 

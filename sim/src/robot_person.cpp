@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 #include "coseek/geometry/pointing.hpp"
@@ -139,6 +140,27 @@ double polygon_distance(const std::vector<Eigen::Vector2d>& poly, const Eigen::V
   return inside ? 0.0 : best;
 }
 
+// Desks on every candidate route, ascending ids.
+std::vector<int> desks_on_every_route(const std::vector<reasoning::RouteCandidate>& candidates) {
+  std::vector<int> common;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    std::vector<int> ids;
+    for (const reasoning::Place& p : candidates[k].stops())
+      if (p.kind == reasoning::Place::Kind::kDesk) ids.push_back(p.id);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    if (k == 0) {
+      common = std::move(ids);
+    } else {
+      std::vector<int> both;
+      std::set_intersection(common.begin(), common.end(), ids.begin(), ids.end(),
+                            std::back_inserter(both));
+      common = std::move(both);
+    }
+  }
+  return common;
+}
+
 }  // namespace
 
 std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
@@ -255,6 +277,7 @@ void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d&
     if (fresh || t - it->second < options.observed_search_min_s) continue;
     person_seen_searching.insert(d.id);
     mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
+    told_next.reset();  // the person searched (its told desk or another): the plan is done
     event(t, "person-seen-searching",
           {{"desk", d.id}, {"position_m", {p.x(), p.y()}}, {"stay_s", t - it->second}});
     decide_now = true;
@@ -292,6 +315,15 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
     event(t, "estimation", fields);
     return;
   }
+  // Every candidate fits the elapsed time (thesis 3.3.1): a desk on all of them was searched
+  // whichever is true. Only those are marked; the rest stays open (4.1.1: writing every candidate
+  // would take too much from the robot) until an answer selects one.
+  const std::vector<int> common = desks_on_every_route(r.candidates);
+  fields["common_desks"] = common;
+  for (const perception::Desk& d : desks) {
+    if (std::binary_search(common.begin(), common.end(), d.id))
+      mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
+  }
   const reasoning::QuestionDecision q = policy->on_estimation(r.candidates);
   fields["question_decision"] = reason_json(q.reason);
   event(t, "estimation", fields);
@@ -326,7 +358,18 @@ void RobotAgent::Impl::predict_route(double t) {
     fields["written"] = u.written;
     event(t, "prediction", fields);
   } else if (r.candidates.size() > 1) {
-    const reasoning::QuestionDecision q = policy->on_prediction(r.candidates);
+    reasoning::QuestionDecision q = policy->on_prediction(r.candidates);
+    if (q.question && intention_known(t)) {
+      // The person said where it goes next: asking again cannot change the plan.
+      q.question.reset();
+      q.reason = {"intention-known",
+                  "4.1.1",
+                  "the person said it searches desk " + std::to_string(told_next->desk) +
+                      " next; that answer still holds",
+                  q.reason.candidates,
+                  t - told_next->time_s,
+                  options.told_intention_max_s};
+    }
     fields["question_decision"] = reason_json(q.reason);
     event(t, "prediction", fields);
     if (q.question && !pending) {
@@ -346,14 +389,17 @@ void RobotAgent::Impl::predict_route(double t) {
 
 void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
   if (!robot_may_ask(condition)) return;
-  if (t - last_question_s < options.ask_cooldown_s) {
+  // The cooldown counts from the end of the last dialogue either way: while talking the person
+  // neither searches nor walks, so nothing new about it can be learnt then.
+  const double since_s = t - std::max(last_question_s, last_dialogue_end_s);
+  if (since_s < options.ask_cooldown_s) {
     event(t, "question-skipped",
           {{"text", reasoning::text_of(q.question.question)},
            {"about", q.about},
            {"reason",
             {{"rule", "ask-cooldown"},
-             {"detail", "a question was asked too recently"},
-             {"value", t - last_question_s},
+             {"detail", "a dialogue ended too recently"},
+             {"value", since_s},
              {"threshold", options.ask_cooldown_s}}}});
     return;
   }
@@ -366,6 +412,49 @@ void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
   decide_now = true;
   decide_reason = "question-planned";
 }
+
+// thesis 4.3.2 / 4.4.1: the detected desk whose centre's bearing from the person lies closest to
+// the pointing direction, within the 20 degree margin.
+std::optional<int> RobotAgent::Impl::pointed_desk(const Eigen::Vector2d& from,
+                                                  double yaw_rad) const {
+  std::vector<geometry::Viewpoint> centres;
+  for (const perception::Desk& d : desks) {
+    if (d.polygon.size() < 3 || polygon_distance(d.polygon, from) <= 0.0) continue;
+    centres.push_back({polygon_centre(d.polygon), geometry::ViewpointKind::kDesk, d.id});
+  }
+  const auto match = geometry::match_pointing(from, yaw_rad, centres);
+  if (!match) return std::nullopt;
+  return centres[match->viewpoint].id;
+}
+
+// The person told where it searches next. It walks at about 1 m/s against the robot's 0.3 m/s:
+// the desk is searched before the robot could get there, so it is left to the person (marked
+// searched by the person, thesis 3.4: areas "estimated to be searched by humans" are not the
+// robot's).
+void RobotAgent::Impl::person_intends(double t, int desk_id, const char* source) {
+  const auto it = std::find_if(desks.begin(), desks.end(),
+                               [&](const perception::Desk& d) { return d.id == desk_id; });
+  if (it == desks.end()) return;
+  told_next = ToldIntention{desk_id, t};
+  refresh_labels();
+  mark_polygon(labels, it->polygon, mapping::kSearchedByPerson);
+  event(t, "person-intention",
+        {{"desk", desk_id},
+         {"source", source},
+         {"reason",
+          {{"rule", "told-intention"},
+           {"thesis", "4.3.2"},
+           {"detail", "the person searches this desk next: left to the person"}}}});
+  decide_now = true;
+  decide_reason = "person-intention";
+}
+
+bool RobotAgent::Impl::intention_known(double t) const {
+  return told_next && t - told_next->time_s < options.told_intention_max_s &&
+         person_seen_searching.count(told_next->desk) == 0;
+}
+
+void RobotAgent::dialogue_ended(double time_s) { impl_->last_dialogue_end_s = time_s; }
 
 std::optional<RobotQuestion> RobotAgent::want_to_ask(double time_s) {
   Impl& m = *impl_;
@@ -416,7 +505,7 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
   const bool est = q.about == "estimation";
   const auto stops = est ? reasoning::stops_of(q.estimation) : reasoning::stops_of(q.prediction);
   const reasoning::Selection sel =
-      reasoning::apply_answer(question.question, answer, stops, person, {});
+      reasoning::apply_answer(question.question, answer, stops, person, q.remaining);
   json fields = {{"question", question_json(question)},
                  {"answer", answer_json(answer)},
                  {"remaining", sel.remaining},
@@ -440,6 +529,35 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
     }
   }
   m.event(time_s, "answer", fields);
+  // thesis 4.1.1: the dialogue concludes when the reply determines one candidate; a No that leaves
+  // several is followed by the question about the rest, asked at once (the robot is still there).
+  if (est && !sel.selected && sel.remaining.size() >= 2 &&
+      std::holds_alternative<reasoning::No>(answer)) {
+    const reasoning::QuestionDecision next =
+        reasoning::estimation_question(q.estimation, {}, sel.remaining);
+    if (next.question) {
+      PendingQuestion f = q;
+      f.question = {*next.question, q.question.about_from_s, q.question.about_to_s};
+      f.remaining = sel.remaining;
+      f.follow_up = true;
+      f.created_s = time_s;
+      f.reason = reason_json(next.reason);
+      m.event(time_s, "question-planned",
+              {{"question", question_json(f.question)},
+               {"about", f.about},
+               {"follow_up", true},
+               {"reason", f.reason}});
+      m.pending = std::move(f);
+    }
+  }
+  // "Where will you search next?" answered by pointing: the pointed desk is the person's plan.
+  if (!est) {
+    if (const auto* p = std::get_if<reasoning::PointedDirection>(&answer)) {
+      if (const auto desk = m.pointed_desk(person, p->yaw_rad)) {
+        m.person_intends(time_s, *desk, "answer");
+      }
+    }
+  }
   m.timing.reasoning_s += seconds_since(t0);
 }
 
@@ -451,6 +569,9 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
     m.history.next_viewpoint = m.action->position_m;
   else
     m.history.next_viewpoint.reset();
+  // thesis 4.3.3: the robot turns to the person who called it: the person is seen there (a
+  // sighting, which starts a route estimation when it had been out of sight).
+  m.person_detected(time_s, person_m);
   RobotReply reply;
   reply.answer = reasoning::answer_person(m.pose.position(), person_m, question, m.history);
   if (reply.answer.target) reply.indicated_points_m.push_back(*reply.answer.target);
@@ -480,6 +601,17 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
   if (const auto* h = std::get_if<reasoning::HaveYouSearchedThere>(&question))
     fields["pointing_yaw_rad"] = h->pointing_yaw_rad;
   m.event(time_s, "reply", fields);
+  // The person points at the desk it means to search: after a No it goes there (thesis 5.4:
+  // people asked about their next target and avoided the robot's); after a Yes it chooses anew.
+  if (const auto* h = std::get_if<reasoning::HaveYouSearchedThere>(&question)) {
+    if (reply.answer.kind == reasoning::RobotAnswer::Kind::kNo) {
+      if (const auto desk = m.pointed_desk(person_m, h->pointing_yaw_rad)) {
+        m.person_intends(time_s, *desk, "person-question");
+      }
+    } else {
+      m.told_next.reset();
+    }
+  }
   m.timing.reasoning_s += seconds_since(t0);
   return reply;
 }

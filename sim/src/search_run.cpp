@@ -314,6 +314,8 @@ RunResult run_search(const Scene& scene, const RunOptions& options, const RunPro
     dialogue.reset();
     robot->set_talking(false);
     person.set_talking(false);
+    robot->dialogue_ended(t);
+    person.dialogue_ended(t);
     const double talk = d.end_s - d.start_s;
     dialogue_total_s += talk;
     interaction_total_s += talk + d.approach_s;

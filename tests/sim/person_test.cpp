@@ -359,6 +359,39 @@ TEST(SimulatedPerson, AsksAboutItsNextDeskWhenRobotInViewWithCooldown) {
   EXPECT_EQ(p.next_desk(), 2);
 }
 
+TEST(SimulatedPerson, QuestionCooldownCountsFromTheEndOfTheDialogue) {
+  Scene s = room();
+  s.desks = {desk(1, 3.5, 3.0), desk(2, 7.0, 4.5)};
+  PersonOptions o;
+  o.other_choice_probability = 0.0;
+  EventLog log;
+  SimulatedPerson p(s, {apple_on(s, 2)}, o, 4, &log);
+  RobotAppearance r;
+  r.pose = {6.0, 2.0, 0.0};
+  (void)p.step(0.0, 0.1, r);
+  const auto q = p.want_to_ask(0.1, r, false);
+  ASSERT_TRUE(q);
+  RobotReply yes;
+  yes.answer.kind = reasoning::RobotAnswer::Kind::kYes;
+  p.hear(*q, yes, 0.2);
+  (void)p.step(0.2, 0.1, r);
+  ASSERT_EQ(p.next_desk(), 2);  // uncertain: worth a question once the cooldown has passed
+  // The dialogue lasted until 20 s: 30 s after the question's start is only 15 s after its end.
+  p.dialogue_ended(20.0);
+  EXPECT_FALSE(p.want_to_ask(35.0, r, false));
+  EXPECT_FALSE(p.want_to_ask(49.9, r, false));
+  const auto next = p.want_to_ask(50.0, r, false);
+  ASSERT_TRUE(next);
+  EXPECT_TRUE(std::holds_alternative<reasoning::HaveYouSearchedThere>(*next));
+  // Asking back right after answering the robot is not held by the cooldown (thesis 5.4).
+  PersonOptions always = o;
+  always.ask_back_probability = 1.0;
+  SimulatedPerson b(s, {apple_on(s, 2)}, always, 4, nullptr);
+  (void)b.step(0.0, 0.1, r);
+  b.dialogue_ended(0.1);
+  EXPECT_TRUE(b.want_to_ask(0.1, r, true));
+}
+
 TEST(SimulatedPerson, SameSeedSameTrajectoryAndLog) {
   const Scene s = shipped("office");
   const std::vector<Target> targets = place_targets(s, 42);

@@ -9,6 +9,8 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -325,6 +327,30 @@ TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
   }
   EXPECT_FALSE(events_of(log2, "estimation").empty());
   EXPECT_TRUE(events_of(log2, "question-planned").empty());
+  // Unresolved candidates: exactly the desks on every candidate route are marked searched by the
+  // person (recomputed here from the logged candidates).
+  for (const auto& est : events_of(log2, "estimation")) {
+    if (est["candidates"].size() < 2) continue;
+    std::set<int> common;
+    for (std::size_t k = 0; k < est["candidates"].size(); ++k) {
+      std::set<int> ids;
+      for (const auto& stop : est["candidates"][k]["stops"]) {
+        const std::string text = stop.get<std::string>();
+        if (text.rfind("desk ", 0) == 0) ids.insert(std::stoi(text.substr(5)));
+      }
+      if (k == 0) {
+        common = ids;
+      } else {
+        std::set<int> both;
+        for (int id : common)
+          if (ids.count(id)) both.insert(id);
+        common = both;
+      }
+    }
+    EXPECT_EQ(est["common_desks"].get<std::vector<int>>(),
+              std::vector<int>(common.begin(), common.end()))
+        << est.dump();
+  }
 }
 
 TEST(RobotAgent, OracleMarksThePersonsDesks) {
@@ -368,6 +394,103 @@ TEST(RobotAgent, OracleMarksThePersonsDesks) {
   EXPECT_EQ(flagged(d2, mapping::kSearchedByPerson).first, 0u);
   EXPECT_EQ(map.count(mapping::kSearchedByPerson), searched);
   EXPECT_TRUE(events_of(log, "question-planned").empty());
+}
+
+// Desk 1 seen from a fixed camera whose image border runs through the desk: detected, not searched.
+struct HalfSeenDesk {
+  Scene scene = room();
+  EventLog log;
+  std::unique_ptr<RobotAgent> robot;
+  int desk_id = 0;  // the robot's id of desk 1
+};
+
+std::unique_ptr<HalfSeenDesk> half_seen_desk(Condition condition) {
+  auto h = std::make_unique<HalfSeenDesk>();
+  h->scene.targets.fixed.clear();
+  h->scene.targets.count = 0;
+  RenderSensors sensors(h->scene, 3);
+  const Desk& d = *h->scene.find_desk(1);
+  Eigen::Isometry3d cam = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.linear() = r;
+  cam.translation() = Eigen::Vector3d(d.center.x() + 0.99, d.center.y(), 2.5);
+  sensors.fixed_camera = cam;
+  h->robot =
+      std::make_unique<RobotAgent>(h->scene.robot_start, condition, RobotOptions{}, 3, &h->log);
+  for (int k = 0; k < 60; ++k) (void)h->robot->step(0.1 * k, 0.1, sensors);
+  for (const auto& desk : h->robot->desks()) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : desk.polygon) c += p;
+    if (inside(d, c / static_cast<double>(desk.polygon.size()))) h->desk_id = desk.id;
+  }
+  return h;
+}
+
+TEST(RobotAgent, PersonsQuestionAnsweredNoLeavesThePointedDeskToThePerson) {
+  auto h = half_seen_desk(Condition::kHumanOnly);
+  ASSERT_NE(h->desk_id, 0);
+  RobotAgent& robot = *h->robot;
+  const Desk& d1 = *h->scene.find_desk(1);
+  const Eigen::Vector2d person(2.6, 3.6);  // north of desk 1, in free space
+  const std::size_t sightings = robot.counters().person_sightings;
+  // Toward the wall above the person: No, and no desk lies within the 20 degree margin.
+  const RobotReply wall =
+      robot.answer(reasoning::HaveYouSearchedThere{geometry::kPi / 2}, person, 6.0);
+  EXPECT_EQ(wall.answer.kind, reasoning::RobotAnswer::Kind::kNo);
+  EXPECT_TRUE(events_of(h->log, "person-intention").empty());
+  // Toward desk 1, not searched by the robot: No, so the person goes there; the robot leaves it.
+  const RobotReply no = robot.answer(
+      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center) + 0.2}, person, 6.5);
+  EXPECT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo);
+  const auto told = events_of(h->log, "person-intention");
+  ASSERT_EQ(told.size(), 1u);
+  EXPECT_EQ(told[0]["desk"].get<int>(), h->desk_id);
+  // The person was seen at each question (the robot turns to whoever calls it).
+  EXPECT_EQ(robot.counters().person_sightings, sightings + 2);
+  const mapping::LabelMap& map = robot.label_map();
+  std::size_t cells = 0, flagged = 0;
+  for (std::size_t i = 0; i < map.desk_ids().size(); ++i) {
+    if (static_cast<int>(map.desk_ids()[i]) != h->desk_id) continue;
+    ++cells;
+    flagged += (map.coverage_layer()[i] & mapping::kSearchedByPerson) ? 1 : 0;
+  }
+  EXPECT_GT(cells, 50u);
+  EXPECT_GE(flagged, cells * 95 / 100);
+}
+
+TEST(RobotAgent, QuestionCooldownCountsFromTheEndOfTheDialogue) {
+  // The person stands in front of the robot all the time; every dialogue lasts 15 s.
+  const Scene s = room();
+  RenderSensors sensors(s, 5);
+  sensors.person_ahead = [](double) { return true; };
+  EventLog log;
+  RobotOptions o;
+  o.told_intention_max_s = 0.0;  // no answer holds: every prediction may be asked about again
+  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  std::vector<double> asked_s;
+  std::optional<RobotQuestion> talking;
+  double talk_end_s = 0.0;
+  for (int k = 0; k < 1000; ++k) {
+    const double t = 0.1 * k;
+    if (talking && t + 1e-9 >= talk_end_s) {
+      robot.set_talking(false);
+      robot.dialogue_ended(t);
+      robot.hear(*talking, reasoning::Answer{reasoning::PointedDirection{0.0}}, t);
+      talking.reset();
+    }
+    (void)robot.step(t, 0.1, sensors);
+    if (talking) continue;
+    if (auto q = robot.want_to_ask(t)) {
+      asked_s.push_back(t);
+      robot.set_talking(true);
+      talking = q;
+      talk_end_s = t + 15.0;
+    }
+  }
+  ASSERT_GE(asked_s.size(), 2u);
+  for (std::size_t i = 1; i < asked_s.size(); ++i)
+    EXPECT_GE(asked_s[i] - (asked_s[i - 1] + 15.0), o.ask_cooldown_s - 1e-6) << i;
 }
 
 TEST(RobotAgent, SameSeedSameLog) {

@@ -39,7 +39,7 @@ struct PersonOptions {
   double answer_error_rate = 0.05;        // a wrong yes/no or a pointing at a wrong desk
   // "I saw the robot at that desk": the robot this near its edge, looking at it, in view.
   double saw_robot_at_desk_m = 1.5;
-  double ask_cooldown_s = 30.0;       // between two questions of the person
+  double ask_cooldown_s = 30.0;       // from the end of the last dialogue to the next question
   double ask_back_probability = 0.5;  // bidirectional: asks right after answering the robot
   double attention_range_m = 7.6;     // thesis 4.2: asks only within this of the robot
   double sight_rate_hz = 4.0;         // how often the person updates what it sees
@@ -126,6 +126,8 @@ class SimulatedPerson {
   // stands still (the run calls set_talking).
   PersonStepResult step(double time_s, double dt_s, const RobotAppearance& robot);
   void set_talking(bool talking);
+  // A dialogue (either way) ended: the question cooldown counts from here.
+  void dialogue_ended(double time_s);
 
   // ---- The robot asks (the run calls these; answers are truthful up to the seeded noise) ----
   [[nodiscard]] reasoning::Answer answer(const RobotQuestion& question,

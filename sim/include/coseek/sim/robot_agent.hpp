@@ -59,7 +59,12 @@ struct RobotOptions {
   double searched_fraction = 0.9;
   // Dialogue: the robot walks to within this of the person (and needs it in view) to ask.
   double ask_distance_m = 2.0;
+  // Least time between the end of a dialogue (whoever asked) and the robot's next question.
   double ask_cooldown_s = 20.0;
+  // A desk the person said it searches next (its answer to "Where will you search next?", or its
+  // "Have you searched there?" answered No) is its plan for this long at most: no prediction
+  // question while it holds (the answer is known), and the desk is left to the person.
+  double told_intention_max_s = 30.0;
   // The person is "unseen" after this long without a detection; the next sighting starts a route
   // estimation (thesis 3.3.1).
   double person_unseen_after_s = 2.0;
@@ -104,6 +109,7 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("searched_fraction", o.searched_fraction);
   v("ask_distance_m", o.ask_distance_m);
   v("ask_cooldown_s", o.ask_cooldown_s);
+  v("told_intention_max_s", o.told_intention_max_s);
   v("person_unseen_after_s", o.person_unseen_after_s);
   v("observed_search_distance_m", o.observed_search_distance_m);
   v("observed_search_min_s", o.observed_search_min_s);
@@ -174,6 +180,8 @@ class RobotAgent {
   // called where the condition allows.
   [[nodiscard]] std::optional<RobotQuestion> want_to_ask(double time_s);
   void hear(const RobotQuestion& question, const reasoning::Answer& answer, double time_s);
+  // A dialogue (either way) ended: the question cooldown counts from here.
+  void dialogue_ended(double time_s);
   // The person's question (thesis 4.3.3), from the person's true position (it stands in view).
   [[nodiscard]] RobotReply answer(const reasoning::PersonQuestion& question,
                                   const Eigen::Vector2d& person_m, double time_s);
