@@ -529,27 +529,6 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
     }
   }
   m.event(time_s, "answer", fields);
-  // thesis 4.1.1: the dialogue concludes when the reply determines one candidate; a No that leaves
-  // several is followed by the question about the rest, asked at once (the robot is still there).
-  if (est && !sel.selected && sel.remaining.size() >= 2 &&
-      std::holds_alternative<reasoning::No>(answer)) {
-    const reasoning::QuestionDecision next =
-        reasoning::estimation_question(q.estimation, {}, sel.remaining);
-    if (next.question) {
-      PendingQuestion f = q;
-      f.question = {*next.question, q.question.about_from_s, q.question.about_to_s};
-      f.remaining = sel.remaining;
-      f.follow_up = true;
-      f.created_s = time_s;
-      f.reason = reason_json(next.reason);
-      m.event(time_s, "question-planned",
-              {{"question", question_json(f.question)},
-               {"about", f.about},
-               {"follow_up", true},
-               {"reason", f.reason}});
-      m.pending = std::move(f);
-    }
-  }
   // "Where will you search next?" answered by pointing: the pointed desk is the person's plan.
   if (!est) {
     if (const auto* p = std::get_if<reasoning::PointedDirection>(&answer)) {
