@@ -84,9 +84,7 @@ struct PendingQuestion {
   reasoning::Place origin, destination;
   double created_s = 0.0;
   nlohmann::json reason;
-  // Candidates still open (empty: all); a follow-up is asked in the same encounter, no cooldown.
-  std::vector<std::size_t> remaining;
-  bool follow_up = false;
+  std::vector<std::size_t> remaining;  // candidates still open (empty: all)
 };
 
 enum class Activity {
