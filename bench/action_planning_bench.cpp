@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -31,18 +32,6 @@ struct OfficeWorld {
   Eigen::Vector2d robot_m;
 };
 
-bool inside(const std::array<Eigen::Vector2d, 4>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
-                    poly[i].x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
 const OfficeWorld& office() {
   static const std::unique_ptr<OfficeWorld> world = [] {
     auto w = std::make_unique<OfficeWorld>();
@@ -62,7 +51,7 @@ const OfficeWorld& office() {
       const auto corners = d.corners();
       for (std::size_t i = 0; i < grid.size(); ++i) {
         const geometry::Cell c = grid.cell_at(i);
-        if (inside(corners, grid.center_of(c)))
+        if (coseek::geometry::point_in_polygon(corners, grid.center_of(c)))
           w->labels.set_desk_id(c, static_cast<std::uint16_t>(d.id));
       }
     }

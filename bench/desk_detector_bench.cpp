@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "coseek/datasets/scene_truth.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -65,18 +66,6 @@ const TourFrames& tour_frames(const std::string& scene_name) {
 
 using Polygon = std::vector<Eigen::Vector2d>;
 
-bool inside(const Polygon& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
-                    poly[i].x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
 // Intersection over union sampled every 1 cm (0 when the boxes do not overlap).
 double iou(const Polygon& a, const Polygon& b) {
   Eigen::Vector2d alo = a.front(), ahi = a.front(), blo = b.front(), bhi = b.front();
@@ -93,7 +82,8 @@ double iou(const Polygon& a, const Polygon& b) {
   int both = 0, either = 0;
   for (double x = lo.x() + 0.005; x < hi.x(); x += 0.01) {
     for (double y = lo.y() + 0.005; y < hi.y(); y += 0.01) {
-      const bool ia = inside(a, {x, y}), ib = inside(b, {x, y});
+      const bool ia = coseek::geometry::point_in_polygon(a, {x, y}),
+                 ib = coseek::geometry::point_in_polygon(b, {x, y});
       both += ia && ib;
       either += ia || ib;
     }

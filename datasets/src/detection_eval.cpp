@@ -1,4 +1,5 @@
 #include "coseek/datasets/detection_eval.hpp"
+#include "coseek/geometry/pointing.hpp"
 
 #include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
@@ -38,18 +39,6 @@ double mean_of(const std::vector<DeskMatch>& m, double DeskMatch::*field) {
   double s = 0.0;
   for (const DeskMatch& x : m) s += x.*field;
   return s / static_cast<double>(m.size());
-}
-
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-      in = !in;
-  }
-  return in;
 }
 
 }  // namespace
@@ -161,7 +150,7 @@ void DeskIdSwitchCounter::rebuild(const geometry::Grid2& grid) {
     const geometry::Cell c0 = grid.cell_of(lo), c1 = grid.cell_of(hi);
     for (int y = std::max(0, c0.y); y <= std::min(grid.height - 1, c1.y); ++y)
       for (int x = std::max(0, c0.x); x <= std::min(grid.width - 1, c1.x); ++x)
-        if (inside(poly, grid.center_of({x, y})))
+        if (geometry::point_in_polygon(poly, grid.center_of({x, y})))
           cells_[t].push_back(static_cast<std::uint32_t>(grid.index({x, y})));
   }
 }

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/random.hpp"
 
 namespace coseek::perception {
@@ -356,20 +357,6 @@ double segment_distance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
   return (a + t * ab - p).squaredNorm();
 }
 
-// Even-odd rule (either orientation).
-bool inside_polygon(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& poly) {
-  bool inside = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      inside = !inside;
-    }
-  }
-  return inside;
-}
-
 }  // namespace
 
 std::optional<int> assign_to_desk(const Eigen::Vector3d& world_point,
@@ -385,7 +372,7 @@ std::optional<int> assign_to_desk(const Eigen::Vector3d& world_point,
     const double dz = std::abs(world_point.z() - (desk.top_height_m + options.target_radius_m));
     if (dz > options.height_tolerance_m) continue;
     double outside = 0.0;  // distance outside the polygon, 0 inside
-    if (!inside_polygon(p, desk.polygon)) {
+    if (!geometry::point_in_polygon(desk.polygon, p)) {
       double d2 = std::numeric_limits<double>::infinity();
       for (std::size_t i = 0, j = desk.polygon.size() - 1; i < desk.polygon.size(); j = i++) {
         d2 = std::min(d2, segment_distance2(p, desk.polygon[j], desk.polygon[i]));

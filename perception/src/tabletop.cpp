@@ -21,6 +21,7 @@
 #include <pcl/surface/convex_hull.h>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pointing.hpp"
 
 namespace coseek::perception {
 
@@ -150,18 +151,6 @@ Eigen::Isometry3d floor_frame(const Eigen::Vector4d& plane) {
   floor_T_sensor.linear() = r;
   floor_T_sensor.translation() = -r * foot;
   return floor_T_sensor;
-}
-
-bool inside_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-      in = !in;
-  }
-  return in;
 }
 
 double polygon_area(const std::vector<Eigen::Vector2d>& poly) {
@@ -553,7 +542,7 @@ TabletopResult detect_tabletops(const Cloud& sensor_cloud, bool organized, int w
         const Tabletop& t = r.tables[ti];
         const double h = signed_distance(t.plane_sensor, p);
         if (h < -near_plane || h > o.object_max_height_m) continue;
-        if (!inside_polygon(t.polygon_floor, xy)) continue;
+        if (!geometry::point_in_polygon(t.polygon_floor, xy)) continue;
         if (h <= near_plane) {
           label.kind = PointKind::kTable;
           label.table = static_cast<std::int16_t>(ti);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/pose.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
@@ -23,20 +24,6 @@ namespace coseek::reasoning {
 namespace fs = std::filesystem;
 
 namespace {
-
-// Even-odd rule; points on an edge count either way.
-bool inside_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
 
 Eigen::Vector2d centroid_of(const std::vector<Eigen::Vector2d>& poly) {
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
@@ -118,7 +105,7 @@ std::size_t write_desk_ids(ScenarioMap& m) {
     const geometry::Cell c0 = g.cell_of(lo), c1 = g.cell_of(hi);
     for (int y = std::max(c0.y, 0); y <= std::min(c1.y, g.height - 1); ++y) {
       for (int x = std::max(c0.x, 0); x <= std::min(c1.x, g.width - 1); ++x) {
-        if (!inside_polygon(d.polygon_m, g.center_of({x, y}))) continue;
+        if (!geometry::point_in_polygon(d.polygon_m, g.center_of({x, y}))) continue;
         m.labels.set_desk_id({x, y}, static_cast<std::uint16_t>(d.id));
         ++n;
       }

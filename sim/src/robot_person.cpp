@@ -109,35 +109,9 @@ void mark_polygon(mapping::LabelMap& map, const std::vector<Eigen::Vector2d>& po
   for (int y = std::max(0, c0.y); y <= std::min(g.height - 1, c1.y); ++y) {
     for (int x = std::max(0, c0.x); x <= std::min(g.width - 1, c1.x); ++x) {
       const Eigen::Vector2d p = g.center_of({x, y});
-      bool inside = false;
-      for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-        const auto& a = poly[i];
-        const auto& b = poly[j];
-        if ((a.y() > p.y()) != (b.y() > p.y()) &&
-            p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-          inside = !inside;
-      }
-      if (inside) map.add_coverage({x, y}, flag);
+      if (geometry::point_in_polygon(poly, p)) map.add_coverage({x, y}, flag);
     }
   }
-}
-
-// Distance from a point to a polygon's outline, 0 inside.
-double polygon_distance(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  if (poly.size() < 3) return std::numeric_limits<double>::infinity();
-  bool inside = false;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-      inside = !inside;
-    const Eigen::Vector2d ab = a - b;
-    const double s = std::clamp((p - b).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
-    best = std::min(best, (p - (b + s * ab)).norm());
-  }
-  return inside ? 0.0 : best;
 }
 
 // Desks on every candidate route, ascending ids.
@@ -269,7 +243,7 @@ void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d&
   }
   for (const perception::Desk& d : desks) {
     if (person_seen_searching.count(d.id)) continue;
-    if (polygon_distance(d.polygon, p) > options.observed_search_distance_m) {
+    if (geometry::point_polygon_distance(d.polygon, p) > options.observed_search_distance_m) {
       person_near_since.erase(d.id);
       continue;
     }
@@ -419,7 +393,7 @@ std::optional<int> RobotAgent::Impl::pointed_desk(const Eigen::Vector2d& from,
                                                   double yaw_rad) const {
   std::vector<geometry::Viewpoint> centres;
   for (const perception::Desk& d : desks) {
-    if (d.polygon.size() < 3 || polygon_distance(d.polygon, from) <= 0.0) continue;
+    if (d.polygon.size() < 3 || geometry::point_polygon_distance(d.polygon, from) <= 0.0) continue;
     centres.push_back({polygon_centre(d.polygon), geometry::ViewpointKind::kDesk, d.id});
   }
   const auto match = geometry::match_pointing(from, yaw_rad, centres);

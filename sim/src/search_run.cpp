@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/random.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/sim/primitives.hpp"
@@ -32,31 +33,6 @@ double seconds_since(Clock::time_point t0) {
 
 // Rounds for readable, stable logs (1 mm, 1 ms).
 double r3(double v) { return std::round(v * 1000.0) / 1000.0; }
-
-bool inside_polygon(const Eigen::Vector2d& p, const std::array<Eigen::Vector2d, 4>& poly) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
-double distance_to_polygon(const Eigen::Vector2d& p, const std::array<Eigen::Vector2d, 4>& poly) {
-  if (inside_polygon(p, poly)) return 0.0;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d ab = poly[i] - poly[j];
-    const double t =
-        std::clamp((p - poly[j]).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
-    best = std::min(best, (p - (poly[j] + t * ab)).norm());
-  }
-  return best;
-}
 
 std::vector<Eigen::Vector2d> outline(const Desk& d) {
   const auto c = d.corners();
@@ -131,7 +107,7 @@ std::optional<int> desk_in_view(const Scene& scene, const geometry::Pose2& base,
     const double t = (d.top_height_m - origin.z()) / dir.z();
     if (t <= 0.0 || t > best_t) continue;
     const Eigen::Vector3d hit = origin + t * dir;
-    if (distance_to_polygon(hit.head<2>(), d.corners()) > 0.1) continue;
+    if (geometry::point_polygon_distance(d.corners(), hit.head<2>()) > 0.1) continue;
     best = d.id;
     best_t = t;
   }
@@ -289,7 +265,7 @@ RunResult run_search(const Scene& scene, const RunOptions& options, const RunPro
     std::optional<int> best;
     double best_d = 0.5;
     for (const Desk& d : scene.desks) {
-      const double dist = distance_to_polygon(centre, d.corners());
+      const double dist = geometry::point_polygon_distance(d.corners(), centre);
       if (dist <= best_d) {
         best_d = dist;
         best = d.id;

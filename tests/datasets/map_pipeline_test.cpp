@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/recorder.hpp"
@@ -45,18 +46,6 @@ const fs::path& office_tour() {
     return root / "office_tour";
   }();
   return dir;
-}
-
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-      in = !in;
-  }
-  return in;
 }
 
 double distance_to_boundary(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
@@ -96,7 +85,7 @@ TEST(MapPipeline, OfficeTourSliceCoversEveryDeskTopAndNoShelfTop) {
     int cells = 0, covered = 0;
     for (std::size_t i = 0; i < g.size(); ++i) {
       const geometry::Cell c = g.cell_at(i);
-      if (!inside(d.polygon, g.center_of(c))) continue;
+      if (!geometry::point_in_polygon(d.polygon, g.center_of(c))) continue;
       ++cells;
       covered += slice->occupied(c) ? 1 : 0;
     }
@@ -113,7 +102,8 @@ TEST(MapPipeline, OfficeTourSliceCoversEveryDeskTopAndNoShelfTop) {
     for (std::size_t i = 0; i < g.size(); ++i) {
       const geometry::Cell c = g.cell_at(i);
       const Eigen::Vector2d p = g.center_of(c);
-      if (!inside(o.footprint, p) || distance_to_boundary(o.footprint, p) < 0.1) continue;
+      if (!geometry::point_in_polygon(o.footprint, p) || distance_to_boundary(o.footprint, p) < 0.1)
+        continue;
       ++checked;
       EXPECT_FALSE(slice->occupied(c)) << o.name << " cell " << c.x << "," << c.y;
     }
@@ -258,7 +248,7 @@ TEST(MapPipeline, VoxelKeyPrefilterMapsLikeThePclPipeline) {
     int cells = 0, by_pcl = 0, by_key = 0;
     for (std::size_t i = 0; i < g.size(); ++i) {
       const geometry::Cell c = g.cell_at(i);
-      if (!inside(d.polygon, g.center_of(c))) continue;
+      if (!geometry::point_in_polygon(d.polygon, g.center_of(c))) continue;
       ++cells;
       by_pcl += pcl.slice()->occupied(c) ? 1 : 0;
       by_key += key.slice()->occupied(c) ? 1 : 0;

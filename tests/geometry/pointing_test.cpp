@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "coseek/geometry/angles.hpp"
@@ -189,6 +190,32 @@ TEST(Footprint, CylinderAgainstBoxes) {
   EXPECT_FALSE(fc.collides({0.0, 3.0 - 0.707 - 0.26}));
   EXPECT_NEAR(fc.clearance_m({1.5, 0.0}), 0.2, 1e-6);
   EXPECT_TRUE(FootprintChecker({}).clearance_m({0, 0}) > 1e9);
+}
+
+TEST(PointInPolygon, ConcaveLShapeAgainstItsTwoRectangles) {
+  // An L of the rectangles [0,2]x[0,1] and [0,1]x[1,2], clockwise; a point is inside the L
+  // exactly when it is inside one of the rectangles (points kept off the edges).
+  const Polygon2 l = {{0, 0}, {0, 2}, {1, 2}, {1, 1}, {2, 1}, {2, 0}};
+  for (double x = -0.45; x < 2.5; x += 0.1) {
+    for (double y = -0.45; y < 2.5; y += 0.1) {
+      const bool in_rects =
+          (x > 0 && x < 2 && y > 0 && y < 1) || (x > 0 && x < 1 && y > 0 && y < 2);
+      EXPECT_EQ(point_in_polygon(l, {x, y}), in_rects) << x << " " << y;
+    }
+  }
+  const std::array<Eigen::Vector2d, 4> square = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0),
+                                                 Eigen::Vector2d(1, 1), Eigen::Vector2d(0, 1)};
+  EXPECT_TRUE(point_in_polygon(square, {0.5, 0.5}));
+  EXPECT_FALSE(point_in_polygon(square, {1.5, 0.5}));
+}
+
+TEST(PointPolygonDistance, ZeroInsideAndEuclideanOutside) {
+  const Polygon2 square = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  EXPECT_DOUBLE_EQ(point_polygon_distance(square, {0.3, 0.6}), 0.0);
+  EXPECT_NEAR(point_polygon_distance(square, {1.5, 0.5}), 0.5, 1e-12);    // to an edge
+  EXPECT_NEAR(point_polygon_distance(square, {-0.3, -0.4}), 0.5, 1e-12);  // to a corner
+  EXPECT_NEAR(point_polygon_distance(square, {0.5, 3.0}), 2.0, 1e-12);
+  EXPECT_TRUE(std::isinf(point_polygon_distance(Polygon2{{0, 0}, {1, 0}}, {0, 0})));
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coseek/datasets/scene_truth.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -25,18 +26,6 @@ namespace {
 
 using Polygon = std::vector<Eigen::Vector2d>;
 
-bool inside(const Polygon& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
-                    poly[i].x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
 // Intersection over union, sampled every 1 cm.
 double iou(const Polygon& a, const Polygon& b) {
   Eigen::Vector2d lo = a.front(), hi = a.front();
@@ -49,7 +38,8 @@ double iou(const Polygon& a, const Polygon& b) {
   int both = 0, either = 0;
   for (double x = lo.x() + 0.005; x < hi.x(); x += 0.01) {
     for (double y = lo.y() + 0.005; y < hi.y(); y += 0.01) {
-      const bool ia = inside(a, {x, y}), ib = inside(b, {x, y});
+      const bool ia = geometry::point_in_polygon(a, {x, y}),
+                 ib = geometry::point_in_polygon(b, {x, y});
       both += ia && ib;
       either += ia || ib;
     }
@@ -111,7 +101,7 @@ TEST(DeskPipeline, OfficeTourFramesFindTheSeenDesksAndNoFurniture) {
     int cells = 0, occupied = 0;
     for (std::size_t i = 0; i < grid.size(); ++i) {
       const geometry::Cell c = grid.cell_at(i);
-      if (!inside(d.polygon, grid.center_of(c))) continue;
+      if (!geometry::point_in_polygon(d.polygon, grid.center_of(c))) continue;
       ++cells;
       occupied += slice.occupied(c);
     }

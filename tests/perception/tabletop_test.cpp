@@ -11,6 +11,7 @@
 
 #include "coseek/datasets/pcd_sequence.hpp"
 #include "coseek/geometry/error.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/random.hpp"
 
 namespace coseek::perception {
@@ -21,17 +22,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180.0 / kPi;
-}
-
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
-                    poly[i].x())
-      in = !in;
-  }
-  return in;
 }
 
 // A synthetic capture: the camera 1.2 m above the floor at the world origin, looking along world
@@ -129,9 +119,9 @@ TEST(Tabletop, SyntheticTableHeightPolygonAndObject) {
                                      std::abs(v.y() + 0.6), std::abs(v.y() - 0.4)});
     EXPECT_LT(to_edge, 0.02) << v.transpose();
   }
-  EXPECT_TRUE(inside(t.polygon_floor, {1.52, -0.58}));
-  EXPECT_TRUE(inside(t.polygon_floor, {2.48, 0.38}));
-  EXPECT_FALSE(inside(t.polygon_floor, {2.55, 0.0}));
+  EXPECT_TRUE(geometry::point_in_polygon(t.polygon_floor, {1.52, -0.58}));
+  EXPECT_TRUE(geometry::point_in_polygon(t.polygon_floor, {2.48, 0.38}));
+  EXPECT_FALSE(geometry::point_in_polygon(t.polygon_floor, {2.55, 0.0}));
   ASSERT_EQ(t.objects.size(), 1u);
   const TabletopObject& box = t.objects[0];
   EXPECT_NEAR(box.centroid_floor.x(), 2.0, 0.02);
@@ -249,7 +239,9 @@ TEST(TabletopReal, MugStandsInsideTheTablePolygon) {
     const Eigen::Vector3d q = p.cast<double>();
     const Eigen::Vector3d on_plane =
         q - (t.plane_sensor.head<3>().dot(q) + t.plane_sensor[3]) * t.plane_sensor.head<3>();
-    EXPECT_TRUE(inside(t.polygon_floor, (r.floor_T_sensor * on_plane).head<2>())) << p.transpose();
+    EXPECT_TRUE(
+        geometry::point_in_polygon(t.polygon_floor, (r.floor_T_sensor * on_plane).head<2>()))
+        << p.transpose();
   }
 }
 

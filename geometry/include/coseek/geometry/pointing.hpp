@@ -3,7 +3,9 @@
 // recorded viewpoints (4.4.1), desk clusters and the angles they subtend (4.4.2), pointing rays
 // against desk polygons. Polygons are vertex lists in the world plane (either orientation).
 
+#include <algorithm>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -49,6 +51,40 @@ struct PointingMatch {
 [[nodiscard]] double polygon_area(const Polygon2& polygon);
 // Smallest distance between two polygons' boundaries, 0 when they overlap.
 [[nodiscard]] double polygon_distance(const Polygon2& a, const Polygon2& b);
+
+// Even-odd rule: whether p lies inside the polygon (any container of Eigen::Vector2d vertices,
+// either orientation; a point exactly on an edge may count either way).
+template <class Vertices>
+[[nodiscard]] bool point_in_polygon(const Vertices& polygon, const Eigen::Vector2d& p) {
+  bool in = false;
+  const std::size_t n = polygon.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+// Distance from p to the polygon (m): 0 inside, else to the nearest point of its outline;
+// infinity for fewer than 3 vertices.
+template <class Vertices>
+[[nodiscard]] double point_polygon_distance(const Vertices& polygon, const Eigen::Vector2d& p) {
+  const std::size_t n = polygon.size();
+  if (n < 3) return std::numeric_limits<double>::infinity();
+  if (point_in_polygon(polygon, p)) return 0.0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d ab = polygon[i] - polygon[j];
+    const double t =
+        std::clamp((p - polygon[j]).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+    best = std::min(best, (p - (polygon[j] + t * ab)).norm());
+  }
+  return best;
+}
 
 struct DeskClusterOptions {
   int max_desks = 3;       // thesis 4.4.2: at most 3 desks per cluster
