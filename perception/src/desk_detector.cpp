@@ -84,6 +84,9 @@ struct DeskTracker::Impl {
   std::vector<Region> regions;
   std::vector<int> free_regions;
   std::vector<LostDesk> lost;  // ascending id
+  // Per id, the cells of the region it was first given to (ascending): when a desk's region
+  // splits, the id stays with the part where it was first seen.
+  std::vector<std::vector<std::uint32_t>> birth_cells;
   std::vector<Desk> desks;
   std::vector<DeskMerge> merges;
   DeskUpdateStats stats;
@@ -348,31 +351,43 @@ struct DeskTracker::Impl {
     return true;
   }
 
+  // Cells two ascending lists have in common.
+  [[nodiscard]] static std::size_t common_cells(const std::vector<std::uint32_t>& a,
+                                                const std::vector<std::uint32_t>& b) {
+    if (a.empty() || b.empty() || a.back() < b.front() || b.back() < a.front()) return 0;
+    std::size_t n = 0;
+    for (auto i = a.begin(), j = b.begin(); i != a.end() && j != b.end();) {
+      if (*i < *j) {
+        ++i;
+      } else if (*j < *i) {
+        ++j;
+      } else {
+        ++n;
+        ++i;
+        ++j;
+      }
+    }
+    return n;
+  }
+
   // The id of a new desk region (cells ascending): the lost id whose cells it overlaps most, when
   // the overlap is at least half of the smaller of the two (ties: the smaller id), else a new one.
   int revive_or_new(const std::vector<std::uint32_t>& cells) {
     std::size_t best_k = lost.size(), best_n = 0;
     for (std::size_t k = 0; k < lost.size(); ++k) {
       const std::vector<std::uint32_t>& lc = lost[k].cells;
-      if (lc.empty() || lc.back() < cells.front() || lc.front() > cells.back()) continue;
-      std::size_t n = 0;
-      for (auto a = cells.begin(), b = lc.begin(); a != cells.end() && b != lc.end();) {
-        if (*a < *b) {
-          ++a;
-        } else if (*b < *a) {
-          ++b;
-        } else {
-          ++n;
-          ++a;
-          ++b;
-        }
-      }
+      const std::size_t n = common_cells(cells, lc);
       if (2 * n >= std::min(cells.size(), lc.size()) && n > best_n) {
         best_k = k;
         best_n = n;
       }
     }
-    if (best_k == lost.size()) return next_id++;
+    if (best_k == lost.size()) {
+      const int id = next_id++;
+      if (birth_cells.size() <= static_cast<std::size_t>(id)) birth_cells.resize(id + 1);
+      birth_cells[id] = cells;
+      return id;
+    }
     const int id = lost[best_k].id;
     lost.erase(lost.begin() + static_cast<std::ptrdiff_t>(best_k));
     // A merged id that parts again is no longer merged.
@@ -391,11 +406,17 @@ struct DeskTracker::Impl {
       std::size_t overlap;
       std::uint32_t first_cell;
     };
-    // Heir of each previous id: the accepted region with the largest overlap.
+    // Heir of each previous id: the accepted region with the largest overlap; when several
+    // regions claim it (its region split), the one overlapping most the cells where the id was
+    // first given, then the largest overlap.
     std::vector<std::pair<int, Claim>> best;  // (old id, claim), few entries
+    std::vector<int> split_ids;
     auto claim = [&](int id, const Claim& c) {
       for (auto& [bid, bc] : best) {
         if (bid != id) continue;
+        if (std::find(split_ids.begin(), split_ids.end(), id) == split_ids.end()) {
+          split_ids.push_back(id);
+        }
         if (c.overlap > bc.overlap || (c.overlap == bc.overlap && c.first_cell < bc.first_cell)) {
           bc = c;
         }
@@ -403,6 +424,7 @@ struct DeskTracker::Impl {
       }
       best.emplace_back(id, c);
     };
+    std::vector<std::pair<int, Claim>> split_claims;  // every claim of a split id
     std::vector<Desk> accepted(examined.size());
     std::vector<char> is_desk(examined.size(), 0);
     for (std::size_t e = 0; e < examined.size(); ++e) {
@@ -421,7 +443,28 @@ struct DeskTracker::Impl {
           ++it->second;
         }
       }
-      for (const auto& [id, n] : counts) claim(id, {examined[e], n, reg.cells.front()});
+      for (const auto& [id, n] : counts) {
+        claim(id, {examined[e], n, reg.cells.front()});
+        split_claims.emplace_back(id, Claim{examined[e], n, reg.cells.front()});
+      }
+    }
+    for (int id : split_ids) {
+      if (static_cast<std::size_t>(id) >= birth_cells.size() || birth_cells[id].empty()) continue;
+      const std::vector<std::uint32_t>& birth = birth_cells[id];
+      auto it =
+          std::find_if(best.begin(), best.end(), [&](const auto& b) { return b.first == id; });
+      std::size_t best_birth = common_cells(regions[it->second.region].cells, birth);
+      for (const auto& [cid, c] : split_claims) {
+        if (cid != id || c.region == it->second.region) continue;
+        const std::size_t n = common_cells(regions[c.region].cells, birth);
+        const Claim& bc = it->second;
+        if (n > best_birth ||
+            (n == best_birth && (c.overlap > bc.overlap ||
+                                 (c.overlap == bc.overlap && c.first_cell < bc.first_cell)))) {
+          it->second = c;
+          best_birth = n;
+        }
+      }
     }
     // The previous ids that an accepted region keeps: for each region, the smallest of the ids
     // it inherits (the others merge into it).
@@ -550,17 +593,20 @@ struct DeskTracker::Impl {
           if (g.contains(n)) previous_layer[g.index(n)] = desk_layer[i];
         }
         // A shift keeps the row-major order of the cells.
-        for (LostDesk& l : lost) {
+        auto shift = [&](std::vector<std::uint32_t>& cells) {
           std::vector<std::uint32_t> moved;
-          for (std::uint32_t i : l.cells) {
+          for (std::uint32_t i : cells) {
             const Cell c = grid.cell_at(i);
             const Cell n{c.x + dx, c.y + dy};
             if (g.contains(n)) moved.push_back(static_cast<std::uint32_t>(g.index(n)));
           }
-          l.cells = std::move(moved);
-        }
+          cells = std::move(moved);
+        };
+        for (LostDesk& l : lost) shift(l.cells);
+        for (std::vector<std::uint32_t>& cells : birth_cells) shift(cells);
       } else {
         lost.clear();
+        birth_cells.clear();
       }
     }
     std::vector<std::pair<std::vector<std::uint32_t>, int>> old;
