@@ -405,6 +405,53 @@ TEST(DeskTracking, TwoDesksJoinedForAnUpdateGetTheirIdsBackWhenTheyPart) {
   EXPECT_EQ(id_at({6.0, 1.5}), std::max(big_id, small_id) + 1);
 }
 
+// A desk seen first grows, through noise in the gap, into a neighbour never seen on its own: one
+// region, one id. When the gap is seen free the region splits; the neighbour's part is the larger,
+// yet the id stays with the desk where it was first seen and the neighbour gets a new id (the
+// sequence of a desk id switch in the open-plan tour).
+TEST(DeskTracking, ADeskWhoseRegionSplitsKeepsItsIdWhereItWasFirstSeen) {
+  World w(room());
+  DeskTracker tracker;
+  const Footprint first{{4.0, 3.0}, {0.8, 0.7}, 0.0};
+  const Footprint neighbour{{2.95, 3.0}, {1.1, 0.7}, 0.0};  // 0.2 m gap between x 3.5 and 3.6
+  const Footprint bridge{{3.55, 3.0}, {0.3, 0.1}, 0.0};
+  const double top_centre = w.tree().keyToCoord(w.tree().coordToKey(0.72 - 1e-3));
+  auto id_at = [&](const Eigen::Vector2d& p) {
+    const Grid2& g = tracker.grid();
+    return static_cast<int>(tracker.desk_id_layer()[g.index(g.cell_of(p))]);
+  };
+  w.fill(first, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  const int first_id = id_at(first.center);
+  ASSERT_NE(first_id, 0);
+  // The neighbour comes into view already joined to the first desk.
+  w.fill(bridge, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  w.fill(neighbour, 0.0, top_centre, top_centre, VoxelState::kOccupied);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 1u);
+  EXPECT_EQ(id_at(neighbour.center), first_id);
+  EXPECT_EQ(id_at(first.center), first_id);
+  // The gap seen free: two desks, the first keeps its id, the neighbour's is new.
+  w.fill(bridge, 0.0, top_centre, top_centre, VoxelState::kFree);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  ASSERT_EQ(tracker.desks().size(), 2u);
+  EXPECT_EQ(id_at(first.center), first_id);
+  const int neighbour_id = id_at(neighbour.center);
+  EXPECT_NE(neighbour_id, 0);
+  EXPECT_NE(neighbour_id, first_id);
+  EXPECT_TRUE(tracker.merges().empty());
+  // Both stay on later updates; a full recomputation keeps them too.
+  w.desk(first, 0.72);
+  w.desk(neighbour, 0.72);
+  tracker.update(w.slice(), w.tree(), w.commit());
+  EXPECT_EQ(id_at(first.center), first_id);
+  EXPECT_EQ(id_at(neighbour.center), neighbour_id);
+  tracker.recompute(w.slice(), w.tree());
+  EXPECT_EQ(id_at(first.center), first_id);
+  EXPECT_EQ(id_at(neighbour.center), neighbour_id);
+}
+
 // A desk that is not detected for some updates (its top seen free, as when noise or an occluder
 // takes it out of the slice) and then seen again in the same place comes back with its id.
 TEST(DeskTracking, ADeskMissedForSomeUpdatesComesBackWithItsId) {
