@@ -10,12 +10,13 @@
 //
 // Tracking: a region keeps the id of the previous desk it overlaps most; a region overlapping
 // several previous desks takes the smallest (oldest) of their ids and the others are recorded as
-// merged into it; a region without a previous desk takes back a lost id (one no region holds any
-// more, gone or merged) whose last cells it overlaps by at least half of the smaller of the two,
-// else a new id (a desk missed for some updates, or two desks joined for some updates through the
-// closing and parted again, keep their ids; a merge that parts again is removed from merges()).
-// Updates re-examine only the regions within reach of the cells a frame changed, with the same
-// result as recompute().
+// merged into it; a previous desk claimed by several regions (a split) goes to the one overlapping
+// most the cells where its id was first given, then the largest overlap; a region without a
+// previous desk takes back a lost id (one no region holds any more, gone or merged) whose last
+// cells it overlaps by at least half of the smaller of the two, else a new id (a desk missed for
+// some updates, or two desks joined for some updates through the closing and parted again, keep
+// their ids; a merge that parts again is removed from merges()). Updates re-examine only the
+// regions within reach of the cells a frame changed, with the same result as recompute().
 
 #include <cstddef>
 #include <cstdint>
