@@ -72,6 +72,7 @@ struct DeskRecord {
 struct PersonSighting {
   double time_s = 0.0;
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  bool talking = false;  // seen during a dialogue: standing still then is no search
 };
 
 // A question waiting until the robot is near the person.
@@ -148,8 +149,20 @@ struct RobotAgent::Impl {
   // ---- person ----
   std::vector<PersonSighting> sightings;
   std::optional<PersonSighting> last_seen;
-  std::map<int, double> person_near_since;  // desk id -> start of the current stay near it
-  std::set<int> person_seen_searching;      // desks the robot saw the person search
+  // Per desk id: how far the sightings have been checked for a stay near its outline.
+  struct StayScan {
+    std::vector<Eigen::Vector2d> polygon;  // the outline the scan is for (a new one rescans)
+    std::size_t next = 0;                  // first sighting not yet checked
+    std::optional<double> run_start_s;     // start of the current run of sightings near it
+    double last_s = 0.0;                   // the run's last sighting
+  };
+  std::map<int, StayScan> stay_scans;
+  std::set<int> person_seen_searching;  // desks the robot saw the person search
+  // Desks held searched (or to be searched) by the person, whatever told the robot: their
+  // current outlines are marked kSearchedByPerson (an outline grows as more of the desk is seen).
+  std::set<int> person_desks;
+  std::map<int, std::vector<Eigen::Vector2d>> person_desk_marked;  // outline last marked, by id
+  std::optional<PendingQuestion> deferred;  // an estimation question waiting out the cooldown
   bool person_in_last_frame = false;
   double last_prediction_s = -1e9;
   double last_question_s = -1e9;
@@ -206,6 +219,9 @@ struct RobotAgent::Impl {
   // ---- robot_person.cpp ----
   void person_detected(double t, const Eigen::Vector2d& p);
   void observe_person_searching(double t, const Eigen::Vector2d& p);
+  void hold_person_desk(int desk_id);
+  void hold_desk_stops(const std::vector<reasoning::Place>& stops);
+  void mark_person_desks();
   [[nodiscard]] Eigen::Vector2d snap_to_free(const Eigen::Vector2d& p) const;
   void estimate_route(double t, const PersonSighting& from, const PersonSighting& to);
   void predict_route(double t);

@@ -156,7 +156,7 @@ std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
     const auto rec = desk_records.find(d.id);
     const auto pc = person.find(d.id);
     info.searched =
-        (rec != desk_records.end() && rec->second.searched) ||
+        (rec != desk_records.end() && rec->second.searched) || person_desks.count(d.id) > 0 ||
         (pc != person.end() && 2 * pc->second.first >= pc->second.second && pc->second.second > 0);
     out.push_back(info);
   }
@@ -185,27 +185,56 @@ void RobotAgent::Impl::ensure_person_travel() {
 void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   ++counters.person_sightings;
   const std::optional<PersonSighting> before = last_seen;
-  last_seen = PersonSighting{t, p};
+  last_seen = PersonSighting{t, p, talking};
   sightings.push_back(*last_seen);
   if (!before) {
     event(t, "person-seen", {{"position_m", {p.x(), p.y()}}, {"first", true}});
+    observe_person_searching(t, p);
     return;
   }
   const double unseen_s = t - before->time_s;
   if (unseen_s <= options.person_unseen_after_s) {
+    if (labels.grid().size() > 0) labels.mark_path({before->position_m, p}, mapping::kPersonPath);
     observe_person_searching(t, p);
     return;
   }
-  person_near_since.clear();
   event(t, "person-seen",
         {{"position_m", {p.x(), p.y()}}, {"unseen_s", unseen_s}, {"first", false}});
   decide_now = true;
   decide_reason = "person-seen-again";
+  observe_person_searching(t, p);
   // The oracle knows the person's searches for free; the other conditions estimate them.
   if (condition == Condition::kOracle) return;
   const auto t0 = Clock::now();
   estimate_route(t, *before, *last_seen);
   timing.reasoning_s += seconds_since(t0);
+}
+
+void RobotAgent::Impl::hold_desk_stops(const std::vector<reasoning::Place>& stops) {
+  for (const reasoning::Place& p : stops)
+    if (p.kind == reasoning::Place::Kind::kDesk) hold_person_desk(p.id);
+  mark_person_desks();
+}
+
+void RobotAgent::Impl::hold_person_desk(int desk_id) {
+  person_desks.insert(desk_id);
+  person_desk_marked.erase(desk_id);  // marked afresh by mark_person_desks
+}
+
+// The outlines of the desks held searched by the person, as the robot sees them now: an outline
+// marked when the desk was half seen (the person searching at it, an answer) would cover only
+// that half once the rest is seen, and a desk under half covered counts as open (desk_infos) and
+// as the robot's search when its camera covers it.
+void RobotAgent::Impl::mark_person_desks() {
+  bool refreshed = false;
+  for (const perception::Desk& d : desks) {
+    if (!person_desks.count(d.id)) continue;
+    const auto it = person_desk_marked.find(d.id);
+    if (it != person_desk_marked.end() && it->second == d.polygon) continue;
+    if (!refreshed) refresh_labels(), refreshed = true;
+    mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
+    person_desk_marked[d.id] = d.polygon;
+  }
 }
 
 // The person stands where the robot's map has its body as an obstacle (the laser sees it) or
@@ -235,28 +264,47 @@ Eigen::Vector2d RobotAgent::Impl::snap_to_free(const Eigen::Vector2d& p) const {
   return best ? grid.center_of(*best) : p;
 }
 
-// Seen stretches: the person's path and the desks it was seen standing at (thesis 3.1.1 person
-// path layer; the desk counts as searched by the person).
+// Seen stays (thesis 3.1.1 person path layer; the desk counts as searched by the person): a run
+// of sightings within observed_search_distance_m of a desk's outline, no gap over
+// person_unseen_after_s, lasting observed_search_min_s. The sightings are checked against the
+// outlines the robot has now, so a stay seen before its desk was detected (the person searches
+// the desks near the start while the robot has seen only their neighbours) counts once the desk
+// is; sightings during a dialogue do not count (the person stands still to talk, not to search).
 void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d& p) {
-  if (sightings.size() >= 2 && labels.grid().size() > 0) {
-    labels.mark_path({sightings[sightings.size() - 2].position_m, p}, mapping::kPersonPath);
-  }
   for (const perception::Desk& d : desks) {
-    if (person_seen_searching.count(d.id)) continue;
-    if (geometry::point_polygon_distance(d.polygon, p) > options.observed_search_distance_m) {
-      person_near_since.erase(d.id);
-      continue;
+    if (person_seen_searching.count(d.id) || d.polygon.size() < 3) continue;
+    StayScan& scan = stay_scans[d.id];
+    if (scan.polygon != d.polygon) scan = StayScan{d.polygon, 0, std::nullopt, 0.0};
+    std::optional<std::pair<double, double>> stay;  // (start, end) of the stay found
+    for (; scan.next < sightings.size() && !stay; ++scan.next) {
+      const PersonSighting& s = sightings[scan.next];
+      const bool near = !s.talking && geometry::point_polygon_distance(d.polygon, s.position_m) <=
+                                          options.observed_search_distance_m;
+      if (!near) {
+        scan.run_start_s.reset();
+        continue;
+      }
+      if (!scan.run_start_s || s.time_s - scan.last_s > options.person_unseen_after_s)
+        scan.run_start_s = s.time_s;
+      scan.last_s = s.time_s;
+      if (s.time_s - *scan.run_start_s >= options.observed_search_min_s - 1e-9)
+        stay = std::make_pair(*scan.run_start_s, s.time_s);
     }
-    const auto [it, fresh] = person_near_since.emplace(d.id, t);
-    if (fresh || t - it->second < options.observed_search_min_s) continue;
+    if (!stay) continue;
     person_seen_searching.insert(d.id);
-    mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
-    told_next.reset();  // the person searched (its told desk or another): the plan is done
+    hold_person_desk(d.id);
+    // The person searched (its told desk or another): the plan it told is done.
+    if (told_next && stay->second >= told_next->time_s) told_next.reset();
     event(t, "person-seen-searching",
-          {{"desk", d.id}, {"position_m", {p.x(), p.y()}}, {"stay_s", t - it->second}});
+          {{"desk", d.id},
+           {"position_m", {p.x(), p.y()}},
+           {"stay_s", stay->second - stay->first},
+           {"stay_from_s", stay->first},
+           {"stay_to_s", stay->second}});
     decide_now = true;
     decide_reason = "person-seen-searching";
   }
+  mark_person_desks();
 }
 
 void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
@@ -283,6 +331,7 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
     fields["written"] = u.written;
     fields["reflect"] = reason_json(u.reason);
     event(t, "estimation", fields);
+    hold_desk_stops(r.candidates[0].stops());
     return;
   }
   if (r.candidates.empty()) {
@@ -294,10 +343,8 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
   // would take too much from the robot) until an answer selects one.
   const std::vector<int> common = desks_on_every_route(r.candidates);
   fields["common_desks"] = common;
-  for (const perception::Desk& d : desks) {
-    if (std::binary_search(common.begin(), common.end(), d.id))
-      mark_polygon(labels, d.polygon, mapping::kSearchedByPerson);
-  }
+  for (const int id : common) hold_person_desk(id);
+  mark_person_desks();
   const reasoning::QuestionDecision q = policy->on_estimation(r.candidates);
   fields["question_decision"] = reason_json(q.reason);
   event(t, "estimation", fields);
@@ -315,6 +362,7 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
 void RobotAgent::Impl::predict_route(double t) {
   if (!last_seen || condition == Condition::kOracle) return;
   const auto t0 = Clock::now();
+  mark_person_desks();
   refresh_labels();
   ensure_person_travel();
   if (!person_travel) return;
@@ -366,6 +414,22 @@ void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
   // The cooldown counts from the end of the last dialogue either way: while talking the person
   // neither searches nor walks, so nothing new about it can be learnt then.
   const double since_s = t - std::max(last_question_s, last_dialogue_end_s);
+  if (since_s < options.ask_cooldown_s && q.about == "estimation") {
+    // thesis 4.1.1: the candidates stay until the person's answer selects one; the robot does
+    // not see that stretch again, so the question waits out the cooldown (want_to_ask) rather
+    // than being lost. A later estimation question replaces it.
+    event(t, "question-deferred",
+          {{"question", question_json(q.question)},
+           {"about", q.about},
+           {"reason",
+            {{"rule", "ask-cooldown"},
+             {"thesis", "4.1.1"},
+             {"detail", "a dialogue ended too recently: asked once the cooldown has passed"},
+             {"value", since_s},
+             {"threshold", options.ask_cooldown_s}}}});
+    deferred = std::move(q);
+    return;
+  }
   if (since_s < options.ask_cooldown_s) {
     event(t, "question-skipped",
           {{"text", reasoning::text_of(q.question.question)},
@@ -380,6 +444,7 @@ void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
   // An estimation question replaces a waiting prediction question (the past is not seen again).
   if (pending && pending->about == "estimation" && q.about == "prediction") return;
   q.created_s = t;
+  if (q.about == "estimation") deferred.reset();  // the newer stretch replaces a waiting one
   event(t, "question-planned",
         {{"question", question_json(q.question)}, {"about", q.about}, {"reason", q.reason}});
   pending = std::move(q);
@@ -410,8 +475,8 @@ void RobotAgent::Impl::person_intends(double t, int desk_id, const char* source)
                                [&](const perception::Desk& d) { return d.id == desk_id; });
   if (it == desks.end()) return;
   told_next = ToldIntention{desk_id, t};
-  refresh_labels();
-  mark_polygon(labels, it->polygon, mapping::kSearchedByPerson);
+  hold_person_desk(desk_id);
+  mark_person_desks();
   event(t, "person-intention",
         {{"desk", desk_id},
          {"source", source},
@@ -432,6 +497,20 @@ void RobotAgent::dialogue_ended(double time_s) { impl_->last_dialogue_end_s = ti
 
 std::optional<RobotQuestion> RobotAgent::want_to_ask(double time_s) {
   Impl& m = *impl_;
+  if (!m.pending && m.deferred && !m.talking &&
+      time_s - std::max(m.last_question_s, m.last_dialogue_end_s) >= m.options.ask_cooldown_s) {
+    PendingQuestion q = std::move(*m.deferred);
+    m.deferred.reset();
+    q.created_s = time_s;
+    m.event(time_s, "question-planned",
+            {{"question", question_json(q.question)},
+             {"about", q.about},
+             {"deferred", true},
+             {"reason", q.reason}});
+    m.pending = std::move(q);
+    m.decide_now = true;
+    m.decide_reason = "question-planned";
+  }
   if (!m.pending || !robot_may_ask(m.condition) || m.talking) return std::nullopt;
   if (time_s - m.pending->created_s > m.options.approach_timeout_s) {
     m.event(time_s, "question-dropped",
@@ -494,6 +573,7 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
         const auto u = reasoning::reflect_estimation(
             m.labels, q.origin, q.destination, {q.estimation[*sel.selected]}, *m.person_travel);
         fields["written"] = u.written;
+        m.hold_desk_stops(q.estimation[*sel.selected].stops());
       } else {
         m.labels.clear_coverage(mapping::kPredictedForPerson);
         const auto u = reasoning::reflect_prediction(

@@ -81,8 +81,16 @@ class RenderSensors final : public RobotSensors {
       renderer_.set_person(at);
       if (at) person_positions.push_back(*at);
     }
+    if (person_at) {
+      const std::optional<Eigen::Vector2d> at = person_at(time_s);
+      renderer_.set_person(at);
+      if (at) person_positions.push_back(*at);
+    }
     Eigen::Isometry3d pose = camera_pose(base, pan_rad, tilt_rad, HeadOptions{});
-    if (fixed_camera) {
+    if (camera_at) {
+      pose = camera_at(time_s);
+      pose.translation().x() += (++frames_ % 2) * 0.003;
+    } else if (fixed_camera) {
       pose = *fixed_camera;
       pose.translation().x() += (++frames_ % 2) * 0.003;
     }
@@ -92,6 +100,9 @@ class RenderSensors final : public RobotSensors {
 
   std::optional<Eigen::Isometry3d> fixed_camera;
   std::function<bool(double)> person_ahead;
+  // Scripted scenes: the person's floor position (none: absent) and the camera, by time.
+  std::function<std::optional<Eigen::Vector2d>(double)> person_at;
+  std::function<Eigen::Isometry3d(double)> camera_at;
   std::vector<Eigen::Vector2d> person_positions;
 
  private:
@@ -491,6 +502,147 @@ TEST(RobotAgent, QuestionCooldownCountsFromTheEndOfTheDialogue) {
   ASSERT_GE(asked_s.size(), 2u);
   for (std::size_t i = 1; i < asked_s.size(); ++i)
     EXPECT_GE(asked_s[i] - (asked_s[i - 1] + 15.0), o.ask_cooldown_s - 1e-6) << i;
+}
+
+// A camera straight above desk 1 (the whole top in view) and one at head height looking along
+// the desk's west side, tilted up so that no desk top is in view but the person's body is.
+Eigen::Isometry3d above_desk_1(const Scene& s) {
+  const Desk& d = *s.find_desk(1);
+  Eigen::Isometry3d cam = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.linear() = r;
+  cam.translation() = Eigen::Vector3d(d.center.x(), d.center.y(), 2.5);
+  return cam;
+}
+
+Eigen::Isometry3d looking_south_up() {
+  return camera_pose(geometry::Pose2{1.3, 4.2, -geometry::kPi / 2}, 0.0, 0.45, HeadOptions{});
+}
+
+// The robot's id of the detected desk whose centre lies on desk 1, and the share of its LabelMap
+// cells flagged searched by the person.
+std::pair<int, double> desk_1_person_share(const Scene& s, RobotAgent& robot) {
+  const Desk& d1 = *s.find_desk(1);
+  int id = 0;
+  for (const auto& desk : robot.desks()) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : desk.polygon) c += p;
+    if (inside(d1, c / static_cast<double>(desk.polygon.size()))) id = desk.id;
+  }
+  const mapping::LabelMap& map = robot.label_map();
+  std::size_t cells = 0, flagged = 0;
+  for (std::size_t i = 0; i < map.desk_ids().size(); ++i) {
+    if (id == 0 || static_cast<int>(map.desk_ids()[i]) != id) continue;
+    ++cells;
+    flagged += (map.coverage_layer()[i] & mapping::kSearchedByPerson) ? 1 : 0;
+  }
+  return {id, cells > 0 ? static_cast<double>(flagged) / static_cast<double>(cells) : 0.0};
+}
+
+TEST(RobotAgent, StaySeenBeforeItsDeskWasDetectedCountsOnceItIs) {
+  // 0-5 s: the person stands 0.7 m west of desk 1, seen by a camera that sees no desk top.
+  // 5-8 s: the camera looks down on desk 1 (detected now), the person is gone. 8-9 s: the person
+  // is seen again, far from any desk.
+  Scene s = room();
+  s.targets.fixed.clear();
+  s.targets.count = 0;
+  RenderSensors sensors(s, 4);
+  sensors.person_at = [](double t) -> std::optional<Eigen::Vector2d> {
+    if (t < 5.0) return Eigen::Vector2d(1.3, 1.2);
+    if (t >= 8.0) return Eigen::Vector2d(1.3, 3.3);
+    return std::nullopt;
+  };
+  const Eigen::Isometry3d above = above_desk_1(s);
+  sensors.camera_at = [above](double t) {
+    return t >= 5.0 && t < 8.0 ? above : looking_south_up();
+  };
+  EventLog log;
+  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 4, &log);
+  std::optional<int> desks_at_5s;
+  for (int k = 0; k < 90; ++k) {
+    const double t = 0.1 * k;
+    if (std::abs(t - 5.0) < 1e-9) desks_at_5s = static_cast<int>(robot.desks().size());
+    (void)robot.step(t, 0.1, sensors);
+  }
+  ASSERT_EQ(desks_at_5s, 0) << "the first camera must not see desk 1";
+  const auto [id, share] = desk_1_person_share(s, robot);
+  ASSERT_NE(id, 0);
+  const auto seen = events_of(log, "person-seen-searching");
+  ASSERT_EQ(seen.size(), 1u) << log.text();
+  EXPECT_EQ(seen[0]["desk"].get<int>(), id);
+  EXPECT_GE(seen[0]["t"].get<double>(), 8.0);  // known at the next sighting
+  EXPECT_LT(seen[0]["stay_to_s"].get<double>(), 5.0);
+  EXPECT_GE(seen[0]["stay_s"].get<double>(), RobotOptions{}.observed_search_min_s);
+  EXPECT_GE(share, 0.95);
+}
+
+TEST(RobotAgent, StandingStillToTalkIsNoSearch) {
+  // 0-3 s: desk 1 seen from above (detected). 3-9 s: the person stands 0.7 m west of it, talking
+  // with the robot; 9-13 s: it stays there, not talking: only then is it seen searching.
+  Scene s = room();
+  s.targets.fixed.clear();
+  s.targets.count = 0;
+  RenderSensors sensors(s, 4);
+  sensors.person_at = [](double t) -> std::optional<Eigen::Vector2d> {
+    if (t < 3.0) return std::nullopt;
+    return Eigen::Vector2d(1.3, 1.2);
+  };
+  const Eigen::Isometry3d above = above_desk_1(s);
+  sensors.camera_at = [above](double t) { return t < 3.0 ? above : looking_south_up(); };
+  EventLog log;
+  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 4, &log);
+  for (int k = 0; k < 130; ++k) {
+    const double t = 0.1 * k;
+    robot.set_talking(t >= 3.0 && t < 9.0);
+    (void)robot.step(t, 0.1, sensors);
+    if (std::abs(t - 9.0) < 1e-9) {
+      EXPECT_TRUE(events_of(log, "person-seen-searching").empty())
+          << "seen searching while talking";
+    }
+  }
+  const auto [id, share] = desk_1_person_share(s, robot);
+  ASSERT_NE(id, 0);
+  const auto seen = events_of(log, "person-seen-searching");
+  ASSERT_EQ(seen.size(), 1u) << log.text();
+  EXPECT_EQ(seen[0]["desk"].get<int>(), id);
+  EXPECT_GE(seen[0]["stay_from_s"].get<double>(), 9.0);
+  EXPECT_GE(share, 0.95);
+}
+
+TEST(RobotAgent, DeskLeftToThePersonStaysLeftWhenItsOutlineGrows) {
+  // Desk 1 half seen (the image border cuts it); the person's "Have you searched there?" toward
+  // it, answered No, leaves it to the person. Then the whole desk comes into view: its outline
+  // grows, and the grown outline is the person's too (seen at the next sighting), not only the
+  // half that was marked.
+  auto h = half_seen_desk(Condition::kHumanOnly);
+  ASSERT_NE(h->desk_id, 0);
+  RobotAgent& robot = *h->robot;
+  const Desk& d1 = *h->scene.find_desk(1);
+  const Eigen::Vector2d person(2.6, 3.6);
+  const RobotReply no = robot.answer(
+      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)}, person, 6.0);
+  ASSERT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo);
+  ASSERT_EQ(events_of(h->log, "person-intention").size(), 1u);
+  const double half_cells = [&] {
+    std::size_t n = 0;
+    for (const auto id : robot.label_map().desk_ids()) n += static_cast<int>(id) == h->desk_id;
+    return static_cast<double>(n);
+  }();
+  RenderSensors sensors(h->scene, 3);
+  const Eigen::Isometry3d above = above_desk_1(h->scene);
+  sensors.camera_at = [above](double t) { return t < 9.0 ? above : looking_south_up(); };
+  sensors.person_at = [](double t) -> std::optional<Eigen::Vector2d> {
+    if (t >= 9.0) return Eigen::Vector2d(1.3, 3.3);
+    return std::nullopt;
+  };
+  for (int k = 61; k < 100; ++k) (void)robot.step(0.1 * k, 0.1, sensors);
+  const auto [id, share] = desk_1_person_share(h->scene, robot);
+  ASSERT_EQ(id, h->desk_id);
+  std::size_t cells = 0;
+  for (const auto i : robot.label_map().desk_ids()) cells += static_cast<int>(i) == id;
+  EXPECT_GT(static_cast<double>(cells), 1.5 * half_cells) << "the outline did not grow";
+  EXPECT_GE(share, 0.95);
 }
 
 TEST(RobotAgent, SameSeedSameLog) {
