@@ -364,6 +364,44 @@ TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
   }
 }
 
+TEST(RobotAgent, EstimationQuestionWaitsOutTheCooldown) {
+  // As above, with the default cooldown: the prediction question at the start is answered at
+  // once, so the person's return at 15 s falls into the cooldown. The estimation question about
+  // the 14 s away is asked once the cooldown has passed, not lost.
+  const Scene s = room();
+  RenderSensors sensors(s, 5);
+  sensors.person_ahead = [](double t) { return t < 1.0 || t >= 15.0; };
+  EventLog log;
+  const RobotOptions o;
+  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  std::vector<std::pair<double, RobotQuestion>> asked;
+  for (int k = 0; k < 450; ++k) {
+    const double t = 0.1 * k;
+    (void)robot.step(t, 0.1, sensors);
+    if (auto q = robot.want_to_ask(t)) {
+      asked.emplace_back(t, *q);
+      robot.dialogue_ended(t);
+      robot.hear(*q, reasoning::Answer{reasoning::PointedDirection{0.0}}, t);
+    }
+  }
+  ASSERT_FALSE(asked.empty());
+  EXPECT_LT(asked.front().first, 15.0);
+  const auto estimations = events_of(log, "estimation");
+  ASSERT_FALSE(estimations.empty());
+  const auto& e = estimations.front();
+  ASSERT_GE(e["candidates"].size(), 2u) << e.dump();
+  const double first_end_s = asked.front().first;
+  ASSERT_LT(e["t"].get<double>() - first_end_s, o.ask_cooldown_s) << "not inside the cooldown";
+  EXPECT_EQ(events_of(log, "question-deferred").size(), 1u);
+  const std::pair<double, RobotQuestion>* about = nullptr;
+  for (const auto& q : asked)
+    if (q.second.about_from_s == e["from_s"].get<double>() &&
+        q.second.about_to_s == e["to_s"].get<double>())
+      about = &q;
+  ASSERT_NE(about, nullptr) << asked.size() << " questions";
+  EXPECT_GE(about->first - first_end_s, o.ask_cooldown_s - 1e-6);
+}
+
 TEST(RobotAgent, OracleMarksThePersonsDesks) {
   const Scene s = room();
   RenderSensors sensors(s, 9);
