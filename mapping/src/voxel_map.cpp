@@ -180,15 +180,10 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
   int step[3];
   double t_max[3];
   double t_delta[3];
-  const std::ptrdiff_t stride[3] = {1, grid.n(0),
-                                    static_cast<std::ptrdiff_t>(grid.n(0)) * grid.n(1)};
-  std::ptrdiff_t index_step[3];
-  octomap::OcTreeKey current = key_origin;
   for (unsigned i = 0; i < 3; ++i) {
     step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
-    index_step[i] = step[i] * stride[i];
     if (step[i] != 0) {
-      double border = tree.keyToCoord(current[i]);
+      double border = tree.keyToCoord(key_origin[i]);
       border += static_cast<float>(step[i] * resolution * 0.5);
       t_max[i] = (border - origin(i)) / direction(i);
       t_delta[i] = resolution / std::fabs(direction(i));
@@ -197,26 +192,50 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
       t_delta[i] = std::numeric_limits<double>::max();
     }
   }
+  // The loop of cast_ray with each axis in its own scalars (no per-step indexing by axis): keys
+  // as ints (a ray between two keys of the map never wraps a 16-bit key), the same comparisons in
+  // the same order, so the same keys.
+  double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
+  const double dt0 = t_delta[0], dt1 = t_delta[1], dt2 = t_delta[2];
+  const int s0 = step[0], s1 = step[1], s2 = step[2];
+  int k0 = key_origin[0], k1 = key_origin[1], k2 = key_origin[2];
+  const int e0 = key_end[0], e1 = key_end[1], e2 = key_end[2];
+  int d0 = d[0], d1 = d[1], d2 = d[2];
+  const unsigned n0 = static_cast<unsigned>(grid.n(0)), n1 = static_cast<unsigned>(grid.n(1)),
+                 n2 = static_cast<unsigned>(grid.n(2));
+  const std::ptrdiff_t is0 = s0, is1 = s1 * static_cast<std::ptrdiff_t>(grid.n(0)),
+                       is2 = s2 * static_cast<std::ptrdiff_t>(grid.n(0)) * grid.n(1);
+  const double len = length;
   bool in_box = true;
   while (true) {
-    unsigned dim;
-    if (t_max[0] < t_max[1]) {
-      dim = t_max[0] < t_max[2] ? 0 : 2;
+    bool axis_in;
+    if (t0 < t1) {
+      if (t0 < t2) {
+        k0 += s0, t0 += dt0, d0 += s0, index += is0;
+        axis_in = static_cast<unsigned>(d0) < n0;
+      } else {
+        k2 += s2, t2 += dt2, d2 += s2, index += is2;
+        axis_in = static_cast<unsigned>(d2) < n2;
+      }
+    } else if (t1 < t2) {
+      k1 += s1, t1 += dt1, d1 += s1, index += is1;
+      axis_in = static_cast<unsigned>(d1) < n1;
     } else {
-      dim = t_max[1] < t_max[2] ? 1 : 2;
+      k2 += s2, t2 += dt2, d2 += s2, index += is2;
+      axis_in = static_cast<unsigned>(d2) < n2;
     }
-    current[dim] = static_cast<octomap::key_type>(current[dim] + step[dim]);
-    t_max[dim] += t_delta[dim];
-    d[dim] += step[dim];
-    index += index_step[dim];
-    if (current[dim] == key_end[dim] && current == key_end) return;
-    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return;
-    if (!in_box || static_cast<unsigned>(d[dim]) >= static_cast<unsigned>(grid.n(dim))) {
-      in_box = d[0] >= 0 && d[0] < grid.n(0) && d[1] >= 0 && d[1] < grid.n(1) && d[2] >= 0 &&
-               d[2] < grid.n(2);
+    if (k0 == e0 && k1 == e1 && k2 == e2) return;
+    if (std::min(std::min(t0, t1), t2) > len) return;
+    if (!in_box || !axis_in) {
+      in_box = static_cast<unsigned>(d0) < n0 && static_cast<unsigned>(d1) < n1 &&
+               static_cast<unsigned>(d2) < n2;
       if (!in_box) continue;
     }
-    visit(current);
+    std::uint8_t& f = grid.at_index(static_cast<std::size_t>(index));
+    if (f & kSeen) continue;
+    f |= FrameGrid::kFree;
+    free_keys.emplace_back(static_cast<octomap::key_type>(k0), static_cast<octomap::key_type>(k1),
+                           static_cast<octomap::key_type>(k2));
   }
 }
 
