@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 
 #include "coseek/geometry/error.hpp"
@@ -34,8 +36,24 @@ SpeedMap::SpeedMap(const Grid2& grid, std::vector<Occupancy> occupancy, const Sp
   }
   blockers_.assign(grid_.size(), 0);
   speed_.assign(grid_.size(), 0.0);
-  for (std::size_t i = 0; i < occupancy_.size(); ++i) {
-    if (occupancy_[i] == Occupancy::kOccupied) add_blocker(grid_.cell_at(i), 1, nullptr);
+  // Row by row; an occupied cell whose whole disk lies inside the grid adds to its disk's cells
+  // through flat offsets, one near the border through add_blocker (bounds tested per cell).
+  const int w = grid_.width, h = grid_.height;
+  std::vector<std::ptrdiff_t> offsets;
+  offsets.reserve(disk_.size());
+  for (const Cell& d : disk_) offsets.push_back(static_cast<std::ptrdiff_t>(d.y) * w + d.x);
+  for (int y = 0; y < h; ++y) {
+    const bool rows_inside = y - r >= 0 && y + r < h;
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    for (int x = 0; x < w; ++x) {
+      if (occupancy_[row + x] != Occupancy::kOccupied) continue;
+      if (rows_inside && x - r >= 0 && x + r < w) {
+        std::int32_t* const b = blockers_.data() + row + x;
+        for (const std::ptrdiff_t o : offsets) ++b[o];
+      } else {
+        add_blocker({x, y}, 1, nullptr);
+      }
+    }
   }
   for (std::size_t i = 0; i < occupancy_.size(); ++i) speed_[i] = speed_for(i);
 }

@@ -257,6 +257,63 @@ TEST(TravelTimeField, InflationBlocksNarrowGap) {
   EXPECT_TRUE(SpeedMap(g, occ, so).passable({24, 10}));
 }
 
+// The inflated speeds against the definition: a cell is blocked when an occupied cell's centre
+// lies within the radius of its centre, obstacles on the border included.
+TEST(SpeedMap, InflationMatchesBruteForceUpToTheBorder) {
+  for (int seq = 0; seq < 6; ++seq) {
+    Rng rng(derive_seed(11, "speed-map-inflation", static_cast<std::uint64_t>(seq)));
+    const int w = 12 + seq * 5, h = 30 - seq * 3;
+    const Grid2 g = make_grid(w, h, 0.05);
+    std::vector<Occupancy> occ(g.size(), Occupancy::kFree);
+    for (std::size_t i = 0; i < occ.size(); ++i) {
+      const double u = uniform01(rng);
+      occ[i] = u < 0.06 ? Occupancy::kOccupied : (u < 0.2 ? Occupancy::kUnknown : occ[i]);
+    }
+    for (int x = 0; x < w; x += 3) occ[g.index({x, 0})] = Occupancy::kOccupied;
+    occ[g.index({w - 1, h - 1})] = Occupancy::kOccupied;
+    SpeedOptions so;
+    so.inflation_radius_m = 0.05 * (seq % 3 == 0 ? 0.0 : 1.5 + seq);
+    so.nominal_speed_mps = 0.7;
+    const SpeedMap sm(g, occ, so);
+    const double r2 = std::pow(so.inflation_radius_m / g.resolution, 2) + 1e-9;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        bool blocked = false;
+        for (int v = 0; v < h && !blocked; ++v)
+          for (int u = 0; u < w && !blocked; ++u)
+            blocked = occ[g.index({u, v})] == Occupancy::kOccupied &&
+                      (u - x) * (u - x) + (v - y) * (v - y) <= r2;
+        const bool unknown = occ[g.index({x, y})] == Occupancy::kUnknown;
+        ASSERT_EQ(sm.speed_mps(Cell{x, y}), blocked || unknown ? 0.0 : 0.7)
+            << "seq " << seq << " cell " << x << "," << y;
+      }
+    }
+  }
+}
+
+// One obstacle at every cell in turn: its inflation disk, clipped at the border, is exactly the
+// blocked set (no cell of another row gets it).
+TEST(SpeedMap, InflationOfASingleObstacleAnywhere) {
+  const int w = 17, h = 13;
+  const Grid2 g = make_grid(w, h, 0.05);
+  SpeedOptions so;
+  so.inflation_radius_m = 0.16;  // 3.2 cells
+  for (int oy = 0; oy < h; ++oy) {
+    for (int ox = 0; ox < w; ++ox) {
+      std::vector<Occupancy> occ(g.size(), Occupancy::kFree);
+      occ[g.index({ox, oy})] = Occupancy::kOccupied;
+      const SpeedMap sm(g, occ, so);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          const bool blocked = (x - ox) * (x - ox) + (y - oy) * (y - oy) <= 3.2 * 3.2;
+          ASSERT_EQ(sm.passable({x, y}), !blocked)
+              << "obstacle " << ox << "," << oy << " cell " << x << "," << y;
+        }
+      }
+    }
+  }
+}
+
 TEST(TravelTimeField, EarlyStopAtTimeBoundAndTargets) {
   const Grid2 g = make_grid(60, 60, 0.1);
   const SpeedMap sm = SpeedMap::all_free(g);
