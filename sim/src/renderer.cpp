@@ -66,6 +66,12 @@ struct Surface {
   Label label = 0;
 };
 
+// A box face's shaded colour and label, packed for the per-pixel lookup of shade().
+struct FaceShade {
+  float red = 0.0f, green = 0.0f, blue = 0.0f;
+  Label label = 0;
+};
+
 Surface surface_of(const Rgb& color, Label label) {
   Surface s;
   for (int c = 0; c < 3; ++c) s.albedo[c] = static_cast<float>(color[c]);
@@ -410,6 +416,8 @@ struct Renderer::Impl {
   // primitives, then the person's body and head.
   std::vector<RasterBox> boxes;
   std::vector<Surface> face_surfaces;
+  // face_surfaces' shaded colours and labels, then one entry for "nothing hit" (black, label 0).
+  std::vector<FaceShade> face_shades{FaceShade{}};
   std::vector<Analytic> static_analytic;  // spheres and cylinders of the static scene
   std::vector<Surface> analytic_surfaces;
   std::vector<Analytic> person_analytic;  // body cylinder and head sphere
@@ -477,6 +485,10 @@ struct Renderer::Impl {
       }
       boxes.push_back(raster);
     }
+    face_shades.clear();
+    for (const Surface& f : face_surfaces)
+      face_shades.push_back({f.shaded[0], f.shaded[1], f.shaded[2], f.label});
+    face_shades.push_back(FaceShade{});
     rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
     rtcCommitGeometry(g);
     rtcAttachGeometry(static_scene, g);
@@ -764,20 +776,15 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& world_T_camera, std::uint64_
     std::uint16_t* const labels = frame.labels.data() + p0;
     // Surface and colour of each pixel.
     for (int u = 0; u < width; ++u) {
-      if (!(depth[u] > 0.0f)) {  // nothing hit: black, label 0, no depth
-        red[u] = green[u] = blue[u] = 0.0f;
-        labels[u] = 0;
-        continue;
-      }
+      // A box face, or nothing hit (black, label 0, no depth): one lookup without branches.
+      const bool seen = depth[u] > 0.0f;
       const std::uint32_t id = ids[u];
-      if (id < n_faces) {
-        const Surface& s = face_surfaces[id];
-        red[u] = s.shaded[0];
-        green[u] = s.shaded[1];
-        blue[u] = s.shaded[2];
-        labels[u] = s.label;
-        continue;
-      }
+      const FaceShade& f = face_shades[(seen & (id < n_faces)) ? id : n_faces];
+      red[u] = f.red;
+      green[u] = f.green;
+      blue[u] = f.blue;
+      labels[u] = f.label;
+      if (!seen || id < n_faces) continue;
       // Curved surface: the hit again for its normal, Lambertian with the normal turned
       // towards the camera.
       const std::size_t i = id - n_faces;
