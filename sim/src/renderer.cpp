@@ -372,6 +372,8 @@ struct CameraScratch {
   std::vector<Eigen::Vector3d> col_dir, row_dir;  // world R (a_u, 0, 1) and R (0, b_v, 0)
   std::vector<float> t, red, green, blue, gauss;  // one row
   std::vector<std::uint32_t> packed;              // one row of colours
+  // Per pixel: the normal of the analytic hit that set its id (written only for those pixels).
+  std::vector<std::array<float, 3>> normals;
 };
 
 CameraScratch& camera_scratch() {
@@ -545,7 +547,7 @@ struct Renderer::Impl {
               perception::RgbdFrame& frame) const;
   void rasterize_boxes(const Eigen::Isometry3d& world_T_camera, const RasterTarget& target) const;
   void cast_analytic(const Analytic& a, std::uint32_t id, const Eigen::Isometry3d& world_T_camera,
-                     const RasterTarget& target, const CameraScratch& scratch) const;
+                     const RasterTarget& target, CameraScratch& scratch) const;
   void shade(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
              CameraScratch& scratch, perception::RgbdFrame& frame) const;
 };
@@ -631,6 +633,7 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
 
   CameraScratch& s = camera_scratch();
   s.ids.resize(n_pixels);
+  s.normals.resize(n_pixels);
   s.a.resize(width);
   s.b.resize(height);
   s.col_dir.resize(width);
@@ -715,7 +718,7 @@ void Renderer::Impl::rasterize_boxes(const Eigen::Isometry3d& world_T_camera,
 
 void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
                                    const Eigen::Isometry3d& world_T_camera,
-                                   const RasterTarget& target, const CameraScratch& scratch) const {
+                                   const RasterTarget& target, CameraScratch& scratch) const {
   std::array<int, 4> rect{};
   const Eigen::Vector3d lo(a.cx - a.radius, a.cy - a.radius, a.bottom());
   const Eigen::Vector3d hi(a.cx + a.radius, a.cy + a.radius, a.top());
@@ -743,12 +746,18 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
           t > 0.0) {
         target.inv_depth[p] = static_cast<float>(1.0 / t);
         target.ids[p] = id;
+        // What shade() needs: the same hit's normal, as intersect_analytic over [0, far] finds
+        // it (the nearest hit is the same; none, so a zero normal, beyond the far limit).
+        const bool near = t <= kCameraFarM;
+        scratch.normals[p] = {near ? static_cast<float>(nrm[0]) : 0.0f,
+                              near ? static_cast<float>(nrm[1]) : 0.0f,
+                              near ? static_cast<float>(nrm[2]) : 0.0f};
       }
     }
   }
 }
 
-void Renderer::Impl::shade(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uint64_t noise_seed,
                            CameraScratch& scratch, perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
   const int width = k.width, height = k.height;
@@ -762,7 +771,6 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& world_T_camera, std::uint64_
   const float* const levels = normal->levels();
   const std::size_t n_faces = face_surfaces.size(), n_static = static_analytic.size();
   const std::size_t groups = (static_cast<std::size_t>(width) + 3) / 4;
-  const Eigen::Vector3d o = world_T_camera.translation();
   float* const t = scratch.t.data();
   float* const red = scratch.red.data();
   float* const green = scratch.green.data();
@@ -785,17 +793,13 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& world_T_camera, std::uint64_
       blue[u] = f.blue;
       labels[u] = f.label;
       if (!seen || id < n_faces) continue;
-      // Curved surface: the hit again for its normal, Lambertian with the normal turned
-      // towards the camera.
+      // Curved surface: the normal its hit left in cast_analytic, Lambertian with the normal
+      // turned towards the camera.
       const std::size_t i = id - n_faces;
-      const Analytic& a = i < n_static ? static_analytic[i] : person_analytic[i - n_static];
       const Surface& s = i < n_static ? analytic_surfaces[i] : person_surfaces[i - n_static];
       const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
-      double hit = 0.0, nrm[3] = {0.0, 0.0, 0.0};
-      static_cast<void>(intersect_analytic(a, o.x(), o.y(), o.z(), d.x(), d.y(), d.z(), 0.0,
-                                           kCameraFarM, hit, nrm));
-      Eigen::Vector3f n(static_cast<float>(nrm[0]), static_cast<float>(nrm[1]),
-                        static_cast<float>(nrm[2]));
+      const std::array<float, 3>& nrm = scratch.normals[p0 + static_cast<std::size_t>(u)];
+      Eigen::Vector3f n(nrm[0], nrm[1], nrm[2]);
       const Eigen::Vector3f df = d.cast<float>();
       const float norm = n.norm();
       n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-df.normalized());
