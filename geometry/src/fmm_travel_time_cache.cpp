@@ -44,6 +44,12 @@ void TravelTimeCache::apply(const std::vector<SpeedMap::Change>& changes) {
   }
 }
 
+void TravelTimeCache::reset(const std::vector<Occupancy>& occupancy) {
+  static_cast<void>(speeds_.set_occupancy(occupancy));
+  entries_.clear();
+  stats_ = TravelTimeCacheStats{};
+}
+
 const TravelTimeField* TravelTimeCache::field(const SourceKey& key) {
   auto it = entries_.find(key);
   if (it == entries_.end()) return nullptr;

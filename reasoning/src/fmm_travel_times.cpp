@@ -163,6 +163,18 @@ void FmmTravelTimes::apply(const std::vector<geometry::SpeedMap::Change>& change
   impl_->unknown.reset();
 }
 
+void FmmTravelTimes::reset(std::vector<geometry::Occupancy> occupancy) {
+  if (occupancy.size() != grid_.size()) {
+    throw Error("FMM travel times: occupancy has " + std::to_string(occupancy.size()) +
+                " cells, the grid " + std::to_string(grid_.size()));
+  }
+  impl_->known.reset(occupancy);
+  impl_->occupancy = std::move(occupancy);
+  impl_->unknown.reset();
+  impl_->desks.clear();
+  impl_->frontiers.clear();
+}
+
 double FmmTravelTimes::time_s(const Place& from, const Place& to) const {
   if (from.same_as(to)) return 0.0;
   // The field is `from`'s, except for an unregistered desk or frontier (no cells) toward a

@@ -86,6 +86,58 @@ TEST(FmmTravelTimes, SealedAreaIsUnreachable) {
   EXPECT_EQ(fmm.time_s(Place::point(0, {2.0, 2.0}), Place::point(1, {8.0, 2.0})), kUnreachable);
 }
 
+// reset() on a changed map gives the times of a new oracle on that map, bit for bit, and
+// forgets the desks and frontiers registered before (an unregistered desk is its centre point).
+TEST(FmmTravelTimes, ResetEqualsANewOracle) {
+  Room before;
+  before.block(0.0, 6.0, 10.0, 10.0, Occupancy::kUnknown);
+  before.block(3.0, 2.0, 3.3, 5.0);
+  Room after = before;
+  after.block(0.0, 6.0, 6.0, 8.0, Occupancy::kFree);  // explored: a shortcut opens
+  after.block(6.5, 1.0, 6.8, 4.0);                    // a new wall
+  after.block(3.0, 2.0, 3.3, 3.0, Occupancy::kFree);  // part of the old one was the person
+  after.block(6.6, 6.0, 6.7, 10.0);                   // a wall seen in the unknown
+  const std::vector<Eigen::Vector2d> desk = {{4.0, 4.0}, {5.0, 4.0}, {5.0, 5.0}, {4.0, 5.0}};
+  const std::vector<Eigen::Vector2d> desk2 = {{7.5, 2.0}, {8.5, 2.0}, {8.5, 3.0}, {7.5, 3.0}};
+  const std::vector<Cell> frontier = {{20, 59}, {21, 59}, {22, 59}};
+  const std::vector<Cell> frontier2 = {{62, 59}, {63, 59}};
+  const std::vector<Cell> frontier3 = {{70, 59}, {71, 59}};
+  FmmTravelTimes reused(before.grid, before.occ);
+  reused.set_desk(1, outline_cells(before.grid, desk));
+  reused.set_desk(2, outline_cells(before.grid, desk2));
+  reused.set_frontier(7, frontier);
+  reused.set_frontier(8, frontier2);
+  const DeskInfo d1{1, {4.5, 4.5}, false}, d2{2, {8.0, 2.5}, false};
+  const FrontierInfo f7{7, {2.15, 5.95}, 0.3, true}, f8{8, {6.25, 5.95}, 0.2, true};
+  const FrontierInfo f9{9, {7.05, 5.95}, 0.2, true};
+  const Place p = Place::point(0, {1.0, 1.0});
+  const double t_before = reused.time_s(p, Place::desk(d2));
+  reused.set_frontier(9, frontier3);
+  const double stay_before = reused.min_stay_s(Place::frontier(f8), Place::frontier(f9));
+  reused.reset(after.occ);
+  FmmTravelTimes fresh(after.grid, after.occ);
+  for (FmmTravelTimes* f : {&reused, &fresh}) {
+    f->set_desk(2, outline_cells(after.grid, desk2));  // desk 1 and frontier 7 are gone
+    f->set_frontier(8, frontier2);
+    f->set_frontier(9, frontier3);
+  }
+  EXPECT_NE(reused.time_s(p, Place::desk(d2)), t_before);  // the new wall is in the way
+  EXPECT_NE(reused.min_stay_s(Place::frontier(f8), Place::frontier(f9)), stay_before);
+  const std::vector<Place> places = {p,
+                                     Place::desk(d1),
+                                     Place::desk(d2),
+                                     Place::frontier(f7),
+                                     Place::frontier(f8),
+                                     Place::frontier(f9),
+                                     Place::point(3, {8.0, 7.0})};
+  for (const Place& a : places) {
+    for (const Place& b : places) {
+      EXPECT_EQ(reused.time_s(a, b), fresh.time_s(a, b));
+      EXPECT_EQ(reused.min_stay_s(a, b), fresh.min_stay_s(a, b));
+    }
+  }
+}
+
 TEST(FmmTravelTimes, DeskOutlineIsTheSource) {
   Room room;
   const std::vector<Eigen::Vector2d> desk = {{4.0, 4.0}, {6.0, 4.0}, {6.0, 5.0}, {4.0, 5.0}};

@@ -48,6 +48,10 @@ class TravelTimeCache {
 
   // Applies occupancy changes to the shared speed map and marks the fields they can affect.
   void apply(const std::vector<SpeedMap::Change>& changes);
+  // Replaces the speed map's whole occupancy (same grid) and forgets every source, field and
+  // statistic: the same state as a new cache on the new occupancy, without rebuilding the speed
+  // map's arrays (it follows the changed cells).
+  void reset(const std::vector<Occupancy>& occupancy);
 
   // The up-to-date field of a key (solved or updated now if needed); nullptr for unknown keys.
   const TravelTimeField* field(const SourceKey& key);

@@ -45,6 +45,9 @@ class FmmTravelTimes final : public TravelTimeOracle {
   void set_frontier(int id, const std::vector<geometry::Cell>& cells);
   // Occupancy changes (the map grew): fields are updated incrementally when next asked for.
   void apply(const std::vector<geometry::SpeedMap::Change>& changes);
+  // A new occupancy of the same grid, forgetting every desk, frontier and field: the same as a
+  // new FmmTravelTimes(grid(), occupancy, options()), keeping the speed map's arrays.
+  void reset(std::vector<geometry::Occupancy> occupancy);
 
   [[nodiscard]] const geometry::Grid2& grid() const { return grid_; }
   [[nodiscard]] const FmmTravelTimeOptions& options() const { return options_; }
