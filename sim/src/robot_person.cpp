@@ -168,12 +168,15 @@ void RobotAgent::Impl::ensure_person_travel() {
   // A map change rebuilds the fields: the exploring robot changes cells (mostly unknown to free)
   // on every scan, and the incremental update reopens so much of each field through its heap
   // that fresh uniform marches are 2-3x cheaper (measured on the office run); the times are the
-  // same (an update equals a fresh solve).
-  if (rebuild_travel || !person_travel || !pending_person_changes.empty()) {
+  // same (an update equals a fresh solve). On the same grid the speed map follows the changed
+  // cells instead of being built again (reset() equals a new FmmTravelTimes).
+  if (rebuild_travel || !person_travel) {
     person_travel = std::make_unique<reasoning::FmmTravelTimes>(grid, occupancy_of(nav_states));
-    rebuild_travel = false;
-    pending_person_changes.clear();
+  } else if (!pending_person_changes.empty()) {
+    person_travel->reset(occupancy_of(nav_states));
   }
+  rebuild_travel = false;
+  pending_person_changes.clear();
   // Unchanged outlines and frontier cells keep their fields (geometry::TravelTimeCache).
   for (const perception::Desk& d : desks)
     person_travel->set_desk(d.id, reasoning::outline_cells(grid, d.polygon));
