@@ -32,8 +32,10 @@ constexpr double kReopenTolerance = 1e-12;
 // Arrays of released fields, per thread, for the next fields to take: a fresh array of a few
 // megabytes costs a page fault per page and the kernel's zeroing, more than the march over it on
 // the robot's maps. Bounded in count and bytes; arrays below kMinPooledBytes go back to malloc.
-template <class T>
+template <class V>
 class ArrayPool {
+  using T = typename V::value_type;
+
  public:
   ArrayPool() = default;
   ArrayPool(const ArrayPool&) = delete;
@@ -46,7 +48,7 @@ class ArrayPool {
   }
 
   // An empty array with capacity >= n when one is pooled (the smallest such), else an empty one.
-  std::vector<T> take(std::size_t n) {
+  V take(std::size_t n) {
     std::size_t best = arrays_.size();
     for (std::size_t k = 0; k < arrays_.size(); ++k) {
       if (arrays_[k].capacity() >= n &&
@@ -55,12 +57,12 @@ class ArrayPool {
       }
     }
     if (best == arrays_.size()) return {};
-    std::vector<T> v = std::move(arrays_[best]);
+    V v = std::move(arrays_[best]);
     arrays_.erase(arrays_.begin() + static_cast<std::ptrdiff_t>(best));
     bytes_ -= v.capacity() * sizeof(T);
     return v;
   }
-  void give(std::vector<T>& v) {
+  void give(V& v) {
     const std::size_t b = v.capacity() * sizeof(T);
     if (b < kMinPooledBytes || b > kMaxPooledBytes) return;
     // The oldest arrays make room (after a grid grew they are the too-small ones).
@@ -71,33 +73,42 @@ class ArrayPool {
     v.clear();
     arrays_.push_back(std::move(v));
     bytes_ += b;
-    v = std::vector<T>();
+    v = V();
   }
 
  private:
   static constexpr std::size_t kMinPooledBytes = std::size_t{1} << 16;
   static constexpr std::size_t kMaxPooledBytes = std::size_t{96} << 20;
   static constexpr std::size_t kMaxArrays = 64;
-  std::vector<std::vector<T>> arrays_;
+  std::vector<V> arrays_;
   std::size_t bytes_ = 0;
 };
 
-template <class T>
-ArrayPool<T>& pool_of() {
-  thread_local ArrayPool<T> pool;
+template <class V>
+ArrayPool<V>& pool_of() {
+  thread_local ArrayPool<V> pool;
   return pool;
 }
 
 // v resized to n copies of value, taking a pooled array when v has no room.
-template <class T>
-void assign_pooled(std::vector<T>& v, std::size_t n, T value) {
-  if (v.capacity() < n && !ArrayPool<T>::destroyed()) v = pool_of<T>().take(n);
+template <class V>
+void assign_pooled(V& v, std::size_t n, typename V::value_type value) {
+  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = pool_of<V>().take(n);
   v.assign(n, value);
 }
 
-template <class T>
-void release_pooled(std::vector<T>& v) {
-  if (!ArrayPool<T>::destroyed()) pool_of<T>().give(v);
+// v resized to n elements left unwritten (an UninitVector), taking a pooled array when v has no
+// room.
+template <class V>
+void resize_pooled(V& v, std::size_t n) {
+  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = pool_of<V>().take(n);
+  v.clear();
+  v.resize(n);
+}
+
+template <class V>
+void release_pooled(V& v) {
+  if (!ArrayPool<V>::destroyed()) pool_of<V>().give(v);
 }
 }  // namespace
 
@@ -112,7 +123,16 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
   const std::size_t n = static_cast<std::size_t>(stride_) * (grid_.height + 2 * kPad);
   // Until initialise(): t_ is +inf at passable cells and -inf at blocked ones (the border too),
   // the layout of the uniform march, written in the same pass as the classes.
-  assign_pooled(t_, n, -kInf);
+  // The padding of t_ is written here, its cells in the pass below (no fill pass before it).
+  resize_pooled(t_, n);
+  const std::size_t pad_rows = static_cast<std::size_t>(kPad) * static_cast<std::size_t>(stride_);
+  std::fill(t_.begin(), t_.begin() + static_cast<std::ptrdiff_t>(pad_rows), -kInf);
+  std::fill(t_.end() - static_cast<std::ptrdiff_t>(pad_rows), t_.end(), -kInf);
+  for (int y = 0; y < grid_.height; ++y) {
+    double* row = t_.data() + padded({0, y});
+    std::fill(row - kPad, row, -kInf);
+    std::fill(row + grid_.width, row + grid_.width + kPad, -kInf);
+  }
   assign_pooled(state_, n, std::uint8_t{kBlocked});
   assign_pooled(speed_class_, n, std::uint8_t{0});
   palette_ = {kInf};

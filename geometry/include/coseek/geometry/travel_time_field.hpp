@@ -10,7 +10,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <new>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -20,6 +23,31 @@
 namespace coseek::geometry {
 
 inline constexpr double kInfiniteTime = std::numeric_limits<double>::infinity();
+
+namespace detail {
+// An allocator whose value-initialisation leaves the element unwritten, so that resize() of a
+// large array costs no fill pass when every element is written afterwards anyway.
+template <class T>
+struct UninitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitAllocator<U>;
+  };
+  UninitAllocator() = default;
+  template <class U>
+  UninitAllocator(const UninitAllocator<U>& /*other*/) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T>
+using UninitVector = std::vector<T, UninitAllocator<T>>;
+}  // namespace detail
 
 // What a map says about a cell.
 enum class Occupancy : std::uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
@@ -176,7 +204,7 @@ class TravelTimeField {
   FieldSources sources_;
   std::int32_t stride_ = 0;
   // Arrival times (padded): frozen times, tentative times in the band, inf elsewhere.
-  std::vector<double> t_;
+  detail::UninitVector<double> t_;
   std::vector<std::uint8_t> state_;
   // Speed per cell as a class into palette_ (s per cell; class 0 = impassable, inf): speed maps
   // hold a handful of distinct speeds, so this costs one byte per cell.
