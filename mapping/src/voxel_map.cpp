@@ -407,7 +407,7 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
     }
     single_pass = dense = s.grid.reset(lo, hi);
   }
-  auto mark = [&](const Endpoint& e) {
+  auto mark = [&](const Endpoint& e) __attribute__((always_inline)) {
     bool first;
     if (dense) {
       std::uint8_t& f = s.grid.at(e.key);
