@@ -206,6 +206,7 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
   const std::ptrdiff_t is0 = s0, is1 = s1 * static_cast<std::ptrdiff_t>(grid.n(0)),
                        is2 = s2 * static_cast<std::ptrdiff_t>(grid.n(0)) * grid.n(1);
   const double len = length;
+  int remaining = std::abs(e0 - k0) + std::abs(e1 - k1) + std::abs(e2 - k2);
   bool in_box = true;
   while (true) {
     bool axis_in;
@@ -224,7 +225,9 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
       k2 += s2, t2 += dt2, d2 += s2, index += is2;
       axis_in = static_cast<unsigned>(d2) < n2;
     }
-    if (k0 == e0 && k1 == e1 && k2 == e2) return;
+    // Every step moves one axis towards (or past) the end's key, so the end's voxel can only be
+    // met after exactly `remaining` steps (the keys' Manhattan distance).
+    if (--remaining == 0 && k0 == e0 && k1 == e1 && k2 == e2) return;
     if (std::min(std::min(t0, t1), t2) > len) return;
     if (!in_box || !axis_in) {
       in_box = static_cast<unsigned>(d0) < n0 && static_cast<unsigned>(d1) < n1 &&
