@@ -16,10 +16,12 @@ constexpr std::uint8_t kBeamIgnored = 0, kBeamHit = 1, kBeamClear = 2;
 constexpr std::uint8_t kUnknownByte = static_cast<std::uint8_t>(CellState::kUnknown);
 constexpr std::uint8_t kFreeByte = static_cast<std::uint8_t>(CellState::kFree);
 constexpr std::uint8_t kOccupiedByte = static_cast<std::uint8_t>(CellState::kOccupied);
-// Per-cell visit byte: the scan counter (1..127) of the cell's last update, and a flag for
-// "free at the lower clamp" (a miss leaves such a cell unchanged, so it needs no other access).
-constexpr std::uint8_t kStampMask = 0x7f;
-constexpr std::uint8_t kAtMinFlag = 0x80;
+constexpr int kBlockMask = 7;  // 8 x 8 cells per block
+
+// Bit of cell (x, y) in its block's masks.
+inline std::uint64_t bit_of(unsigned x, unsigned y) {
+  return std::uint64_t{1} << (((y & kBlockMask) << 3) | (x & kBlockMask));
+}
 
 }  // namespace
 
@@ -40,7 +42,6 @@ OccupancyGrid::OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOpt
   grid_ = grid;
   options_.resolution_m = grid.resolution;
   cells_.assign(grid_.size(), PackedCell{});
-  stamp_.assign(grid_.size(), 0);
   states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
   rebuild_blocks();
 }
@@ -49,11 +50,12 @@ void OccupancyGrid::rebuild_blocks() {
   const unsigned w = static_cast<unsigned>(grid_.width), h = static_cast<unsigned>(grid_.height);
   blocks_w_ = (w + (1u << kBlockShift) - 1) >> kBlockShift;
   const std::size_t blocks_h = (h + (1u << kBlockShift) - 1) >> kBlockShift;
-  live_.assign(blocks_w_ * blocks_h, 0);
+  blocks_.assign(blocks_w_ * blocks_h, BlockMasks{});
+  touched_blocks_.clear();
   for (unsigned y = 0; y < h; ++y) {
-    const std::uint8_t* row = stamp_.data() + static_cast<std::size_t>(y) * w;
+    const std::size_t row = static_cast<std::size_t>(y) * w;
     for (unsigned x = 0; x < w; ++x) {
-      if (!(row[x] & kAtMinFlag)) ++live_[block_of(x, y)];
+      if (!at_lower_clamp(row + x)) blocks_[block_of(x, y)].live |= bit_of(x, y);
     }
   }
 }
@@ -69,11 +71,9 @@ void OccupancyGrid::set_state(const geometry::Cell& c, CellState s) {
   states_[i] = static_cast<std::uint8_t>(s);
   cells_[i].state = states_[i];
   cells_[i].log_odds = s == CellState::kOccupied ? max_ : (s == CellState::kFree ? min_ : 0.f);
-  const bool was_at_min = stamp_[i] & kAtMinFlag, at_min = s == CellState::kFree;
-  stamp_[i] = static_cast<std::uint8_t>((stamp_[i] & kStampMask) | (at_min ? kAtMinFlag : 0));
-  std::uint8_t& live = live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
-  if (was_at_min && !at_min) ++live;
-  if (!was_at_min && at_min) --live;
+  const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
+  std::uint64_t& live = blocks_[block_of(x, y)].live;
+  live = s == CellState::kFree ? live & ~bit_of(x, y) : live | bit_of(x, y);
 }
 
 bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
@@ -83,7 +83,6 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
     grid_ = geometry::Grid2::covering(min - Eigen::Vector2d::Constant(margin_m),
                                       max + Eigen::Vector2d::Constant(margin_m), res);
     cells_.assign(grid_.size(), PackedCell{});
-    stamp_.assign(grid_.size(), 0);
     states_.assign(grid_.size(), static_cast<std::uint8_t>(CellState::kUnknown));
     rebuild_blocks();
     return true;
@@ -105,18 +104,15 @@ bool OccupancyGrid::grow_to_cover(const Eigen::Vector2d& min, const Eigen::Vecto
   g.width += add_left + add_right;
   g.height += add_bottom + add_top;
   std::vector<PackedCell> cells(g.size());
-  std::vector<std::uint8_t> sp(g.size(), 0);
   std::vector<std::uint8_t> st(g.size(), static_cast<std::uint8_t>(CellState::kUnknown));
   for (int y = 0; y < grid_.height; ++y) {
     const std::size_t src = static_cast<std::size_t>(y) * grid_.width;
     const std::size_t dst = static_cast<std::size_t>(y + add_bottom) * g.width + add_left;
     std::copy_n(cells_.begin() + src, grid_.width, cells.begin() + dst);
-    std::copy_n(stamp_.begin() + src, grid_.width, sp.begin() + dst);
     std::copy_n(states_.begin() + src, grid_.width, st.begin() + dst);
   }
   grid_ = g;
   cells_.swap(cells);
-  stamp_.swap(sp);
   states_.swap(st);
   rebuild_blocks();
   return true;
@@ -199,27 +195,25 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     throw Error("occupancy grid: no bounds and grow_on_demand is off");
   }
 
-  if (scan_counter_ == kStampMask) {  // wrap: restart the counters, keep the clamp flags
-    for (std::uint8_t& b : stamp_) b &= kAtMinFlag;
-    scan_counter_ = 0;
-  }
-  const std::uint8_t stamp = ++scan_counter_;
   const unsigned w = static_cast<unsigned>(grid_.width), h = static_cast<unsigned>(grid_.height);
   std::size_t updated = 0;
   auto inside = [&](const geometry::Cell& c) {
     return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
   };
+  BlockMasks* const blocks = blocks_.data();
   // Hits first: they take precedence over misses of the same scan.
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] != kBeamHit) continue;
     const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
     if (!inside(c)) continue;
-    const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-    if ((stamp_[idx] & kStampMask) == stamp) continue;
-    if (stamp_[idx] & kAtMinFlag)
-      ++live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
-    stamp_[idx] = stamp;  // a hit lifts the log-odds off the lower clamp
-    update_cell(idx, hit_);
+    const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
+    const std::size_t b = block_of(x, y);
+    const std::uint64_t bit = bit_of(x, y);
+    if (blocks[b].done & bit) continue;
+    if (blocks[b].done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(b));
+    blocks[b].done |= bit;
+    blocks[b].live |= bit;  // a hit lifts the log-odds off the lower clamp
+    update_cell(y * w + x, hit_);
     ++updated;
   }
   const double inv_res = 1.0 / grid_.resolution;
@@ -227,7 +221,6 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const double uy = (origin.y() - grid_.origin_y) * inv_res;
   const geometry::Cell start = grid_.cell_of(origin);
   PackedCell* const pc = cells_.data();
-  std::uint8_t* const stamps = stamp_.data();
   const double angle_step = std::abs(scan.angle_increment_rad);
   // Distance (m) from the sensor within which beam i's cells are all crossed by the beams it
   // sits between: beams 0, n - 1 and every 64th are traversed whole; beam i = odd * 2^k lies
@@ -246,6 +239,8 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     return std::min(angular_m, neighbours_m);
   };
   std::size_t visited = 0, skipped = 0;
+  // Cells a miss changes, collected first and updated after the traversal.
+  std::size_t miss_count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
     const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
@@ -255,16 +250,15 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         if (c == end) return false;  // the end cell: a hit (done above) or the range limit
         ++visited;
         if (!inside(c)) return true;
-        const std::uint32_t idx = static_cast<std::uint32_t>(c.y) * w + static_cast<unsigned>(c.x);
-        if ((stamps[idx] & kStampMask) != stamp) {
-          const bool was_at_min = stamps[idx] & kAtMinFlag;
-          if (!was_at_min) update_cell(idx, miss_);
-          const bool at_min = cells_[idx].log_odds <= min_;
-          stamps[idx] = stamp | (at_min ? kAtMinFlag : 0);
-          if (at_min && !was_at_min)
-            --live_[block_of(static_cast<unsigned>(c.x), static_cast<unsigned>(c.y))];
-          ++updated;
-        }
+        const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
+        BlockMasks& b = blocks[block_of(x, y)];
+        const std::uint64_t bit = bit_of(x, y);
+        if (!(b.live & ~b.done & bit)) return true;  // at the lower clamp, or updated already
+        if (b.done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(&b - blocks));
+        b.done |= bit;
+        if (miss_count == misses_.size()) misses_.resize(2 * misses_.size() + 1024);
+        misses_[miss_count++] = {
+            y * w + x, static_cast<std::uint32_t>((&b - blocks) << 6 | ((y & 7) << 3) | (x & 7))};
         return true;
       });
       continue;
@@ -291,27 +285,28 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
     }
     // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
-    // coordinate), on cell indices, the end cell excluded, a block at the lower clamp per step.
+    // coordinate), on cell indices, the end cell excluded; a block with nothing left to update
+    // (every cell at the lower clamp or updated already this scan) crossed in one step.
     int x = from.x, y = from.y;
     int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
     const double inv_dx = left_x > 0 ? 1.0 / dx : 0.0, inv_dy = left_y > 0 ? 1.0 / dy : 0.0;
     const double bstep_x = sx_sign, bstep_y = sy_sign;
     // Coordinates of the next x / y boundary and their parameters along the beam.
     double bound_x = x + (sx_sign > 0 ? 1 : 0), bound_y = y + (sy_sign > 0 ? 1 : 0);
-    double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
     const long step_x = sx_sign;
     const long step_y = sy_sign > 0 ? static_cast<long>(w) : -static_cast<long>(w);
-    // Locals only in the loop: byte stores may alias members, locals they cannot.
-    const float miss = miss_, lo_min = min_, occ = occupied_;
-    const std::uint8_t sb_flag_stamp = stamp | kAtMinFlag;
-    constexpr int kBlockMask = (1 << kBlockShift) - 1;
+    const int bit_step_y = 8 * sy_sign;
+    MissEntry* out = misses_.data();
+    std::size_t miss_capacity = misses_.size();
     while (left_x + left_y > 0) {
       // Steps the traversal can take in each axis without leaving the current block.
       const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
       const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
-      std::uint8_t& live = live_[block_of(static_cast<unsigned>(x), static_cast<unsigned>(y))];
-      if (live == 0) {
-        // Every cell here is free at the lower clamp: jump to the step that leaves the block.
+      const std::size_t b = block_of(static_cast<unsigned>(x), static_cast<unsigned>(y));
+      std::uint64_t done = blocks[b].done;
+      std::uint64_t pending = blocks[b].live & ~done;
+      if (pending == 0) {
+        // A miss changes nothing here: jump to the step that leaves the block.
         ++skipped;
         if (left_x <= in_x && left_y <= in_y) break;  // the beam ends in this block
         constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -344,41 +339,35 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
           bound_x += bstep_x * nx;
           left_x -= nx;
         }
-        t_max_x = (bound_x - ux) * inv_dx;
-        t_max_y = (bound_y - uy) * inv_dy;
         continue;
       }
-      // A block with live cells: cell by cell until the traversal leaves it or ends.
+      // Cell by cell until the traversal leaves the block, ends, or nothing is left to update
+      // here; only cells with their bit in `pending` touch memory.
+      const std::uint64_t done_before = done;
       long idx = static_cast<long>(y) * static_cast<long>(w) + x;
+      int bit = ((y & kBlockMask) << 3) | (x & kBlockMask);
       int room_x = in_x, room_y = in_y;
+      double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
       for (;;) {
         ++visited;
-        const std::uint8_t sb = stamps[idx];
-        if ((sb & kStampMask) != stamp) {
-          ++updated;
-          if (sb & kAtMinFlag) {
-            stamps[idx] = sb_flag_stamp;  // free at the lower clamp: a miss changes nothing
-          } else {
-            PackedCell& c = pc[idx];
-            const std::uint8_t old = c.state;
-            float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
-            l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
-            c.log_odds = l;
-            if (l <= lo_min) {
-              stamps[idx] = sb_flag_stamp;
-              --live;
-            } else {
-              stamps[idx] = stamp;
-            }
-            const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
-            c.state = now;
-            if (now != old) record_change(static_cast<std::uint32_t>(idx));
+        if ((pending >> bit) & 1) {
+          const std::uint64_t m = std::uint64_t{1} << bit;
+          done |= m;
+          pending &= ~m;
+          if (miss_count == miss_capacity) {  // grow the list (rare)
+            misses_.resize(2 * misses_.size() + 1024);
+            out = misses_.data();
+            miss_capacity = misses_.size();
           }
+          out[miss_count++] = {static_cast<std::uint32_t>(idx),
+                               static_cast<std::uint32_t>(b << 6 | static_cast<unsigned>(bit))};
+          if (pending == 0) break;  // the rest of the block: one jump
         }
         // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
         const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
         const int ax = sx, ay = !sx;
         idx += sx ? step_x : step_y;
+        bit += sx ? sx_sign : bit_step_y;
         x += sx ? sx_sign : 0;
         y += sx ? 0 : sy_sign;
         left_x -= ax;
@@ -391,8 +380,38 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
         t_max_y = (bound_y - uy) * inv_dy;
         if ((left_x + left_y == 0) | (room_x < 0) | (room_y < 0)) break;
       }
+      if (done != done_before) {
+        if (done_before == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(b));
+        blocks[b].done = done;
+      }
     }
   }
+  // The misses, in traversal order (the cells' loads issued ahead: they are far apart in memory).
+  {
+    const float miss = miss_, lo_min = min_, occ = occupied_;
+    const std::size_t count = miss_count;
+    const MissEntry* const list = misses_.data();
+    constexpr std::size_t kAhead = 16;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (k + kAhead < count) __builtin_prefetch(pc + list[k + kAhead].index, 1);
+      const std::uint32_t idx = list[k].index;
+      PackedCell& c = pc[idx];
+      const std::uint8_t old = c.state;
+      float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+      l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+      c.log_odds = l;
+      if (l <= lo_min) {
+        blocks[list[k].block_bit >> 6].live &= ~(std::uint64_t{1} << (list[k].block_bit & 63));
+      }
+      const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+      c.state = now;
+      if (now != old) record_change(idx);
+    }
+    updated += count;
+  }
+  // Leave every block's per-scan mask clear for the next scan.
+  for (const std::uint32_t b : touched_blocks_) blocks[b].done = 0;
+  touched_blocks_.clear();
   result.changed = changed_box_;
   result.cells_updated = updated;
   result.cells_visited = visited;

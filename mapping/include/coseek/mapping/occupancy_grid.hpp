@@ -88,8 +88,10 @@ struct ScanUpdate {
   // Cells given a hit or a miss one by one (misses on cells in a block wholly at the lower clamp,
   // which change nothing, are skipped with the block and not counted).
   std::size_t cells_updated = 0;
-  std::size_t cells_visited = 0;   // cells checked one by one (each a per-scan stamp check)
-  std::size_t blocks_skipped = 0;  // block crossings skipped (every cell at the lower clamp)
+  // Cells stepped one by one (in blocks with a cell a miss would still change this scan).
+  std::size_t cells_visited = 0;
+  // Block crossings skipped (every cell at the lower clamp or updated already this scan).
+  std::size_t blocks_skipped = 0;
 };
 
 class OccupancyGrid {
@@ -140,29 +142,40 @@ class OccupancyGrid {
   void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
   void rebuild_blocks();
+  [[nodiscard]] bool at_lower_clamp(std::size_t index) const {
+    return cells_[index].state != static_cast<std::uint8_t>(CellState::kUnknown) &&
+           cells_[index].log_odds <= min_;
+  }
   [[nodiscard]] std::size_t block_of(unsigned x, unsigned y) const {
     return static_cast<std::size_t>(y >> kBlockShift) * blocks_w_ + (x >> kBlockShift);
   }
 
   OccupancyGridOptions options_;
   geometry::Grid2 grid_;
-  // What an update changes, in one place; the per-scan stamps apart, dense, since most visits
-  // only check them (beams overlap near the sensor).
+  // What an update changes, in one place.
   struct PackedCell {
     float log_odds = 0.f;
     std::uint8_t state = 0;  // CellState
   };
   std::vector<PackedCell> cells_;
-  // Visit byte: scan counter (1..127) of the last update, and a "free at the lower clamp" flag
-  // (a miss leaves such a cell as it is, so most visits of a mapped area touch nothing else).
-  std::vector<std::uint8_t> stamp_;
   std::vector<std::uint8_t> states_;  // copy of the states, written on change
-  // Per 8 x 8 block (row-major over the blocks): cells inside the grid without the lower-clamp
-  // flag. 0: every miss on the block changes nothing.
+  // Per 8 x 8 block (row-major over the blocks), bit (y % 8) * 8 + x % 8 of:
+  // live: the cell is inside the grid and not free at the lower clamp (a miss changes it);
+  // done: the cell was updated in the current scan (all clear between scans).
+  struct BlockMasks {
+    std::uint64_t live = 0;
+    std::uint64_t done = 0;
+  };
   static constexpr int kBlockShift = 3;
-  std::vector<std::uint8_t> live_;
+  std::vector<BlockMasks> blocks_;
+  std::vector<std::uint32_t> touched_blocks_;  // blocks with done bits in the current scan
+  // The cells a scan's misses change, in traversal order: cell index, and block * 64 + bit.
+  struct MissEntry {
+    std::uint32_t index;
+    std::uint32_t block_bit;
+  };
+  std::vector<MissEntry> misses_;
   std::size_t blocks_w_ = 0;
-  std::uint8_t scan_counter_ = 0;
   std::vector<std::uint32_t> changed_;
   CellBox changed_box_;
   float hit_ = 0.f, miss_ = 0.f, min_ = 0.f, max_ = 0.f, occupied_ = 0.f;
