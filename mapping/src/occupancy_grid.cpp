@@ -16,7 +16,8 @@ constexpr std::uint8_t kBeamIgnored = 0, kBeamHit = 1, kBeamClear = 2;
 constexpr std::uint8_t kUnknownByte = static_cast<std::uint8_t>(CellState::kUnknown);
 constexpr std::uint8_t kFreeByte = static_cast<std::uint8_t>(CellState::kFree);
 constexpr std::uint8_t kOccupiedByte = static_cast<std::uint8_t>(CellState::kOccupied);
-constexpr int kBlockMask = 7;  // 8 x 8 cells per block
+constexpr int kBlockMask = 7;                                // 8 x 8 cells per block
+constexpr std::uint64_t kRowRepeat = 0x0101010101010101ull;  // one bit per row of a block
 
 // Bit of cell (x, y) in its block's masks.
 inline std::uint64_t bit_of(unsigned x, unsigned y) {
@@ -137,7 +138,7 @@ void OccupancyGrid::ensure_direction_table(const LaserScan& scan) {
 inline void OccupancyGrid::update_cell(std::uint32_t index, float delta) {
   PackedCell& c = cells_[index];
   const std::uint8_t old = c.state;
-  float l = old == kUnknownByte ? delta : c.log_odds + delta;
+  float l = c.log_odds + delta;  // 0 while unknown
   l = std::min(std::max(l, min_), max_);
   c.log_odds = l;
   const std::uint8_t now = l >= occupied_ ? kOccupiedByte : kFreeByte;
@@ -285,105 +286,130 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
     }
     // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
-    // coordinate), on cell indices, the end cell excluded; a block with nothing left to update
-    // (every cell at the lower clamp or updated already this scan) crossed in one step.
-    int x = from.x, y = from.y;
-    int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
-    const double inv_dx = left_x > 0 ? 1.0 / dx : 0.0, inv_dy = left_y > 0 ? 1.0 / dy : 0.0;
+    // coordinate), the end cell excluded, on two levels. Blocks with nothing left to update (every
+    // cell at the lower clamp or updated already this scan) are crossed as a traversal of the
+    // block grid: block boundaries are cell boundaries with the same t, so it takes the blocks in
+    // the cells' order. In a block with something to update, the cell where the beam entered is
+    // found from the entry t (the cells' boundaries passed before it: a monotone test), then the
+    // beam steps cell by cell.
+    const int end_bx = end.x >> kBlockShift, end_by = end.y >> kBlockShift;
+    const double inv_dx = end.x != from.x ? 1.0 / dx : 0.0;
+    const double inv_dy = end.y != from.y ? 1.0 / dy : 0.0;
     const double bstep_x = sx_sign, bstep_y = sy_sign;
-    // Coordinates of the next x / y boundary and their parameters along the beam.
-    double bound_x = x + (sx_sign > 0 ? 1 : 0), bound_y = y + (sy_sign > 0 ? 1 : 0);
     const long step_x = sx_sign;
     const long step_y = sy_sign > 0 ? static_cast<long>(w) : -static_cast<long>(w);
     const int bit_step_y = 8 * sy_sign;
+    // t of the cell boundary crossed to enter column cx / row cy.
+    auto t_enter_x = [&](int cx) { return (cx + (sx_sign > 0 ? 0 : 1) - ux) * inv_dx; };
+    auto t_enter_y = [&](int cy) { return (cy + (sy_sign > 0 ? 0 : 1) - uy) * inv_dy; };
     MissEntry* out = misses_.data();
     std::size_t miss_capacity = misses_.size();
-    while (left_x + left_y > 0) {
-      // Steps the traversal can take in each axis without leaving the current block.
-      const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
-      const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
-      const std::size_t b = block_of(static_cast<unsigned>(x), static_cast<unsigned>(y));
+    int x = from.x, y = from.y;                        // the cell (valid when `exact`)
+    int bx = x >> kBlockShift, by = y >> kBlockShift;  // its block
+    bool exact = true;
+    bool entered_x = false;  // the last block crossing was through an x boundary, at t_entry
+    double t_entry = 0.0;
+    for (;;) {
+      const std::size_t b = static_cast<std::size_t>(by) * blocks_w_ + static_cast<unsigned>(bx);
       std::uint64_t done = blocks[b].done;
       std::uint64_t pending = blocks[b].live & ~done;
-      if (pending == 0) {
-        // A miss changes nothing here: jump to the step that leaves the block.
-        ++skipped;
-        if (left_x <= in_x && left_y <= in_y) break;  // the beam ends in this block
-        constexpr double kInf = std::numeric_limits<double>::infinity();
-        const double exit_x = left_x > in_x ? (bound_x + bstep_x * in_x - ux) * inv_dx : kInf;
-        const double exit_y = left_y > in_y ? (bound_y + bstep_y * in_y - uy) * inv_dy : kInf;
-        if (exit_x <= exit_y) {
-          // Leaves through x; the y steps before it are those with t < exit_x (ties: x first).
-          const int m = std::min(in_y, left_y);
-          int ny = 0;
-          for (int k = 0; k < kBlockMask; ++k) {  // fixed trip count: unrolled, branch-free
-            ny += (k < m) & ((bound_y + bstep_y * k - uy) * inv_dy < exit_x);
+      if (pending != 0) {
+        if (!exact) {
+          // The cell where the beam entered this block: one coordinate from the crossing, the
+          // other the farthest cell whose entry boundary comes before t_entry (x first on ties).
+          const int lo_x = bx << kBlockShift, lo_y = by << kBlockShift;
+          if (entered_x) {
+            x = sx_sign > 0 ? lo_x : lo_x + kBlockMask;
+            // Rows of this block between from.y and end.y, in beam order.
+            int first = sy_sign > 0 ? std::max(lo_y, from.y) : std::min(lo_y + kBlockMask, from.y);
+            int last = sy_sign > 0 ? std::min(lo_y + kBlockMask, end.y) : std::max(lo_y, end.y);
+            int c = first;
+            while (c != last && t_enter_y(c + sy_sign) < t_entry) c += sy_sign;
+            y = c;
+          } else {
+            y = sy_sign > 0 ? lo_y : lo_y + kBlockMask;
+            int first = sx_sign > 0 ? std::max(lo_x, from.x) : std::min(lo_x + kBlockMask, from.x);
+            int last = sx_sign > 0 ? std::min(lo_x + kBlockMask, end.x) : std::max(lo_x, end.x);
+            int c = first;
+            while (c != last && t_enter_x(c + sx_sign) <= t_entry) c += sx_sign;
+            x = c;
           }
-          x += sx_sign * (in_x + 1);
-          bound_x += bstep_x * (in_x + 1);
-          left_x -= in_x + 1;
-          y += sy_sign * ny;
-          bound_y += bstep_y * ny;
-          left_y -= ny;
-        } else {
-          // Leaves through y; the x steps before it are those with t <= exit_y.
-          const int m = std::min(in_x, left_x);
-          int nx = 0;
-          for (int k = 0; k < kBlockMask; ++k) {
-            nx += (k < m) & ((bound_x + bstep_x * k - ux) * inv_dx <= exit_y);
-          }
-          y += sy_sign * (in_y + 1);
-          bound_y += bstep_y * (in_y + 1);
-          left_y -= in_y + 1;
-          x += sx_sign * nx;
-          bound_x += bstep_x * nx;
-          left_x -= nx;
+          exact = true;
         }
-        continue;
-      }
-      // Cell by cell until the traversal leaves the block, ends, or nothing is left to update
-      // here; only cells with their bit in `pending` touch memory.
-      const std::uint64_t done_before = done;
-      long idx = static_cast<long>(y) * static_cast<long>(w) + x;
-      int bit = ((y & kBlockMask) << 3) | (x & kBlockMask);
-      int room_x = in_x, room_y = in_y;
-      double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
-      for (;;) {
-        ++visited;
-        if ((pending >> bit) & 1) {
-          const std::uint64_t m = std::uint64_t{1} << bit;
-          done |= m;
-          pending &= ~m;
-          if (miss_count == miss_capacity) {  // grow the list (rare)
-            misses_.resize(2 * misses_.size() + 1024);
-            out = misses_.data();
-            miss_capacity = misses_.size();
+        int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
+        const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
+        const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
+        // Only cells in the box from this cell to the block's far corner or the end cell.
+        const int lx = x & kBlockMask, ly = y & kBlockMask;
+        const int kx = std::min(left_x, in_x), ky = std::min(left_y, in_y);
+        const int x0 = sx_sign > 0 ? lx : lx - kx, y0 = sy_sign > 0 ? ly : ly - ky;
+        const std::uint64_t cols = ((0xffu >> (kBlockMask - kx)) << x0) * kRowRepeat;
+        const std::uint64_t rows = (~std::uint64_t{0} >> (8 * (kBlockMask - ky))) << (8 * y0);
+        pending &= cols & rows;
+        if (pending != 0) {
+          // Cell by cell until the beam leaves the block, ends, or nothing is left to update
+          // here; only cells with their bit in `pending` touch memory.
+          const std::uint64_t done_before = done;
+          double bound_x = x + (sx_sign > 0 ? 1 : 0), bound_y = y + (sy_sign > 0 ? 1 : 0);
+          double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
+          long idx = static_cast<long>(y) * static_cast<long>(w) + x;
+          int bit = (ly << 3) | lx;
+          int room_x = in_x, room_y = in_y;
+          for (;;) {
+            ++visited;
+            if ((pending >> bit) & 1) {
+              const std::uint64_t m = std::uint64_t{1} << bit;
+              done |= m;
+              pending &= ~m;
+              if (miss_count == miss_capacity) {  // grow the list (rare)
+                misses_.resize(2 * misses_.size() + 1024);
+                out = misses_.data();
+                miss_capacity = misses_.size();
+              }
+              out[miss_count++] = {static_cast<std::uint32_t>(idx),
+                                   static_cast<std::uint32_t>(b << 6 | static_cast<unsigned>(bit))};
+              if (pending == 0) break;  // the rest of the block: crossed whole
+            }
+            // Branch-free step (the axis is unpredictable); an exhausted axis is never chosen.
+            const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
+            const int ax = sx, ay = !sx;
+            idx += sx ? step_x : step_y;
+            bit += sx ? sx_sign : bit_step_y;
+            x += sx ? sx_sign : 0;
+            y += sx ? 0 : sy_sign;
+            left_x -= ax;
+            left_y -= ay;
+            room_x -= ax;
+            room_y -= ay;
+            bound_x += sx ? bstep_x : 0.0;
+            bound_y += sx ? 0.0 : bstep_y;
+            t_max_x = (bound_x - ux) * inv_dx;
+            t_max_y = (bound_y - uy) * inv_dy;
+            if ((left_x + left_y == 0) | (room_x < 0) | (room_y < 0)) break;
           }
-          out[miss_count++] = {static_cast<std::uint32_t>(idx),
-                               static_cast<std::uint32_t>(b << 6 | static_cast<unsigned>(bit))};
-          if (pending == 0) break;  // the rest of the block: one jump
+          if (done != done_before) {
+            if (done_before == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(b));
+            blocks[b].done = done;
+          }
+          if (left_x + left_y == 0) break;    // at the end cell
+          if ((room_x < 0) | (room_y < 0)) {  // stepped into the next block: cell known
+            bx = x >> kBlockShift;
+            by = y >> kBlockShift;
+            continue;
+          }
         }
-        // Branch-free step (the axis choice is unpredictable); an exhausted axis is never chosen.
-        const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
-        const int ax = sx, ay = !sx;
-        idx += sx ? step_x : step_y;
-        bit += sx ? sx_sign : bit_step_y;
-        x += sx ? sx_sign : 0;
-        y += sx ? 0 : sy_sign;
-        left_x -= ax;
-        left_y -= ay;
-        room_x -= ax;
-        room_y -= ay;
-        bound_x += sx ? bstep_x : 0.0;
-        bound_y += sx ? 0.0 : bstep_y;
-        t_max_x = (bound_x - ux) * inv_dx;
-        t_max_y = (bound_y - uy) * inv_dy;
-        if ((left_x + left_y == 0) | (room_x < 0) | (room_y < 0)) break;
       }
-      if (done != done_before) {
-        if (done_before == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(b));
-        blocks[b].done = done;
-      }
+      // Cross the rest of this block in one step.
+      ++skipped;
+      if (bx == end_bx && by == end_by) break;  // the beam ends in this block
+      const double t_bx = ((bx + (sx_sign > 0 ? 1 : 0)) * 8.0 - ux) * inv_dx;
+      const double t_by = ((by + (sy_sign > 0 ? 1 : 0)) * 8.0 - uy) * inv_dy;
+      const bool cross_x = (bx != end_bx) & ((by == end_by) | (t_bx <= t_by));
+      bx += cross_x ? sx_sign : 0;
+      by += cross_x ? 0 : sy_sign;
+      t_entry = cross_x ? t_bx : t_by;
+      entered_x = cross_x;
+      exact = false;
     }
   }
   // The misses, in traversal order (the cells' loads issued ahead: they are far apart in memory).
@@ -397,7 +423,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       const std::uint32_t idx = list[k].index;
       PackedCell& c = pc[idx];
       const std::uint8_t old = c.state;
-      float l = (old == kUnknownByte ? 0.f : c.log_odds) + miss;
+      float l = c.log_odds + miss;  // 0 while unknown
       l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
       c.log_odds = l;
       if (l <= lo_min) {
