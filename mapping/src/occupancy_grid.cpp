@@ -337,6 +337,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
           exact = true;
         }
         int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
+        if (left_x + left_y == 0) break;  // entered the block at the end cell
         const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
         const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
         // Only cells in the box from this cell to the block's far corner or the end cell.
