@@ -367,6 +367,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
                 out = misses_.data();
                 miss_capacity = misses_.size();
               }
+              __builtin_prefetch(pc + idx, 1);  // applied after the traversal
               out[miss_count++] = {static_cast<std::uint32_t>(idx),
                                    static_cast<std::uint32_t>(b << 6 | static_cast<unsigned>(bit))};
               if (pending == 0) break;  // the rest of the block: crossed whole
