@@ -208,8 +208,8 @@ TEST(OccupancyGrid, RepeatedScansClampAndMissesCanFlipOccupied) {
   EXPECT_TRUE(u.changed.contains(wall));
 }
 
-// Cells at the lower clamp take misses without other access; set_state, hits and the per-scan
-// counter's wrap-around (every 127 scans) must keep that consistent with the plain model.
+// Cells at the lower clamp take misses without other access; set_state, hits and long runs of
+// scans (per-scan bookkeeping reset after each) must keep that consistent with the plain model.
 TEST(OccupancyGrid, LowerClampCellsStayExactAcrossSetStateHitsAndCounterWrap) {
   OccupancyGridOptions o;
   o.grow_on_demand = false;
@@ -593,6 +593,108 @@ TEST(OccupancyGrid, BlockSkipsAtTheLowerClampEqualThePlainModelBitForBit) {
   }
   // The shortcut was taken (most of the room sits at the lower clamp after a few scans).
   EXPECT_GT(skipped, 48u * 200u);
+}
+
+// The per-block masks (cells a miss changes; cells updated this scan) and the block-level
+// traversal: a room set to the lower clamp with single live cells scattered through it (unknown,
+// occupied, or free above the clamp, inside otherwise clamped blocks), changed between scans
+// with set_state; beams that end inside blocks with live cells (returns and no-return beams at
+// the range limit), returns lifting clamped cells, beams crossing the same live cell in one scan,
+// and poses at cell centres and corners with axis-aligned yaw (block crossings exactly at block
+// corners). After every scan every cell equals the plain per-beam model's bit for bit.
+TEST(OccupancyGrid, LiveCellsInClampedBlocksEqualThePlainModelBitForBit) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  std::vector<float> ref_l(g.size(), 0.f);
+  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
+  auto set_both = [&](const Cell& c, CellState s) {
+    grid.set_state(c, s);
+    ref_s[g.index(c)] = s;
+    ref_l[g.index(c)] = s == CellState::kOccupied ? hi : (s == CellState::kFree ? lo : 0.f);
+  };
+  // The room [-2.59, 2.41] x [-2.29, 2.71] at the lower clamp (walls off the cell boundaries).
+  const Cell room_lo = g.cell_of({-2.59, -2.29}), room_hi = g.cell_of({2.41, 2.71});
+  for (int y = room_lo.y; y <= room_hi.y; ++y) {
+    for (int x = room_lo.x; x <= room_hi.x; ++x) set_both({x, y}, CellState::kFree);
+  }
+  geometry::Rng rng(geometry::derive_seed(23, "grid-live-cells"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  auto room_cell = [&] {
+    return Cell{room_lo.x + static_cast<int>((room_hi.x - room_lo.x + 1) * u01()),
+                room_lo.y + static_cast<int>((room_hi.y - room_lo.y + 1) * u01())};
+  };
+  std::size_t total_live_misses = 0;
+  for (int k = 0; k < 60; ++k) {
+    // Scattered live cells, mostly alone in their block; some set back to the clamp. (Returns
+    // inside the room lift clamped cells: free above the clamp, or occupied.)
+    for (int j = 0; j < 40; ++j) {
+      const double u = u01();
+      set_both(room_cell(),
+               u < 0.4 ? CellState::kUnknown : (u < 0.7 ? CellState::kOccupied : CellState::kFree));
+    }
+    LaserScan scan;
+    if (k % 3 == 2) {  // a cell centre or corner, yaw a multiple of 90 degrees
+      const Cell c{92 + static_cast<int>(16 * u01()), 92 + static_cast<int>(16 * u01())};
+      const Eigen::Vector2d p =
+          g.center_of(c) - (k % 6 == 2 ? 0.5 * g.resolution : 0.0) * Eigen::Vector2d::Ones();
+      scan.world_T_laser = {p.x(), p.y(), 1.5707963267948966 * static_cast<int>(4 * u01())};
+    } else {
+      scan.world_T_laser = {-1.5 + 3.0 * u01(), -1.5 + 3.0 * u01(), 6.283 * u01() - 3.1415};
+    }
+    scan.angle_min_rad = -0.75 * 3.141592653589793;
+    scan.angle_increment_rad = 1.5 * 3.141592653589793 / 540;
+    scan.range_max_m = k % 4 == 1 ? 0.3 + 1.5 * u01() : 8.0;  // no-return beams end in the room
+    scan.ranges_m.resize(541);
+    const Eigen::Vector2d o2 = scan.world_T_laser.position();
+    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+      const double a = scan.world_T_laser.yaw + scan.bearing(i);
+      const double c = std::cos(a), s = std::sin(a);
+      double t = std::numeric_limits<double>::infinity();
+      if (c > 0) t = std::min(t, (2.41 - o2.x()) / c);
+      if (c < 0) t = std::min(t, (-2.59 - o2.x()) / c);
+      if (s > 0) t = std::min(t, (2.71 - o2.y()) / s);
+      if (s < 0) t = std::min(t, (-2.29 - o2.y()) / s);
+      if (u01() < 0.15) t = 0.1 + (t - 0.1) * u01();  // a return inside the room
+      if (u01() < 0.05) t = LaserScan::no_return();
+      scan.ranges_m[i] = static_cast<float>(t);
+    }
+    const ReferenceSets ref = reference_sets(g, scan);
+    std::set<std::size_t> changed;
+    auto apply = [&](std::size_t i, float delta) {
+      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
+      l = std::min(std::max(l, lo), hi);
+      ref_l[i] = l;
+      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
+      if (now != ref_s[i]) changed.insert(i);
+      ref_s[i] = now;
+    };
+    for (std::size_t i : ref.hits) apply(i, hit);
+    std::size_t live_misses = 0;
+    for (std::size_t i : ref.misses) {
+      if (ref.hits.count(i)) continue;
+      if (!(ref_s[i] == CellState::kFree && ref_l[i] <= lo)) ++live_misses;
+      apply(i, miss);
+    }
+    const ScanUpdate u = grid.integrate(scan);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
+      if (ref_s[i] != CellState::kUnknown) {
+        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
+      }
+    }
+    const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
+    EXPECT_EQ(got, changed) << "scan " << k;
+    // Every hit, and a miss exactly on the cells it changes.
+    EXPECT_EQ(u.cells_updated, ref.hits.size() + live_misses) << "scan " << k;
+    total_live_misses += live_misses;
+  }
+  EXPECT_GT(total_live_misses, 60u * 20u);  // the live cells were crossed
 }
 
 }  // namespace
