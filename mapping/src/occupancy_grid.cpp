@@ -202,10 +202,20 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
   };
   BlockMasks* const blocks = blocks_.data();
+  // End cells (the hits' cells' loads issued ahead: they are far apart in memory).
+  cell_scratch_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (kind_scratch_[i] == kBeamIgnored) continue;
+    const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
+    cell_scratch_[i] = c;
+    if (kind_scratch_[i] == kBeamHit && inside(c)) {
+      __builtin_prefetch(cells_.data() + static_cast<std::size_t>(c.y) * w + c.x, 1);
+    }
+  }
   // Hits first: they take precedence over misses of the same scan.
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] != kBeamHit) continue;
-    const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
+    const geometry::Cell c = cell_scratch_[i];
     if (!inside(c)) continue;
     const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
     const std::size_t b = block_of(x, y);
@@ -244,7 +254,7 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   std::size_t miss_count = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind_scratch_[i] == kBeamIgnored) continue;
-    const geometry::Cell end = grid_.cell_of(end_scratch_[i]);
+    const geometry::Cell end = cell_scratch_[i];
     if (!inside(start) || !inside(end)) {
       // Partly outside the grid: the general traversal with a bounds check per cell.
       traverse_ray(grid_, origin, end_scratch_[i], [&](const geometry::Cell& c) {

@@ -185,7 +185,8 @@ class OccupancyGrid {
   double table_increment_ = std::numeric_limits<double>::quiet_NaN();
   std::vector<Eigen::Vector2d> end_scratch_;
   std::vector<std::uint8_t> kind_scratch_;
-  std::vector<double> length_scratch_;  // beam length in cells (0: ignored)
+  std::vector<double> length_scratch_;        // beam length in cells (0: ignored)
+  std::vector<geometry::Cell> cell_scratch_;  // end cells
 };
 
 }  // namespace coseek::mapping
