@@ -123,13 +123,30 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
     inc_ms.push_back(inc);
     full_ms.push_back(fl);
   }
+  // Steady state: a second grid along a longer stretch of the same walk, scans back to back (no
+  // frontier work between them, so caches stay warm), median thread CPU time of the last 100.
+  std::vector<double> steady_cpu_ms;
+  {
+    constexpr int kSteadyScans = 200, kSteadyTimed = 100;
+    const std::vector<geometry::Pose2> steady_poses = walk(big, inflated, scene, kSteadyScans);
+    mapping::OccupancyGrid steady(big, go);
+    for (int k = 0; k < kSteadyScans; ++k) {
+      const mapping::LaserScan scan = mapping::cast_scan(big, blocked, steady_poses[k], so);
+      const double c0 = thread_cpu_ms();
+      (void)steady.integrate(scan);
+      const double cpu = thread_cpu_ms() - c0;
+      if (k >= kSteadyScans - kSteadyTimed) steady_cpu_ms.push_back(cpu);
+    }
+  }
   if (incremental.frontiers().size() != full.frontiers().size()) {
     throw std::runtime_error("bench mapping: incremental and full frontiers differ");
   }
-  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: cells checked one by one per scan;
-  // laser_blocks_skipped: 8 x 8 blocks at the lower clamp crossed in one step per scan.
+  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: cells stepped one by one per scan;
+  // laser_blocks_skipped: 8 x 8 blocks with nothing to update crossed in one step per scan;
+  // laser_scan_steady_cpu_ms: the steady state above.
   return {{"laser_scan_ms", median(scan_ms)},
           {"laser_scan_cpu_ms", median(scan_cpu_ms)},
+          {"laser_scan_steady_cpu_ms", median(steady_cpu_ms)},
           {"laser_cells_visited", median(visits)},
           {"laser_blocks_skipped", median(skips)},
           {"frontier_update", {{"incremental_ms", median(inc_ms)}, {"full_ms", median(full_ms)}}}};
