@@ -18,10 +18,14 @@
 // The cells updated are exactly those of a traversal of every beam; only the visits drop.
 //
 // A miss leaves a cell at the lower clamp as it is, and within one scan only a hit (applied
-// first) lifts a cell off it. So the grid keeps, per block of 8 x 8 cells, how many are not free
-// at the lower clamp; a beam crosses a block where none is in one step (the traversal's boundary
-// parameters are computed afresh at each boundary, never accumulated, so jumping to the block's
-// exit gives the same cells as stepping through it).
+// first) lifts a cell off it. So the grid keeps, per block of 8 x 8 cells, a mask of the cells not
+// at the lower clamp and a mask of those updated in the current scan; a block where no cell is in
+// the first and not the second (or none in the box between the beam's cell and the end cell) has
+// nothing a miss would change. Beams cross such blocks as a traversal of the block grid (block
+// boundaries are cell boundaries, with the same parameter t computed from their coordinates, so
+// it takes the blocks in the cells' order); entering a block with work, the beam's cell is found
+// from the entry t, and the beam steps cell by cell, touching only the cells whose bit is set.
+// The misses are listed during the traversal and applied after it, in the same order.
 
 #include <cstdint>
 #include <limits>
@@ -85,8 +89,8 @@ struct ScanUpdate {
   bool grew = false;      // the grid was enlarged first (cell indices shifted)
   int beams_used = 0;     // returns and no-return beams
   int beams_ignored = 0;  // NaN or below range_min
-  // Cells given a hit or a miss one by one (misses on cells in a block wholly at the lower clamp,
-  // which change nothing, are skipped with the block and not counted).
+  // Cells given a hit or a miss (misses on cells at the lower clamp, which change nothing, are
+  // skipped and not counted).
   std::size_t cells_updated = 0;
   // Cells stepped one by one (in blocks with a cell a miss would still change this scan).
   std::size_t cells_visited = 0;
