@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -73,6 +74,14 @@ struct PersonSighting {
   double time_s = 0.0;
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
   bool talking = false;  // seen during a dialogue: standing still then is no search
+};
+
+// A travel time kept for the prediction while the person is unseen (robot_person.cpp).
+struct KeptTravelTime {
+  double time_s = 0.0;
+  Eigen::Vector2d from_m, to_m;          // centres of the two places
+  double reach_m = 0.0;                  // radii of their cell sets and the margin
+  std::size_t from_sig = 0, to_sig = 0;  // their cells (a changed outline is another place)
 };
 
 // A question waiting until the robot is near the person.
@@ -141,6 +150,13 @@ struct RobotAgent::Impl {
   std::unique_ptr<reasoning::FmmTravelTimes> person_travel;
   std::vector<geometry::SpeedMap::Change> pending_person_changes;
   bool rebuild_travel = true;
+  // thesis 3.3.2, prediction while the person is unseen: its origin stays the last sighting, so
+  // the travel times found since then are kept until the map changes within reach of them
+  // (robot_person.cpp, KeptTravelTimes). Key: from (kind, id), to (kind, id).
+  std::map<std::tuple<int, int, int, int>, KeptTravelTime> kept_travel;
+  double kept_travel_from_s = -1e9;               // the sighting the kept times start from
+  std::vector<reasoning::Place> reflected_stops;  // the unique prediction last written
+  double reflected_from_s = -1e9;                 // from that sighting
 
   // ---- targets ----
   std::vector<Eigen::Vector3d> reported_targets;
@@ -230,6 +246,7 @@ struct RobotAgent::Impl {
   void person_intends(double t, int desk_id, const char* source);
   [[nodiscard]] bool intention_known(double t) const;
   void ensure_person_travel();
+  void forget_kept_travel();  // drops kept times a map change could alter
   [[nodiscard]] std::vector<reasoning::DeskInfo> desk_infos() const;
 
   // ---- robot_navigation.cpp ----

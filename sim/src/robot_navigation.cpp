@@ -23,8 +23,8 @@ constexpr double kDriveTiltRad = -0.35;   // looking ahead while driving (sim::M
 constexpr double kTurnInPlaceRad = 0.35;  // larger heading errors turn in place first
 constexpr double kWaypointReachedM = 0.05;
 constexpr double kPersonEyeHeightM = 1.2;  // aim between head and chest
-// thesis 3.3.2 predicts while the person is in view; at most every 2 s (the person walks about
-// 2 m): a prediction marches a field per desk and frontier, the run's largest cost at 1 Hz.
+// thesis 3.3.2 predicts from the last sighting; at most every 2 s (the person walks about 2 m): a
+// prediction marches a field per desk and frontier, the run's largest cost at 1 Hz.
 constexpr double kPredictionIntervalS = 2.0;
 
 json reason_json(const reasoning::Reason& r) {
@@ -151,10 +151,8 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
   decide_now = false;
   next_decision_s = t + 1.0 / options.decision_rate_hz;
 
-  // thesis 3.3.2: prediction at the decision rate while the person is in view.
-  if (last_seen && t - last_seen->time_s <= 1.0 / options.camera_rate_hz + 1e-6 &&
-      t - last_prediction_s >= kPredictionIntervalS - 1e-6)
-    predict_route(t);
+  // thesis 3.3.2: prediction at the decision rate, from the last sighting while unseen.
+  if (last_seen && t - last_prediction_s >= kPredictionIntervalS - 1e-6) predict_route(t);
 
   const auto t0 = Clock::now();
   // A question waits: walk to the person (thesis 4.1: the robot approaches to ask).

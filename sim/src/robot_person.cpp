@@ -1,6 +1,6 @@
 // The robot's reasoning about the person: sightings, route estimation when the person reappears
-// (thesis 3.3.1), prediction while it is seen (3.3.2), the robot's questions and the answers it
-// hears (4.1, 4.3.2), its replies to the person's questions (4.3.3, 4.4) and the oracle feed.
+// (thesis 3.3.1), prediction from the last sighting (3.3.2), the robot's questions and the answers
+// it hears (4.1, 4.3.2), its replies to the person's questions (4.3.3, 4.4) and the oracle feed.
 
 #include <algorithm>
 #include <cmath>
@@ -135,6 +135,87 @@ std::vector<int> desks_on_every_route(const std::vector<reasoning::RouteCandidat
   return common;
 }
 
+std::size_t cells_signature(const std::vector<geometry::Cell>& cells) {
+  std::size_t h = 1469598103934665603ULL;  // FNV-1a over the cell coordinates
+  for (const geometry::Cell& c : cells) {
+    for (const int v : {c.x, c.y}) {
+      h ^= static_cast<std::size_t>(static_cast<std::uint32_t>(v));
+      h *= 1099511628211ULL;
+    }
+  }
+  return h ^ cells.size();
+}
+
+// thesis 3.3.2 from the last sighting: the FMM's times, remembered in `kept` with the places'
+// cells. A kept time is used again while both places keep their cells; map changes drop the
+// times they could alter (RobotAgent::Impl::forget_kept_travel).
+class KeptTravelTimes final : public reasoning::TravelTimeOracle {
+ public:
+  using Kept = std::map<std::tuple<int, int, int, int>, KeptTravelTime>;
+  KeptTravelTimes(const reasoning::FmmTravelTimes& fmm,
+                  const std::map<int, std::vector<geometry::Cell>>& desk_cells,
+                  const std::vector<mapping::Frontier>& frontiers, Kept& kept)
+      : fmm_(fmm), desk_cells_(desk_cells), kept_(kept) {
+    for (const mapping::Frontier& f : frontiers) frontier_cells_[f.id] = &f.cells;
+  }
+
+  [[nodiscard]] double time_s(const reasoning::Place& from,
+                              const reasoning::Place& to) const override {
+    const auto key =
+        std::make_tuple(static_cast<int>(from.kind), from.id, static_cast<int>(to.kind), to.id);
+    const Shape a = shape(from);
+    const Shape b = shape(to);
+    const auto it = kept_.find(key);
+    if (it != kept_.end() && it->second.from_sig == a.sig && it->second.to_sig == b.sig)
+      return it->second.time_s;
+    KeptTravelTime k;
+    k.time_s = fmm_.time_s(from, to);
+    k.from_m = from.position_m;
+    k.to_m = to.position_m;
+    // Two cells: the FMM's sources and targets are cells, not the points themselves.
+    k.reach_m = a.radius_m + b.radius_m + 2.0 * fmm_.grid().resolution;
+    k.from_sig = a.sig;
+    k.to_sig = b.sig;
+    kept_[key] = k;
+    return k.time_s;
+  }
+  [[nodiscard]] double min_stay_s(const reasoning::Place& a,
+                                  const reasoning::Place& b) const override {
+    return fmm_.min_stay_s(a, b);
+  }
+
+ private:
+  struct Shape {
+    std::size_t sig = 0;
+    double radius_m = 0.0;  // farthest cell centre from the place's position
+  };
+  [[nodiscard]] Shape shape(const reasoning::Place& p) const {
+    const std::vector<geometry::Cell>* cells = nullptr;
+    if (p.kind == reasoning::Place::Kind::kDesk) {
+      const auto it = desk_cells_.find(p.id);
+      if (it != desk_cells_.end()) cells = &it->second;
+    } else if (p.kind == reasoning::Place::Kind::kFrontier) {
+      const auto it = frontier_cells_.find(p.id);
+      if (it != frontier_cells_.end()) cells = it->second;
+    }
+    Shape s;
+    if (cells == nullptr) {
+      const std::vector<geometry::Cell> at{fmm_.grid().cell_of(p.position_m)};
+      s.sig = cells_signature(at);
+      return s;
+    }
+    s.sig = cells_signature(*cells);
+    for (const geometry::Cell& c : *cells)
+      s.radius_m = std::max(s.radius_m, (fmm_.grid().center_of(c) - p.position_m).norm());
+    return s;
+  }
+
+  const reasoning::FmmTravelTimes& fmm_;
+  const std::map<int, std::vector<geometry::Cell>>& desk_cells_;
+  std::map<int, const std::vector<geometry::Cell>*> frontier_cells_;
+  Kept& kept_;
+};
+
 }  // namespace
 
 std::vector<reasoning::DeskInfo> RobotAgent::Impl::desk_infos() const {
@@ -170,6 +251,7 @@ void RobotAgent::Impl::ensure_person_travel() {
   // that fresh uniform marches are 2-3x cheaper (measured on the office run); the times are the
   // same (an update equals a fresh solve).
   if (rebuild_travel || !person_travel || !pending_person_changes.empty()) {
+    forget_kept_travel();
     person_travel = std::make_unique<reasoning::FmmTravelTimes>(grid, occupancy_of(nav_states));
     rebuild_travel = false;
     pending_person_changes.clear();
@@ -180,6 +262,33 @@ void RobotAgent::Impl::ensure_person_travel() {
   frontiers = pipeline.frontiers().frontiers();
   for (const mapping::Frontier& f : frontiers) person_travel->set_frontier(f.id, f.cells);
   frontier_infos = reasoning::frontier_infos(frontiers);
+}
+
+void RobotAgent::Impl::forget_kept_travel() {
+  if (kept_travel.empty()) return;
+  if (rebuild_travel || !person_travel) {
+    kept_travel.clear();
+    return;
+  }
+  const double speed_mps = person_travel->options().walking_speed_mps;
+  // A cell x can lie on a path of time T from a to b only if |x - a| + |x - b| <= speed * T
+  // (plus the places' radii): a change outside that ellipse alters neither the path nor a
+  // shorter one through x.
+  for (auto it = kept_travel.begin(); it != kept_travel.end();) {
+    const KeptTravelTime& k = it->second;
+    const double bound_m = k.time_s < reasoning::kUnreachable
+                               ? speed_mps * k.time_s + k.reach_m
+                               : std::numeric_limits<double>::infinity();
+    bool hit = false;
+    for (const auto& c : pending_person_changes) {
+      const Eigen::Vector2d x = grid.center_of(c.cell);
+      if ((x - k.from_m).norm() + (x - k.to_m).norm() <= bound_m) {
+        hit = true;
+        break;
+      }
+    }
+    it = hit ? kept_travel.erase(it) : std::next(it);
+  }
 }
 
 void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
@@ -368,16 +477,48 @@ void RobotAgent::Impl::predict_route(double t) {
   if (!person_travel) return;
   ++counters.predictions;
   last_prediction_s = t;
+  // thesis 3.3.2: while unseen, from the last sighting with the elapsed time added.
+  const bool in_view = t - last_seen->time_s <= 1.0 / options.camera_rate_hz + 1e-6;
+  if (kept_travel_from_s != last_seen->time_s) {
+    kept_travel.clear();
+    kept_travel_from_s = last_seen->time_s;
+  }
+  std::map<int, std::vector<geometry::Cell>> desk_cells;
+  for (const perception::Desk& d : desks)
+    desk_cells[d.id] = reasoning::outline_cells(grid, d.polygon);
+  const KeptTravelTimes travel(*person_travel, desk_cells, frontiers, kept_travel);
   const reasoning::Place person = reasoning::Place::point(2, snap_to_free(last_seen->position_m));
   const reasoning::PredictionResult r = reasoning::predict_routes(
-      person, t - last_seen->time_s, desk_infos(), frontier_infos, *person_travel);
+      person, t - last_seen->time_s, desk_infos(), frontier_infos, travel);
   json fields = {{"person_m", {last_seen->position_m.x(), last_seen->position_m.y()}},
+                 {"unseen_s", t - last_seen->time_s},
                  {"candidates", prediction_json(r.candidates)},
                  {"reason", reason_json(r.reason)}};
   if (r.candidates.size() == 1) {
-    labels.clear_coverage(mapping::kPredictedForPerson);
-    const auto u = reasoning::reflect_prediction(labels, person, r.candidates, *person_travel);
-    fields["written"] = u.written;
+    const std::vector<reasoning::Place>& stops = r.candidates[0].stops;
+    const bool same =
+        reflected_from_s == last_seen->time_s &&
+        std::equal(stops.begin(), stops.end(), reflected_stops.begin(), reflected_stops.end(),
+                   [](const auto& a, const auto& b) { return a.same_as(b); });
+    if (!in_view && same) {
+      // The route written from this sighting still holds: its paths are not marched again.
+      fields["written"] = "kept";
+    } else {
+      labels.clear_coverage(mapping::kPredictedForPerson);
+      const auto u = reasoning::reflect_prediction(labels, person, r.candidates, *person_travel);
+      fields["written"] = u.written;
+      reflected_stops = stops;
+      reflected_from_s = last_seen->time_s;
+    }
+    event(t, "prediction", fields);
+  } else if (r.candidates.size() > 1 && !in_view) {
+    // A question would send the robot to where the person was last seen.
+    fields["question_decision"] = {
+        {"rule", "person-unseen"},
+        {"thesis", "3.3.2"},
+        {"detail",
+         "the person is out of sight: the prediction runs from its last sighting and "
+         "no question is asked"}};
     event(t, "prediction", fields);
   } else if (r.candidates.size() > 1) {
     reasoning::QuestionDecision q = policy->on_prediction(r.candidates);

@@ -683,6 +683,40 @@ TEST(RobotAgent, DeskLeftToThePersonStaysLeftWhenItsOutlineGrows) {
   EXPECT_GE(share, 0.95);
 }
 
+TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
+  // thesis 3.3.2: the person is in view for the first second only. The robot keeps predicting
+  // from that sighting, every 2 s, with the elapsed time added, and asks nothing about those
+  // predictions (a question would send it to where the person was).
+  const Scene s = room();
+  RenderSensors sensors(s, 5);
+  sensors.person_ahead = [](double t) { return t < 1.0; };
+  EventLog log;
+  RobotAgent robot(s.robot_start, Condition::kRobotOnly, RobotOptions{}, 5, &log);
+  for (int k = 0; k < 200; ++k) {
+    const double t = 0.1 * k;
+    (void)robot.step(t, 0.1, sensors);
+    if (auto q = robot.want_to_ask(t)) robot.hear(*q, reasoning::Answer{reasoning::No{}}, t);
+  }
+  const auto seen = events_of(log, "person-seen");
+  ASSERT_FALSE(seen.empty());
+  std::vector<double> unseen_at;
+  double last_t = -1e9;
+  for (const auto& p : events_of(log, "prediction")) {
+    const double t = p["t"].get<double>();
+    EXPECT_GE(t - last_t, 2.0 - 1e-6);
+    last_t = t;
+    if (t < 1.5) continue;
+    unseen_at.push_back(t);
+    // The last sighting was within the first second.
+    EXPECT_GT(p["unseen_s"].get<double>(), t - 1.0 - 1e-9) << p.dump();
+    EXPECT_LE(p["unseen_s"].get<double>(), t + 1e-9) << p.dump();
+    if (p["candidates"].size() > 1) EXPECT_EQ(p["question_decision"]["rule"], "person-unseen");
+  }
+  EXPECT_GE(unseen_at.size(), 6u);
+  for (const auto& q : events_of(log, "question-planned"))
+    if (q["about"] == "prediction") EXPECT_LT(q["t"].get<double>(), 1.5) << q.dump();
+}
+
 TEST(RobotAgent, SameSeedSameLog) {
   auto run = [](std::uint64_t seed) {
     const Scene s = room();
