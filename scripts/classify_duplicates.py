@@ -88,7 +88,7 @@ def classify_run(run_dir, desks):
     decisions = []  # (t, action, target)
     robot_desk_at = {}  # robot desk id -> true desk (from its desk-searched centre)
     pending_robot = []  # robot desk-searched events of the current time
-    predictions = []  # times of prediction events (the person was in view)
+    predictions = []  # times of prediction events while the person was in view
     info = collections.defaultdict(list)  # robot desk id -> [(t, kind)]
     condition = ""
     for e in events:
@@ -104,7 +104,10 @@ def classify_run(run_dir, desks):
                 pending_robot.append(e)
                 robot_desk_at[e["desk"]] = true_desk_of(desks, e["centre_m"])
             elif typ == "prediction":
-                predictions.append(t)
+                # A prediction from the last sighting (unseen_s above a camera period) is no
+                # sign that the person was in view.
+                if e.get("unseen_s", 0.0) <= 0.5 + 1e-6:
+                    predictions.append(t)
                 if len(e.get("candidates", [])) == 1:
                     for d in desks_in_stops(e["candidates"][0]["stops"]):
                         info[d].append((t, "prediction"))
