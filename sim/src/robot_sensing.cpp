@@ -394,15 +394,19 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
       continue;
     rec.searched = true;
     // A desk the robot believes the person searched (estimated, seen, told or the oracle) is not
-    // searched again when the robot's camera happens to cover it: no search is reported.
-    if (2 * person_cells >= cells && cells > 0) {
+    // searched again when the robot's camera happens to cover it: no search is reported. A desk
+    // held as the person's counts whatever its cells show: an outline that grew in this frame is
+    // marked again only at the next sighting.
+    const bool held = person_desks.count(d.id) > 0;
+    if (held || (2 * person_cells >= cells && cells > 0)) {
       event(t, "desk-covered",
             {{"desk", d.id},
              {"seen_fraction", fraction},
+             {"held", held},
              {"reason",
               {{"rule", "known-searched-by-person"},
                {"detail", "the top was covered, but the person is believed to have searched it"},
-               {"value", static_cast<double>(person_cells) / static_cast<double>(cells)},
+               {"value", cells > 0 ? static_cast<double>(person_cells) / cells : 0.0},
                {"threshold", 0.5}}}});
       continue;
     }

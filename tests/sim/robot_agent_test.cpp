@@ -683,6 +683,33 @@ TEST(RobotAgent, DeskLeftToThePersonStaysLeftWhenItsOutlineGrows) {
   EXPECT_GE(share, 0.95);
 }
 
+TEST(RobotAgent, DeskHeldAsThePersonsIsNotReportedWhenItsGrownOutlineIsCovered) {
+  // Desk 1 half seen, left to the person (its "Have you searched there?" answered No). Then the
+  // camera looks down on the whole desk with nobody in view: the outline grows and passes the
+  // searched fraction in the same frame, before a sighting marks the grown outline again. The
+  // robot holds the desk as the person's, so the coverage is no search of its own.
+  auto h = half_seen_desk(Condition::kHumanOnly);
+  ASSERT_NE(h->desk_id, 0);
+  RobotAgent& robot = *h->robot;
+  const Desk& d1 = *h->scene.find_desk(1);
+  const Eigen::Vector2d person(2.6, 3.6);
+  const RobotReply no = robot.answer(
+      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)}, person, 6.0);
+  ASSERT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo);
+  RenderSensors sensors(h->scene, 3);
+  sensors.fixed_camera = above_desk_1(h->scene);
+  std::vector<RobotSearchedDesk> searched;
+  for (int k = 61; k < 90; ++k) {
+    const RobotStepResult r = robot.step(0.1 * k, 0.1, sensors);
+    searched.insert(searched.end(), r.searched_desks.begin(), r.searched_desks.end());
+  }
+  for (const auto& sd : searched) EXPECT_FALSE(inside(d1, sd.centre_m)) << sd.robot_desk_id;
+  bool covered = false;
+  for (const auto& e : events_of(h->log, "desk-covered"))
+    if (e["desk"] == h->desk_id) covered = true;
+  EXPECT_TRUE(covered) << "the desk top was never covered";
+}
+
 TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
   // thesis 3.3.2: the person is in view for the first second only. The robot keeps predicting
   // from that sighting, every 2 s, with the elapsed time added, and asks nothing about those
