@@ -809,6 +809,27 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
   }
   md << "\nThesis: 21 participants in VR, one search task per condition each (thesis 5.4).\n\n";
 
+  // The robot's searches of the desk it chose to look at against incidental ones (its camera
+  // covered the desk while it looked at another, drove or approached the person).
+  const char* robot_split[] = {"desk_searches_robot", "desk_searches_robot_chosen",
+                               "duplicate_searches_robot", "duplicate_searches_robot_chosen"};
+  bool has_split = true;
+  for (const char* name : robot_split)
+    has_split = has_split && metric_index(table, name) != table.metrics.size();
+  if (has_split) {
+    md << "## The robot's searches: chosen and incidental\n\n";
+    md << "| Communication | Robot searches | of them chosen | Robot duplicates | of them chosen "
+          "|\n|---|---|---|---|---|\n";
+    for (Condition c : present) {
+      md << "| " << display_name(c) << " |";
+      for (const char* name : robot_split)
+        md << " " << fixed(summarize(column(table, c, metric_index(table, name))).mean, 2) << " |";
+      md << "\n";
+    }
+    md << "\nMeans per trial. Chosen: the desk was the robot's object-exploration target; the "
+          "rest are incidental.\n\n";
+  }
+
   // Tables 5.2-5.4 layout, then the paired tests.
   const bool has_reference =
       std::find(present.begin(), present.end(), Condition::kNone) != present.end();

@@ -414,6 +414,9 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     s.robot_desk_id = d.id;
     s.polygon = d.polygon;
     s.centre_m = centroid(poly);
+    if (action && action->kind == reasoning::ActionKind::kObjectExploration &&
+        (activity == Activity::kGoingToDesk || activity == Activity::kViewingDesk))
+      s.target_desk_id = action->target_id;
     result.searched_desks.push_back(s);
     history.searched_desks.push_back(d.polygon);
     history.searched_desk_ids.push_back(d.id);
@@ -423,6 +426,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
            {"area_m2", area},
            {"seen_fraction", fraction},
            {"ring_in_view", rec.ring_in_view},
+           {"target", s.target_desk_id},
            {"reason",
             {{"rule", "searched-fraction"},
              {"detail", "enough of the desk top was seen from above"},

@@ -226,21 +226,25 @@ RunResult run_search(const Scene& scene, const RunOptions& options, const RunPro
   std::vector<bool> found(result.targets.size(), false);
   std::size_t found_count = 0;
   std::map<int, int> searches_of_desk;  // true desk id -> searches so far (either agent)
-  const auto record_search = [&](double t, Searcher who, int desk) {
+  // `chosen`: a robot search of the desk it chose to look at (RobotSearchedDesk).
+  const auto record_search = [&](double t, Searcher who, int desk, bool chosen = false) {
     const bool duplicate = searches_of_desk[desk] > 0;
     ++searches_of_desk[desk];
     const bool by_robot = who == Searcher::kRobot;
     (by_robot ? m.desk_searches_robot : m.desk_searches_person)++;
+    if (by_robot && chosen) ++m.desk_searches_robot_chosen;
     (by_robot ? result.robot_searched_desks : result.person_searched_desks).push_back(desk);
     if (duplicate) {
       ++m.duplicate_searches;
       (by_robot ? m.duplicate_searches_robot : m.duplicate_searches_person)++;
+      if (by_robot && chosen) ++m.duplicate_searches_robot_chosen;
       result.duplicate_desks.push_back(desk);
     }
     json j;
     j["by"] = by_robot ? "robot" : "person";
     j["desk"] = desk;
     j["duplicate"] = duplicate;
+    if (by_robot) j["chosen"] = chosen;
     log.add(r3(t), "world", "desk-searched", j.dump());
   };
   const auto record_find = [&](double t, Searcher who, std::size_t index) {
@@ -421,7 +425,7 @@ RunResult run_search(const Scene& scene, const RunOptions& options, const RunPro
     if (rs.decision_wall_ms) result.timing.decision_wall_ms.push_back(*rs.decision_wall_ms);
     for (const RobotSearchedDesk& sd : rs.searched_desks) {
       if (const auto id = true_desk_of(sd.centre_m)) {
-        record_search(t, Searcher::kRobot, *id);
+        record_search(t, Searcher::kRobot, *id, sd.target_desk_id == sd.robot_desk_id);
       } else {
         log.add(r3(t), "world", "robot-searched-no-desk",
                 json{{"robot_desk", sd.robot_desk_id},
@@ -522,6 +526,8 @@ std::vector<std::string> scalar_metric_names() {
           "duplicate_searches",
           "duplicate_searches_robot",
           "duplicate_searches_person",
+          "desk_searches_robot_chosen",
+          "duplicate_searches_robot_chosen",
           "robot_distance_m",
           "human_distance_m",
           "total_distance_m",
@@ -543,6 +549,8 @@ double metric_value(const RunMetrics& m, const std::string& name) {
   if (name == "duplicate_searches") return m.duplicate_searches;
   if (name == "duplicate_searches_robot") return m.duplicate_searches_robot;
   if (name == "duplicate_searches_person") return m.duplicate_searches_person;
+  if (name == "desk_searches_robot_chosen") return m.desk_searches_robot_chosen;
+  if (name == "duplicate_searches_robot_chosen") return m.duplicate_searches_robot_chosen;
   if (name == "robot_distance_m") return m.robot_distance_m;
   if (name == "human_distance_m") return m.human_distance_m;
   if (name == "total_distance_m") return m.total_distance_m;

@@ -313,8 +313,9 @@ TEST(Experiment, SummaryJsonSchemaAndNumbers) {
   EXPECT_GT(pref.t, ref.t);
 
   const std::string md = file_bytes(root / "e" / "summary.md");
-  for (const char* needle : {"Table 5.1", "156.33", "126.33", "Degrees of freedom", "Paired",
-                             "Robot-only", "Oracle", "box_time_s.png"}) {
+  for (const char* needle :
+       {"Table 5.1", "156.33", "126.33", "Degrees of freedom", "Paired", "Robot-only", "Oracle",
+        "box_time_s.png", "The robot's searches: chosen and incidental"}) {
     EXPECT_NE(md.find(needle), std::string::npos) << needle;
   }
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -145,6 +146,52 @@ TEST(SearchRun, BadArgumentsExitTwo) {
   r = coseek::test::run_coseek("run --set person.speed=2 --out /tmp/never");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists("/tmp/never"));
+}
+
+// The robot's searches split into those of the desk it chose to look at and incidental ones: a
+// chosen search is one whose desk was the target of the robot's last decision (object
+// exploration, with a path), and the metrics count them as the log shows.
+TEST(SearchRun, RobotSearchesSplitIntoChosenAndIncidental) {
+  const sim::Scene scene = sim::load_scene(sim::resolve_scene("office"));
+  sim::RunOptions o;
+  o.condition = sim::Condition::kNone;  // no approach or talk: the last decision is the action
+  o.seed = 11574918539667058871ULL;
+  o.time_cap_s = 300.0;
+  const sim::RunResult r = sim::run_search(scene, o);
+  const sim::RunMetrics& m = r.metrics;
+  std::optional<json> decision;
+  std::map<long, std::vector<json>> robot_searched;  // robot desk-searched events by ms
+  int chosen = 0, chosen_duplicates = 0, robot_searches = 0, robot_duplicates = 0;
+  for (const std::string& l : lines_of(r.events.text())) {
+    const json e = json::parse(l);
+    if (e["agent"] == "robot" && e["type"] == "decision") decision = e;
+    if (e["agent"] == "robot" && e["type"] == "desk-searched") {
+      const bool target = decision && decision->at("action") == "object-exploration" &&
+                          !decision->contains("path") && decision->at("target") == e["desk"];
+      EXPECT_EQ(e["target"] == e["desk"], target) << l;
+      robot_searched[std::lround(1e3 * e["t"].get<double>())].push_back(e);
+    }
+    if (e["agent"] == "world" && e["type"] == "desk-searched" && e["by"] == "robot") {
+      ++robot_searches;
+      robot_duplicates += e["duplicate"].get<bool>();
+      bool any_chosen = false;
+      for (const json& rs : robot_searched[std::lround(1e3 * e["t"].get<double>())])
+        any_chosen = any_chosen || rs["target"] == rs["desk"];
+      if (!any_chosen) EXPECT_FALSE(e["chosen"].get<bool>()) << l;
+      chosen += e["chosen"].get<bool>();
+      chosen_duplicates += e["chosen"].get<bool>() && e["duplicate"].get<bool>();
+    }
+  }
+  EXPECT_EQ(m.desk_searches_robot, robot_searches);
+  EXPECT_EQ(m.duplicate_searches_robot, robot_duplicates);
+  EXPECT_EQ(m.desk_searches_robot_chosen, chosen);
+  EXPECT_EQ(m.duplicate_searches_robot_chosen, chosen_duplicates);
+  // This run has both kinds.
+  EXPECT_GT(chosen, 0);
+  EXPECT_LT(chosen, robot_searches);
+  const json j = json::parse(sim::metrics_to_json(m));
+  EXPECT_EQ(j.at("desk_searches_robot_chosen").get<int>(), chosen);
+  EXPECT_EQ(j.at("duplicate_searches_robot_chosen").get<int>(), chosen_duplicates);
 }
 
 // Every shipped scene, every condition cycled over them: the run finishes without error and its

@@ -127,6 +127,10 @@ struct RobotSearchedDesk {
   int robot_desk_id = 0;
   std::vector<Eigen::Vector2d> polygon;
   Eigen::Vector2d centre_m = Eigen::Vector2d::Zero();
+  // The desk the robot was going to or looking at by choice (object exploration) when this one
+  // reached the searched fraction; -1 while it explored a frontier, approached or talked to the
+  // person. A search is the robot's chosen one when this is robot_desk_id, else incidental.
+  int target_desk_id = -1;
 };
 
 struct RobotStepResult {

@@ -90,6 +90,11 @@ struct RunMetrics {
   int duplicate_searches = 0;
   int duplicate_searches_robot = 0;
   int duplicate_searches_person = 0;
+  // The robot's searches of the desk it chose to look at (its object-exploration target) and
+  // their duplicates; the rest of desk_searches_robot / duplicate_searches_robot are incidental
+  // (its camera covered the desk while it looked at another, drove or approached the person).
+  int desk_searches_robot_chosen = 0;
+  int duplicate_searches_robot_chosen = 0;
   double robot_distance_m = 0.0;
   double human_distance_m = 0.0;
   double total_distance_m = 0.0;
