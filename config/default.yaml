@@ -83,6 +83,12 @@ robot:
   # changed. While it holds the robot does not ask "Where will you search next?" again.
   told_intention_max_s: 30.0
   person_unseen_after_s: 2.0    # thesis 3.3.1: a gap this long starts a route estimation at the next sighting
+  # thesis 3.3.2: while the person is unseen the prediction runs from its last sighting with the
+  # elapsed time added, at most this often (in view: every 2 s, the person walks about 2 m). Each
+  # unseen prediction re-marches travel times over a map that changes on every scan; every 2 s
+  # cost about a quarter more CPU per run than every 6 s, for duplicates within 21 trials' noise
+  # (docs/experiments.md, item 11)
+  unseen_prediction_interval_s: 6.0
   observed_search_distance_m: 1.3  # a person standing this near a desk (its 1 m search distance plus
                                    # detection error) ...
   observed_search_min_s: 3.0       # ... for this long is seen searching it (person search_time_s is 4 s)

@@ -394,15 +394,19 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
       continue;
     rec.searched = true;
     // A desk the robot believes the person searched (estimated, seen, told or the oracle) is not
-    // searched again when the robot's camera happens to cover it: no search is reported.
-    if (2 * person_cells >= cells && cells > 0) {
+    // searched again when the robot's camera happens to cover it: no search is reported. A desk
+    // held as the person's counts whatever its cells show: an outline that grew in this frame is
+    // marked again only at the next sighting.
+    const bool held = person_desks.count(d.id) > 0;
+    if (held || (2 * person_cells >= cells && cells > 0)) {
       event(t, "desk-covered",
             {{"desk", d.id},
              {"seen_fraction", fraction},
+             {"held", held},
              {"reason",
               {{"rule", "known-searched-by-person"},
                {"detail", "the top was covered, but the person is believed to have searched it"},
-               {"value", static_cast<double>(person_cells) / static_cast<double>(cells)},
+               {"value", cells > 0 ? static_cast<double>(person_cells) / cells : 0.0},
                {"threshold", 0.5}}}});
       continue;
     }
@@ -410,6 +414,9 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     s.robot_desk_id = d.id;
     s.polygon = d.polygon;
     s.centre_m = centroid(poly);
+    if (action && action->kind == reasoning::ActionKind::kObjectExploration &&
+        (activity == Activity::kGoingToDesk || activity == Activity::kViewingDesk))
+      s.target_desk_id = action->target_id;
     result.searched_desks.push_back(s);
     history.searched_desks.push_back(d.polygon);
     history.searched_desk_ids.push_back(d.id);
@@ -419,6 +426,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
            {"area_m2", area},
            {"seen_fraction", fraction},
            {"ring_in_view", rec.ring_in_view},
+           {"target", s.target_desk_id},
            {"reason",
             {{"rule", "searched-fraction"},
              {"detail", "enough of the desk top was seen from above"},

@@ -68,6 +68,9 @@ struct RobotOptions {
   // The person is "unseen" after this long without a detection; the next sighting starts a route
   // estimation (thesis 3.3.1).
   double person_unseen_after_s = 2.0;
+  // While the person is out of sight the prediction runs from its last sighting (thesis 3.3.2),
+  // at most this often (in view: every 2 s).
+  double unseen_prediction_interval_s = 6.0;
   // A person seen standing within this of a detected desk for at least observed_search_min_s is
   // seen searching it: the desk is marked searched by the person (the estimation of thesis 3.3.1
   // covers the unseen stretches; this covers the seen ones).
@@ -111,6 +114,7 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("ask_cooldown_s", o.ask_cooldown_s);
   v("told_intention_max_s", o.told_intention_max_s);
   v("person_unseen_after_s", o.person_unseen_after_s);
+  v("unseen_prediction_interval_s", o.unseen_prediction_interval_s);
   v("observed_search_distance_m", o.observed_search_distance_m);
   v("observed_search_min_s", o.observed_search_min_s);
   v("searched_min_area_m2", o.searched_min_area_m2);
@@ -127,6 +131,10 @@ struct RobotSearchedDesk {
   int robot_desk_id = 0;
   std::vector<Eigen::Vector2d> polygon;
   Eigen::Vector2d centre_m = Eigen::Vector2d::Zero();
+  // The desk the robot was going to or looking at by choice (object exploration) when this one
+  // reached the searched fraction; -1 while it explored a frontier, approached or talked to the
+  // person. A search is the robot's chosen one when this is robot_desk_id, else incidental.
+  int target_desk_id = -1;
 };
 
 struct RobotStepResult {
