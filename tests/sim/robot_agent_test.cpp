@@ -712,13 +712,16 @@ TEST(RobotAgent, DeskHeldAsThePersonsIsNotReportedWhenItsGrownOutlineIsCovered) 
 
 TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
   // thesis 3.3.2: the person is in view for the first second only. The robot keeps predicting
-  // from that sighting, every 2 s, with the elapsed time added, and asks nothing about those
-  // predictions (a question would send it to where the person was).
+  // from that sighting, every robot.unseen_prediction_interval_s (here 3 s; 2 s in view), with the
+  // elapsed time added, and asks nothing about those predictions (a question would send it to
+  // where the person was).
   const Scene s = room();
   RenderSensors sensors(s, 5);
   sensors.person_ahead = [](double t) { return t < 1.0; };
   EventLog log;
-  RobotAgent robot(s.robot_start, Condition::kRobotOnly, RobotOptions{}, 5, &log);
+  RobotOptions options;
+  options.unseen_prediction_interval_s = 3.0;
+  RobotAgent robot(s.robot_start, Condition::kRobotOnly, options, 5, &log);
   for (int k = 0; k < 200; ++k) {
     const double t = 0.1 * k;
     (void)robot.step(t, 0.1, sensors);
@@ -731,15 +734,17 @@ TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
   for (const auto& p : events_of(log, "prediction")) {
     const double t = p["t"].get<double>();
     EXPECT_GE(t - last_t, 2.0 - 1e-6);
+    const double gap_s = t - last_t;
     last_t = t;
     if (t < 1.5) continue;
+    EXPECT_GE(gap_s, 3.0 - 1e-6) << p.dump();
     unseen_at.push_back(t);
     // The last sighting was within the first second.
     EXPECT_GT(p["unseen_s"].get<double>(), t - 1.0 - 1e-9) << p.dump();
     EXPECT_LE(p["unseen_s"].get<double>(), t + 1e-9) << p.dump();
     if (p["candidates"].size() > 1) EXPECT_EQ(p["question_decision"]["rule"], "person-unseen");
   }
-  EXPECT_GE(unseen_at.size(), 6u);
+  EXPECT_GE(unseen_at.size(), 5u);
   for (const auto& q : events_of(log, "question-planned"))
     if (q["about"] == "prediction") EXPECT_LT(q["t"].get<double>(), 1.5) << q.dump();
 }
