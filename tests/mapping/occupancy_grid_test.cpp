@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <utility>
 #include <vector>
@@ -429,6 +430,80 @@ ReferenceSets reference_sets(const Grid2& g, const LaserScan& scan) {
     });
   }
   return out;
+}
+
+// A grid that grows between scans (odd sizes: blocks cut by the edge, contents moved to new
+// blocks) equals the plain model kept per world cell: states, float log-odds and changed cells.
+TEST(OccupancyGrid, GrowingGridEqualsThePlainModelCellForCell) {
+  Grid2 g0;
+  g0.origin_x = -1.0;
+  g0.origin_y = -0.75;
+  g0.resolution = 0.05;
+  g0.width = 37;
+  g0.height = 29;
+  OccupancyGridOptions o;
+  o.grow_margin_m = 0.65;
+  OccupancyGrid grid(g0, o);
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  // The plain model per world cell (offset from g0's origin, in cells).
+  std::map<std::pair<int, int>, std::pair<float, CellState>> ref;
+  geometry::Rng rng(geometry::derive_seed(11, "grid-growth-scans"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  int growths = 0;
+  for (int k = 0; k < 24; ++k) {
+    LaserScan scan;
+    const double reach = 1.0 + 0.25 * k;  // wanders outward: the grid grows on every side
+    scan.world_T_laser = {reach * (2.0 * u01() - 1.0), reach * (2.0 * u01() - 1.0), 6.283 * u01()};
+    scan.angle_min_rad = -3.1;
+    scan.angle_increment_rad = 6.2 / 180;
+    scan.range_max_m = 2.0 + 2.0 * u01();
+    scan.ranges_m.resize(181);
+    for (float& r : scan.ranges_m) {
+      r = static_cast<float>(0.3 + 3.5 * u01());
+      if (u01() < 0.1) r = LaserScan::no_return();
+    }
+    const ScanUpdate u = grid.integrate(scan);
+    growths += u.grew ? 1 : 0;
+    const Grid2& g = grid.grid();
+    const int ox = static_cast<int>(std::lround((g.origin_x - g0.origin_x) / g.resolution));
+    const int oy = static_cast<int>(std::lround((g.origin_y - g0.origin_y) / g.resolution));
+    auto key = [&](std::size_t i) {
+      const Cell c = g.cell_at(i);
+      return std::make_pair(c.x + ox, c.y + oy);
+    };
+    const ReferenceSets sets = reference_sets(g, scan);
+    std::set<std::pair<int, int>> changed;
+    auto apply = [&](std::size_t i, float delta) {
+      auto it = ref.find(key(i));
+      const bool unknown = it == ref.end();
+      float l = unknown ? delta : it->second.first + delta;
+      l = std::min(std::max(l, lo), hi);
+      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
+      if (unknown || now != it->second.second) changed.insert(key(i));
+      ref[key(i)] = {l, now};
+    };
+    for (std::size_t i : sets.hits) apply(i, hit);
+    for (std::size_t i : sets.misses) {
+      if (!sets.hits.count(i)) apply(i, miss);
+    }
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const auto it = ref.find(key(i));
+      if (it == ref.end()) {
+        ASSERT_EQ(grid.state(i), CellState::kUnknown) << "scan " << k << " cell " << i;
+        ASSERT_EQ(grid.log_odds(g.cell_at(i)), 0.f) << "scan " << k << " cell " << i;
+      } else {
+        ASSERT_EQ(grid.state(i), it->second.second) << "scan " << k << " cell " << i;
+        ASSERT_EQ(grid.log_odds(g.cell_at(i)), it->second.first) << "scan " << k << " cell " << i;
+      }
+    }
+    std::set<std::pair<int, int>> got;
+    for (std::uint32_t i : grid.changed_cells()) got.insert(key(i));
+    EXPECT_EQ(got, changed) << "scan " << k;
+  }
+  EXPECT_GE(growths, 4);
 }
 
 // Dense 1081-beam scans in rectangular rooms with clutter (short beams, no-return beams, gaps),
