@@ -311,96 +311,6 @@ TEST(OccupancyGrid, GrowsOnDemandKeepingContentsAligned) {
   }
 }
 
-// The sensor model by plain per-scan sets over traverse_ray, in the same float arithmetic:
-// hits first, then misses of the cells no hit took, each cell once per scan.
-TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
-  const Grid2 g = test_grid();
-  OccupancyGridOptions o;
-  o.grow_on_demand = false;
-  OccupancyGrid grid(g, o);
-  const float hit = static_cast<float>(std::log(0.7 / 0.3));
-  const float miss = static_cast<float>(std::log(0.4 / 0.6));
-  const float lo = static_cast<float>(std::log(0.12 / 0.88));
-  const float hi = static_cast<float>(std::log(0.97 / 0.03));
-  std::vector<float> ref_l(g.size(), 0.f);
-  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
-  geometry::Rng rng(geometry::derive_seed(5, "grid-reference-scans"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
-  for (int k = 0; k < 40; ++k) {
-    LaserScan scan;
-    // Mostly inside the grid, some poses outside it (every beam then clipped).
-    scan.world_T_laser = {-6.0 + 12.0 * u01(), -6.0 + 12.0 * u01(), 6.283 * u01()};
-    scan.angle_min_rad = -2.3;
-    scan.angle_increment_rad = 4.6 / 360;
-    scan.range_max_m = 3.0 + 6.0 * u01();
-    scan.ranges_m.resize(361);
-    for (float& r : scan.ranges_m) {
-      const double u = u01();
-      r = static_cast<float>(0.02 + 9.0 * u01());  // some below range_min, some above max
-      if (u < 0.1) r = LaserScan::no_return();
-      if (u > 0.95) r = std::numeric_limits<float>::quiet_NaN();
-    }
-    // Some beams share their end cell (hits win over misses of other beams).
-    for (std::size_t i = 1; i < scan.ranges_m.size(); i += 7) {
-      scan.ranges_m[i] = scan.ranges_m[i - 1];
-    }
-    const Eigen::Vector2d origin = scan.world_T_laser.position();
-    const double cy = std::cos(scan.world_T_laser.yaw), sy = std::sin(scan.world_T_laser.yaw);
-    std::set<std::size_t> hits, misses;
-    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
-      const float r = scan.ranges_m[i];
-      if (std::isnan(r) || r < scan.range_min_m) continue;
-      const bool ret = r <= scan.range_max_m;
-      const double range = ret ? r : scan.range_max_m;
-      const double c = std::cos(scan.bearing(i)), s = std::sin(scan.bearing(i));
-      const Eigen::Vector2d end(origin.x() + range * (cy * c - sy * s),
-                                origin.y() + range * (sy * c + cy * s));
-      const Cell e = g.cell_of(end);
-      if (ret && g.contains(e)) hits.insert(g.index(e));
-      traverse_ray(g, origin, end, [&](const Cell& cell) {
-        if (cell == e) return false;
-        if (g.contains(cell)) misses.insert(g.index(cell));
-        return true;
-      });
-    }
-    std::set<std::size_t> changed;
-    auto apply = [&](std::size_t i, float delta) {
-      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
-      l = std::min(std::max(l, lo), hi);
-      ref_l[i] = l;
-      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
-      if (now != ref_s[i]) changed.insert(i);
-      ref_s[i] = now;
-    };
-    // Misses on cells free at the lower clamp change nothing; the grid may skip them uncounted.
-    std::size_t want_updates = hits.size(), no_op_misses = 0;
-    for (std::size_t i : misses) {
-      if (hits.count(i)) continue;
-      ++want_updates;
-      if (ref_s[i] == CellState::kFree && ref_l[i] <= lo) ++no_op_misses;
-    }
-    for (std::size_t i : hits) apply(i, hit);
-    for (std::size_t i : misses) {
-      if (!hits.count(i)) apply(i, miss);
-    }
-    const ScanUpdate u = grid.integrate(scan);
-    EXPECT_LE(u.cells_updated, want_updates) << "scan " << k;
-    EXPECT_GE(u.cells_updated + no_op_misses, want_updates) << "scan " << k;
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
-      if (ref_s[i] != CellState::kUnknown) {
-        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
-      }
-    }
-    const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
-    EXPECT_EQ(got, changed) << "scan " << k;
-    EXPECT_EQ(grid.changed_cells().size(), changed.size()) << "scan " << k;
-    CellBox box;
-    for (std::size_t i : changed) box.add(g.cell_at(i));
-    EXPECT_EQ(u.changed, box) << "scan " << k;
-  }
-}
-
 // Hit and miss cells of one scan by a whole traverse_ray per beam (the plain sensor model), and
 // the number of cells those traversals visit before their end cells.
 struct ReferenceSets {
@@ -430,6 +340,107 @@ ReferenceSets reference_sets(const Grid2& g, const LaserScan& scan) {
     });
   }
   return out;
+}
+
+// The plain sensor model per cell in the grid's float arithmetic (OctoMap's defaults): a scan's
+// hits first, then misses of the cells no hit took, each cell once per scan.
+struct PlainModel {
+  explicit PlainModel(const Grid2& grid)
+      : l(grid.size(), 0.f), s(grid.size(), CellState::kUnknown) {}
+  const float hit = static_cast<float>(std::log(0.7 / 0.3));
+  const float miss = static_cast<float>(std::log(0.4 / 0.6));
+  const float lo = static_cast<float>(std::log(0.12 / 0.88));
+  const float hi = static_cast<float>(std::log(0.97 / 0.03));
+  std::vector<float> l;
+  std::vector<CellState> s;
+
+  // A miss changes nothing here.
+  [[nodiscard]] bool at_lower_clamp(std::size_t i) const {
+    return s[i] == CellState::kFree && l[i] <= lo;
+  }
+  void set(std::size_t i, CellState state) {
+    s[i] = state;
+    l[i] = state == CellState::kOccupied ? hi : (state == CellState::kFree ? lo : 0.f);
+  }
+  // Applies one scan's sets; returns the cells whose state changed.
+  std::set<std::size_t> apply(const ReferenceSets& ref) {
+    std::set<std::size_t> changed;
+    auto update = [&](std::size_t i, float delta) {
+      float v = s[i] == CellState::kUnknown ? delta : l[i] + delta;
+      v = std::min(std::max(v, lo), hi);
+      l[i] = v;
+      const CellState now = v >= 0.f ? CellState::kOccupied : CellState::kFree;
+      if (now != s[i]) changed.insert(i);
+      s[i] = now;
+    };
+    for (std::size_t i : ref.hits) update(i, hit);
+    for (std::size_t i : ref.misses) {
+      if (!ref.hits.count(i)) update(i, miss);
+    }
+    return changed;
+  }
+  // Every cell's state, and its log-odds where known, bit for bit.
+  [[nodiscard]] ::testing::AssertionResult matches(const OccupancyGrid& grid) const {
+    const Grid2& g = grid.grid();
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (grid.state(i) != s[i]) return ::testing::AssertionFailure() << "state of cell " << i;
+      if (s[i] != CellState::kUnknown && grid.log_odds(g.cell_at(i)) != l[i]) {
+        return ::testing::AssertionFailure()
+               << "log-odds of cell " << i << ": " << grid.log_odds(g.cell_at(i)) << " vs " << l[i];
+      }
+    }
+    return ::testing::AssertionSuccess();
+  }
+};
+
+// The sensor model by plain per-scan sets over traverse_ray, in the same float arithmetic:
+// hits first, then misses of the cells no hit took, each cell once per scan.
+TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  PlainModel model(g);
+  geometry::Rng rng(geometry::derive_seed(5, "grid-reference-scans"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  for (int k = 0; k < 40; ++k) {
+    LaserScan scan;
+    // Mostly inside the grid, some poses outside it (every beam then clipped).
+    scan.world_T_laser = {-6.0 + 12.0 * u01(), -6.0 + 12.0 * u01(), 6.283 * u01()};
+    scan.angle_min_rad = -2.3;
+    scan.angle_increment_rad = 4.6 / 360;
+    scan.range_max_m = 3.0 + 6.0 * u01();
+    scan.ranges_m.resize(361);
+    for (float& r : scan.ranges_m) {
+      const double u = u01();
+      r = static_cast<float>(0.02 + 9.0 * u01());  // some below range_min, some above max
+      if (u < 0.1) r = LaserScan::no_return();
+      if (u > 0.95) r = std::numeric_limits<float>::quiet_NaN();
+    }
+    // Some beams share their end cell (hits win over misses of other beams).
+    for (std::size_t i = 1; i < scan.ranges_m.size(); i += 7) {
+      scan.ranges_m[i] = scan.ranges_m[i - 1];
+    }
+    const ReferenceSets ref = reference_sets(g, scan);
+    // Misses on cells free at the lower clamp change nothing; the grid may skip them uncounted.
+    std::size_t want_updates = ref.hits.size(), no_op_misses = 0;
+    for (std::size_t i : ref.misses) {
+      if (ref.hits.count(i)) continue;
+      ++want_updates;
+      if (model.at_lower_clamp(i)) ++no_op_misses;
+    }
+    const std::set<std::size_t> changed = model.apply(ref);
+    const ScanUpdate u = grid.integrate(scan);
+    EXPECT_LE(u.cells_updated, want_updates) << "scan " << k;
+    EXPECT_GE(u.cells_updated + no_op_misses, want_updates) << "scan " << k;
+    ASSERT_TRUE(model.matches(grid)) << "scan " << k;
+    const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
+    EXPECT_EQ(got, changed) << "scan " << k;
+    EXPECT_EQ(grid.changed_cells().size(), changed.size()) << "scan " << k;
+    CellBox box;
+    for (std::size_t i : changed) box.add(g.cell_at(i));
+    EXPECT_EQ(u.changed, box) << "scan " << k;
+  }
 }
 
 // A grid that grows between scans (odd sizes: blocks cut by the edge, contents moved to new
@@ -592,12 +603,7 @@ TEST(OccupancyGrid, BlockSkipsAtTheLowerClampEqualThePlainModelBitForBit) {
   OccupancyGridOptions o;
   o.grow_on_demand = false;
   OccupancyGrid grid(g, o);
-  const float hit = static_cast<float>(std::log(0.7 / 0.3));
-  const float miss = static_cast<float>(std::log(0.4 / 0.6));
-  const float lo = static_cast<float>(std::log(0.12 / 0.88));
-  const float hi = static_cast<float>(std::log(0.97 / 0.03));
-  std::vector<float> ref_l(g.size(), 0.f);
-  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
+  PlainModel model(g);
   geometry::Rng rng(geometry::derive_seed(17, "grid-block-skips"));
   auto u01 = [&] { return geometry::uniform01(rng); };
   std::size_t skipped = 0;
@@ -641,27 +647,10 @@ TEST(OccupancyGrid, BlockSkipsAtTheLowerClampEqualThePlainModelBitForBit) {
     scan.ranges_m[static_cast<std::size_t>(720 * u01())] = std::numeric_limits<float>::quiet_NaN();
 
     const ReferenceSets ref = reference_sets(g, scan);
-    std::set<std::size_t> changed;
-    auto apply = [&](std::size_t i, float delta) {
-      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
-      l = std::min(std::max(l, lo), hi);
-      ref_l[i] = l;
-      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
-      if (now != ref_s[i]) changed.insert(i);
-      ref_s[i] = now;
-    };
-    for (std::size_t i : ref.hits) apply(i, hit);
-    for (std::size_t i : ref.misses) {
-      if (!ref.hits.count(i)) apply(i, miss);
-    }
+    const std::set<std::size_t> changed = model.apply(ref);
     const ScanUpdate u = grid.integrate(scan);
     skipped += u.blocks_skipped;
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
-      if (ref_s[i] != CellState::kUnknown) {
-        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
-      }
-    }
+    ASSERT_TRUE(model.matches(grid)) << "scan " << k;
     const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
     EXPECT_EQ(got, changed) << "scan " << k;
     EXPECT_EQ(grid.changed_cells().size(), changed.size()) << "scan " << k;
@@ -682,16 +671,10 @@ TEST(OccupancyGrid, LiveCellsInClampedBlocksEqualThePlainModelBitForBit) {
   OccupancyGridOptions o;
   o.grow_on_demand = false;
   OccupancyGrid grid(g, o);
-  const float hit = static_cast<float>(std::log(0.7 / 0.3));
-  const float miss = static_cast<float>(std::log(0.4 / 0.6));
-  const float lo = static_cast<float>(std::log(0.12 / 0.88));
-  const float hi = static_cast<float>(std::log(0.97 / 0.03));
-  std::vector<float> ref_l(g.size(), 0.f);
-  std::vector<CellState> ref_s(g.size(), CellState::kUnknown);
+  PlainModel model(g);
   auto set_both = [&](const Cell& c, CellState s) {
     grid.set_state(c, s);
-    ref_s[g.index(c)] = s;
-    ref_l[g.index(c)] = s == CellState::kOccupied ? hi : (s == CellState::kFree ? lo : 0.f);
+    model.set(g.index(c), s);
   };
   // The room [-2.59, 2.41] x [-2.29, 2.71] at the lower clamp (walls off the cell boundaries).
   const Cell room_lo = g.cell_of({-2.59, -2.29}), room_hi = g.cell_of({2.41, 2.71});
@@ -740,29 +723,13 @@ TEST(OccupancyGrid, LiveCellsInClampedBlocksEqualThePlainModelBitForBit) {
       scan.ranges_m[i] = static_cast<float>(t);
     }
     const ReferenceSets ref = reference_sets(g, scan);
-    std::set<std::size_t> changed;
-    auto apply = [&](std::size_t i, float delta) {
-      float l = ref_s[i] == CellState::kUnknown ? delta : ref_l[i] + delta;
-      l = std::min(std::max(l, lo), hi);
-      ref_l[i] = l;
-      const CellState now = l >= 0.f ? CellState::kOccupied : CellState::kFree;
-      if (now != ref_s[i]) changed.insert(i);
-      ref_s[i] = now;
-    };
-    for (std::size_t i : ref.hits) apply(i, hit);
     std::size_t live_misses = 0;
     for (std::size_t i : ref.misses) {
-      if (ref.hits.count(i)) continue;
-      if (!(ref_s[i] == CellState::kFree && ref_l[i] <= lo)) ++live_misses;
-      apply(i, miss);
+      if (!ref.hits.count(i) && !model.at_lower_clamp(i)) ++live_misses;
     }
+    const std::set<std::size_t> changed = model.apply(ref);
     const ScanUpdate u = grid.integrate(scan);
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      ASSERT_EQ(grid.state(i), ref_s[i]) << "scan " << k << " cell " << i;
-      if (ref_s[i] != CellState::kUnknown) {
-        ASSERT_EQ(grid.log_odds(g.cell_at(i)), ref_l[i]) << "scan " << k << " cell " << i;
-      }
-    }
+    ASSERT_TRUE(model.matches(grid)) << "scan " << k;
     const std::set<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
     EXPECT_EQ(got, changed) << "scan " << k;
     // Every hit, and a miss exactly on the cells it changes.
