@@ -476,6 +476,21 @@ std::unique_ptr<HalfSeenDesk> half_seen_desk(Condition condition) {
   return h;
 }
 
+// half_seen_desk in human_only, then the person north of desk 1 asks "Have you searched there?"
+// toward it at 6 s: answered No, the desk is left to the person (left_to_person).
+std::unique_ptr<HalfSeenDesk> half_seen_desk_left_to_person(bool& left_to_person) {
+  auto h = half_seen_desk(Condition::kHumanOnly);
+  left_to_person = false;
+  if (h->desk_id == 0) return h;
+  const Desk& d1 = *h->scene.find_desk(1);
+  const Eigen::Vector2d person(2.6, 3.6);
+  const RobotReply no = h->robot->answer(
+      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)}, person, 6.0);
+  left_to_person = no.answer.kind == reasoning::RobotAnswer::Kind::kNo &&
+                   events_of(h->log, "person-intention").size() == 1;
+  return h;
+}
+
 TEST(RobotAgent, PersonsQuestionAnsweredNoLeavesThePointedDeskToThePerson) {
   auto h = half_seen_desk(Condition::kHumanOnly);
   ASSERT_NE(h->desk_id, 0);
@@ -653,15 +668,11 @@ TEST(RobotAgent, DeskLeftToThePersonStaysLeftWhenItsOutlineGrows) {
   // it, answered No, leaves it to the person. Then the whole desk comes into view: its outline
   // grows, and the grown outline is the person's too (seen at the next sighting), not only the
   // half that was marked.
-  auto h = half_seen_desk(Condition::kHumanOnly);
+  bool left = false;
+  auto h = half_seen_desk_left_to_person(left);
   ASSERT_NE(h->desk_id, 0);
+  ASSERT_TRUE(left);
   RobotAgent& robot = *h->robot;
-  const Desk& d1 = *h->scene.find_desk(1);
-  const Eigen::Vector2d person(2.6, 3.6);
-  const RobotReply no = robot.answer(
-      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)}, person, 6.0);
-  ASSERT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo);
-  ASSERT_EQ(events_of(h->log, "person-intention").size(), 1u);
   const double half_cells = [&] {
     std::size_t n = 0;
     for (const auto id : robot.label_map().desk_ids()) n += static_cast<int>(id) == h->desk_id;
@@ -688,14 +699,11 @@ TEST(RobotAgent, DeskHeldAsThePersonsIsNotReportedWhenItsGrownOutlineIsCovered) 
   // camera looks down on the whole desk with nobody in view: the outline grows and passes the
   // searched fraction in the same frame, before a sighting marks the grown outline again. The
   // robot holds the desk as the person's, so the coverage is no search of its own.
-  auto h = half_seen_desk(Condition::kHumanOnly);
+  bool left = false;
+  auto h = half_seen_desk_left_to_person(left);
   ASSERT_NE(h->desk_id, 0);
+  ASSERT_TRUE(left);
   RobotAgent& robot = *h->robot;
-  const Desk& d1 = *h->scene.find_desk(1);
-  const Eigen::Vector2d person(2.6, 3.6);
-  const RobotReply no = robot.answer(
-      reasoning::HaveYouSearchedThere{geometry::bearing(person, d1.center)}, person, 6.0);
-  ASSERT_EQ(no.answer.kind, reasoning::RobotAnswer::Kind::kNo);
   RenderSensors sensors(h->scene, 3);
   sensors.fixed_camera = above_desk_1(h->scene);
   std::vector<RobotSearchedDesk> searched;
@@ -703,6 +711,7 @@ TEST(RobotAgent, DeskHeldAsThePersonsIsNotReportedWhenItsGrownOutlineIsCovered) 
     const RobotStepResult r = robot.step(0.1 * k, 0.1, sensors);
     searched.insert(searched.end(), r.searched_desks.begin(), r.searched_desks.end());
   }
+  const Desk& d1 = *h->scene.find_desk(1);
   for (const auto& sd : searched) EXPECT_FALSE(inside(d1, sd.centre_m)) << sd.robot_desk_id;
   bool covered = false;
   for (const auto& e : events_of(h->log, "desk-covered"))
@@ -742,11 +751,16 @@ TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
     // The last sighting was within the first second.
     EXPECT_GT(p["unseen_s"].get<double>(), t - 1.0 - 1e-9) << p.dump();
     EXPECT_LE(p["unseen_s"].get<double>(), t + 1e-9) << p.dump();
-    if (p["candidates"].size() > 1) EXPECT_EQ(p["question_decision"]["rule"], "person-unseen");
+    if (p["candidates"].size() > 1) {
+      EXPECT_EQ(p["question_decision"]["rule"], "person-unseen");
+    }
   }
   EXPECT_GE(unseen_at.size(), 5u);
-  for (const auto& q : events_of(log, "question-planned"))
-    if (q["about"] == "prediction") EXPECT_LT(q["t"].get<double>(), 1.5) << q.dump();
+  for (const auto& q : events_of(log, "question-planned")) {
+    if (q["about"] == "prediction") {
+      EXPECT_LT(q["t"].get<double>(), 1.5) << q.dump();
+    }
+  }
 }
 
 TEST(RobotAgent, SameSeedSameLog) {
