@@ -25,6 +25,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -33,6 +34,13 @@
 
 #include "coseek/sim/sensors.hpp"
 #include "render_noise.hpp"
+
+// The per-pixel kernels are also built for AVX2 (x86-64 with GCC or Clang) and picked at run time.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define COSEEK_RENDER_AVX2 1
+#else
+#define COSEEK_RENDER_AVX2 0
+#endif
 
 namespace coseek::sim {
 namespace {
@@ -66,11 +74,25 @@ struct Surface {
   Label label = 0;
 };
 
-// A box face's shaded colour and label, packed for the per-pixel lookup of shade().
-struct FaceShade {
-  float red = 0.0f, green = 0.0f, blue = 0.0f;
-  Label label = 0;
+// The box faces' shaded colours and labels, one array per channel for the per-pixel lookup of
+// shade() (vector gathers), then one entry for "nothing hit" (black, label 0).
+struct FaceShades {
+  std::vector<float> red{0.0f}, green{0.0f}, blue{0.0f};
+  std::vector<std::uint32_t> label{0u};
 };
+
+// The pixel's colour with the distance falloff at depth `t_m`, rounded, as R | G << 8 | B << 16.
+// One definition for the box faces and the curved surfaces, so both get the same arithmetic.
+__attribute__((always_inline)) inline std::uint32_t pack_colour(float red, float green, float blue,
+                                                                float t_m) {
+  const float falloff = 1.0f / (1.0f + kFalloffPerM * t_m);
+  const float r = std::min(red * falloff + 0.5f, 255.0f);
+  const float g = std::min(green * falloff + 0.5f, 255.0f);
+  const float b = std::min(blue * falloff + 0.5f, 255.0f);
+  return static_cast<std::uint32_t>(static_cast<std::int32_t>(r)) |
+         (static_cast<std::uint32_t>(static_cast<std::int32_t>(g)) << 8) |
+         (static_cast<std::uint32_t>(static_cast<std::int32_t>(b)) << 16);
+}
 
 Surface surface_of(const Rgb& color, Label label) {
   Surface s;
@@ -106,8 +128,11 @@ struct Analytic {
 
 // Nearest intersection of the ray with `a` in [tnear, tfar]; returns false if none. `n` gets the
 // outward (unnormalised) normal.
-bool intersect_analytic(const Analytic& a, double ox, double oy, double oz, double dx, double dy,
-                        double dz, double tnear, double tfar, double& t_hit, double n[3]) {
+__attribute__((always_inline)) inline bool intersect_analytic(const Analytic& a, double ox,
+                                                              double oy, double oz, double dx,
+                                                              double dy, double dz, double tnear,
+                                                              double tfar, double& t_hit,
+                                                              double n[3]) {
   bool found = false;
   double best = tfar;
   auto consider = [&](double t, double nx, double ny, double nz) {
@@ -251,8 +276,10 @@ int clip_near(const Eigen::Vector3d* in, int n, Eigen::Vector3d* out) {
 
 // Draws the convex polygon `poly` (n vertices, camera frame, z >= kNearM) as surface `id` with
 // inverse depth 1 / z = q . (a, b, 1), wherever it is nearer than what the target holds.
-void fill_polygon(const RasterTarget& t, const Eigen::Vector3d* poly, int n,
-                  const Eigen::Vector3d& q, std::uint32_t id) {
+__attribute__((always_inline)) inline void fill_polygon(const RasterTarget& t,
+                                                        const Eigen::Vector3d* poly, int n,
+                                                        const Eigen::Vector3d& q,
+                                                        std::uint32_t id) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) centroid += poly[i];
   // Edge planes through the camera centre, oriented so that rays inside the cone give >= 0.
@@ -372,6 +399,8 @@ struct CameraScratch {
   std::vector<Eigen::Vector3d> col_dir, row_dir;  // world R (a_u, 0, 1) and R (0, b_v, 0)
   std::vector<float> t, red, green, blue, gauss;  // one row
   std::vector<std::uint32_t> packed;              // one row of colours
+  // Per row: the columns [lo, hi] where cast_analytic set a curved surface (lo > hi: none).
+  std::vector<int> analytic_lo, analytic_hi;
   // Per pixel: the normal of the analytic hit that set its id (written only for those pixels).
   std::vector<std::array<float, 3>> normals;
 };
@@ -418,14 +447,15 @@ struct Renderer::Impl {
   // primitives, then the person's body and head.
   std::vector<RasterBox> boxes;
   std::vector<Surface> face_surfaces;
-  // face_surfaces' shaded colours and labels, then one entry for "nothing hit" (black, label 0).
-  std::vector<FaceShade> face_shades{FaceShade{}};
+  FaceShades face_shades;  // face_surfaces' shaded colours and labels, then "nothing hit"
   std::vector<Analytic> static_analytic;  // spheres and cylinders of the static scene
   std::vector<Surface> analytic_surfaces;
   std::vector<Analytic> person_analytic;  // body cylinder and head sphere
   std::array<Surface, 2> person_surfaces;
   bool person_enabled = false;
   const detail::QuantileNormal* normal = nullptr;
+  // Draw with the AVX2 build of the per-pixel kernels (same arithmetic, no FMA: the same bytes).
+  bool avx2_kernels = false;
 
   ~Impl() {
     if (person_scene) rtcReleaseScene(person_scene);
@@ -487,10 +517,17 @@ struct Renderer::Impl {
       }
       boxes.push_back(raster);
     }
-    face_shades.clear();
-    for (const Surface& f : face_surfaces)
-      face_shades.push_back({f.shaded[0], f.shaded[1], f.shaded[2], f.label});
-    face_shades.push_back(FaceShade{});
+    face_shades = FaceShades{{}, {}, {}, {}};
+    for (const Surface& f : face_surfaces) {
+      face_shades.red.push_back(f.shaded[0]);
+      face_shades.green.push_back(f.shaded[1]);
+      face_shades.blue.push_back(f.shaded[2]);
+      face_shades.label.push_back(f.label);
+    }
+    face_shades.red.push_back(0.0f);
+    face_shades.green.push_back(0.0f);
+    face_shades.blue.push_back(0.0f);
+    face_shades.label.push_back(0u);
     rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
     rtcCommitGeometry(g);
     rtcAttachGeometry(static_scene, g);
@@ -545,11 +582,29 @@ struct Renderer::Impl {
 
   void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
               perception::RgbdFrame& frame) const;
-  void rasterize_boxes(const Eigen::Isometry3d& world_T_camera, const RasterTarget& target) const;
-  void cast_analytic(const Analytic& a, std::uint32_t id, const Eigen::Isometry3d& world_T_camera,
-                     const RasterTarget& target, CameraScratch& scratch) const;
-  void shade(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
-             CameraScratch& scratch, perception::RgbdFrame& frame) const;
+  // The per-pixel work of render(): rasterise, cast the curved surfaces, shade. Inlined into
+  // draw_baseline (x86-64 baseline, SSE2) and draw_avx2; render() picks one per CPU.
+  __attribute__((always_inline)) inline void draw(const Eigen::Isometry3d& world_T_camera,
+                                                  std::uint64_t noise_seed,
+                                                  const RasterTarget& target, CameraScratch& s,
+                                                  perception::RgbdFrame& frame) const;
+  void draw_baseline(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+                     const RasterTarget& target, CameraScratch& s,
+                     perception::RgbdFrame& frame) const;
+#if COSEEK_RENDER_AVX2
+  __attribute__((target("avx2"))) void draw_avx2(const Eigen::Isometry3d& world_T_camera,
+                                                 std::uint64_t noise_seed,
+                                                 const RasterTarget& target, CameraScratch& s,
+                                                 perception::RgbdFrame& frame) const;
+#endif
+  __attribute__((always_inline)) inline void rasterize_boxes(
+      const Eigen::Isometry3d& world_T_camera, const RasterTarget& target) const;
+  __attribute__((always_inline)) inline void cast_analytic(const Analytic& a, std::uint32_t id,
+                                                           const Eigen::Isometry3d& world_T_camera,
+                                                           const RasterTarget& target,
+                                                           CameraScratch& scratch) const;
+  __attribute__((always_inline)) inline void shade(std::uint64_t noise_seed, CameraScratch& scratch,
+                                                   perception::RgbdFrame& frame) const;
 };
 
 Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, LaserOptions laser)
@@ -558,6 +613,13 @@ Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, Lase
   m.camera = camera;
   m.laser = laser;
   m.normal = &detail::QuantileNormal::instance();
+#if COSEEK_RENDER_AVX2
+  // COSEEK_RENDER_KERNELS=baseline keeps the baseline build (to compare the two: same output).
+  __builtin_cpu_init();
+  const char* kernels = std::getenv("COSEEK_RENDER_KERNELS");
+  m.avx2_kernels =
+      __builtin_cpu_supports("avx2") && !(kernels != nullptr && std::string(kernels) == "baseline");
+#endif
   m.device = rtcNewDevice(nullptr);
   if (!m.device) throw std::runtime_error("Embree: rtcNewDevice failed");
   m.static_scene = rtcNewScene(m.device);
@@ -639,6 +701,8 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   s.col_dir.resize(width);
   s.row_dir.resize(height);
   for (std::vector<float>* row : {&s.t, &s.red, &s.green, &s.blue, &s.gauss}) row->resize(width);
+  s.analytic_lo.assign(height, width);
+  s.analytic_hi.assign(height, -1);
   s.packed.resize(width);
   const Eigen::Matrix3d world_R_camera = world_T_camera.linear();
   for (int u = 0; u < width; ++u) {
@@ -662,14 +726,40 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   target.b = s.b.data();
   target.inv_depth = frame.depth_m.data();
   target.ids = s.ids.data();
+#if COSEEK_RENDER_AVX2
+  if (avx2_kernels) {
+    draw_avx2(world_T_camera, noise_seed, target, s, frame);
+    return;
+  }
+#endif
+  draw_baseline(world_T_camera, noise_seed, target, s, frame);
+}
+
+void Renderer::Impl::draw(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+                          const RasterTarget& target, CameraScratch& s,
+                          perception::RgbdFrame& frame) const {
   rasterize_boxes(world_T_camera, target);
   auto id = static_cast<std::uint32_t>(face_surfaces.size());
   for (const Analytic& a : static_analytic) cast_analytic(a, id++, world_T_camera, target, s);
   if (person_enabled) {
     for (const Analytic& a : person_analytic) cast_analytic(a, id++, world_T_camera, target, s);
   }
-  shade(world_T_camera, noise_seed, s, frame);
+  shade(noise_seed, s, frame);
 }
+
+void Renderer::Impl::draw_baseline(const Eigen::Isometry3d& world_T_camera,
+                                   std::uint64_t noise_seed, const RasterTarget& target,
+                                   CameraScratch& s, perception::RgbdFrame& frame) const {
+  draw(world_T_camera, noise_seed, target, s, frame);
+}
+
+#if COSEEK_RENDER_AVX2
+void Renderer::Impl::draw_avx2(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
+                               const RasterTarget& target, CameraScratch& s,
+                               perception::RgbdFrame& frame) const {
+  draw(world_T_camera, noise_seed, target, s, frame);
+}
+#endif
 
 void Renderer::Impl::rasterize_boxes(const Eigen::Isometry3d& world_T_camera,
                                      const RasterTarget& target) const {
@@ -735,6 +825,8 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
   const double clear2 = clear * clear * (1.0 - 1e-6);  // rounding margin: never skip a hit
   for (int v = rect[2]; v <= rect[3]; ++v) {
     const std::size_t p0 = static_cast<std::size_t>(v) * target.width;
+    int& row_lo = scratch.analytic_lo[v];
+    int& row_hi = scratch.analytic_hi[v];
     for (int u = rect[0]; u <= rect[1]; ++u) {
       const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
       const std::size_t p = p0 + static_cast<std::size_t>(u);
@@ -746,6 +838,8 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
           t > 0.0) {
         target.inv_depth[p] = static_cast<float>(1.0 / t);
         target.ids[p] = id;
+        row_lo = std::min(row_lo, u);
+        row_hi = std::max(row_hi, u);
         // What shade() needs: the same hit's normal, as intersect_analytic over [0, far] finds
         // it (the nearest hit is the same; none, so a zero normal, beyond the far limit).
         const bool near = t <= kCameraFarM;
@@ -757,8 +851,8 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
   }
 }
 
-void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uint64_t noise_seed,
-                           CameraScratch& scratch, perception::RgbdFrame& frame) const {
+void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
+                           perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
   const int width = k.width, height = k.height;
   const float min_depth = static_cast<float>(k.min_depth_m);
@@ -769,7 +863,12 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uin
   const float noise_b = static_cast<float>(camera.noise_b_per_m);
   const float noise_c = static_cast<float>(camera.noise_c_m);
   const float* const levels = normal->levels();
-  const std::size_t n_faces = face_surfaces.size(), n_static = static_analytic.size();
+  const auto n_faces = static_cast<std::uint32_t>(face_surfaces.size());
+  const std::size_t n_static = static_analytic.size();
+  const float* const face_red = face_shades.red.data();
+  const float* const face_green = face_shades.green.data();
+  const float* const face_blue = face_shades.blue.data();
+  const std::uint32_t* const face_label = face_shades.label.data();
   const std::size_t groups = (static_cast<std::size_t>(width) + 3) / 4;
   float* const t = scratch.t.data();
   float* const red = scratch.red.data();
@@ -782,19 +881,21 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uin
     float* const depth = frame.depth_m.data() + p0;  // holds 1 / z until overwritten below
     const std::uint32_t* const ids = scratch.ids.data() + p0;
     std::uint16_t* const labels = frame.labels.data() + p0;
-    // Surface and colour of each pixel.
+    // Surface and colour of each pixel as if it showed a box face or nothing (black, label 0, no
+    // depth): one lookup without branches.
     for (int u = 0; u < width; ++u) {
-      // A box face, or nothing hit (black, label 0, no depth): one lookup without branches.
-      const bool seen = depth[u] > 0.0f;
       const std::uint32_t id = ids[u];
-      const FaceShade& f = face_shades[(seen & (id < n_faces)) ? id : n_faces];
-      red[u] = f.red;
-      green[u] = f.green;
-      blue[u] = f.blue;
-      labels[u] = f.label;
-      if (!seen || id < n_faces) continue;
-      // Curved surface: the normal its hit left in cast_analytic, Lambertian with the normal
-      // turned towards the camera.
+      const std::uint32_t f = ((depth[u] > 0.0f) & (id < n_faces)) ? id : n_faces;
+      red[u] = face_red[f];
+      green[u] = face_green[f];
+      blue[u] = face_blue[f];
+      labels[u] = static_cast<Label>(face_label[f]);
+    }
+    // Curved surfaces (only in the columns cast_analytic drew on this row): the normal its hit
+    // left there, Lambertian with the normal turned towards the camera.
+    for (int u = scratch.analytic_lo[v], last = scratch.analytic_hi[v]; u <= last; ++u) {
+      const std::uint32_t id = ids[u];
+      if (!(depth[u] > 0.0f) || id < n_faces) continue;
       const std::size_t i = id - n_faces;
       const Surface& s = i < n_static ? analytic_surfaces[i] : person_surfaces[i - n_static];
       const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
@@ -818,24 +919,31 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uin
       const float hit = static_cast<float>(inv > 0.0f);
       const float tu = hit / (inv + (1.0f - hit));
       t[u] = tu;
-      const float falloff = 1.0f / (1.0f + kFalloffPerM * tu);
-      const float r = std::min(red[u] * falloff + 0.5f, 255.0f);
-      const float g = std::min(green[u] * falloff + 0.5f, 255.0f);
-      const float b = std::min(blue[u] * falloff + 0.5f, 255.0f);
-      packed[u] = static_cast<std::uint32_t>(static_cast<std::int32_t>(r)) |
-                  (static_cast<std::uint32_t>(static_cast<std::int32_t>(g)) << 8) |
-                  (static_cast<std::uint32_t>(static_cast<std::int32_t>(b)) << 16);
+      packed[u] = pack_colour(red[u], green[u], blue[u], tu);
     }
-    // Three bytes per pixel: four-byte stores, each overwriting the spare byte of the one
-    // before; the row's last pixel byte by byte (the image may end there).
+    // Three bytes per pixel: eight pixels as three 8-byte words (little-endian: R first), the
+    // rest byte by byte.
     std::uint8_t* const rgb = frame.rgb.data() + 3 * p0;
-    for (int u = 0; u + 1 < width; ++u) std::memcpy(rgb + 3 * u, &packed[u], 4);
-    const std::uint32_t last = packed[width - 1];
-    for (int c = 0; c < 3; ++c)
-      rgb[3 * (width - 1) + c] = static_cast<std::uint8_t>(last >> (8 * c));
+    int u = 0;
+    for (; u + 8 <= width; u += 8) {
+      const std::uint32_t* const c = packed + u;
+      const std::uint64_t w0 =
+          std::uint64_t{c[0]} | (std::uint64_t{c[1]} << 24) | (std::uint64_t{c[2]} << 48);
+      const std::uint64_t w1 = (std::uint64_t{c[2]} >> 16) | (std::uint64_t{c[3]} << 8) |
+                               (std::uint64_t{c[4]} << 32) | (std::uint64_t{c[5]} << 56);
+      const std::uint64_t w2 =
+          (std::uint64_t{c[5]} >> 8) | (std::uint64_t{c[6]} << 16) | (std::uint64_t{c[7]} << 40);
+      std::memcpy(rgb + 3 * u, &w0, 8);
+      std::memcpy(rgb + 3 * u + 8, &w1, 8);
+      std::memcpy(rgb + 3 * u + 16, &w2, 8);
+    }
+    for (; u < width; ++u) {
+      for (int ch = 0; ch < 3; ++ch)
+        rgb[3 * u + ch] = static_cast<std::uint8_t>(packed[u] >> (8 * ch));
+    }
     if (!noise) {
-      for (int u = 0; u < width; ++u) {
-        depth[u] = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
+      for (int x = 0; x < width; ++x) {
+        depth[x] = t[x] * static_cast<float>((t[x] >= min_depth) & (t[x] <= max_depth));
       }
       continue;
     }
@@ -852,12 +960,12 @@ void Renderer::Impl::shade(const Eigen::Isometry3d& /*world_T_camera*/, std::uin
                                (detail::QuantileNormal::kLevels - 1)];
       }
     }
-    for (int u = 0; u < width; ++u) {
-      const float z = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
+    for (int x = 0; x < width; ++x) {
+      const float z = t[x] * static_cast<float>((t[x] >= min_depth) & (t[x] <= max_depth));
       const float dz = z - noise_c;
-      const float noisy = z + (noise_a + noise_b * dz * dz) * gauss[u];
+      const float noisy = z + (noise_a + noise_b * dz * dz) * gauss[x];
       // A reading pushed outside [min, max] by the noise becomes invalid.
-      depth[u] =
+      depth[x] =
           noisy * static_cast<float>((z != 0.0f) & (noisy >= min_depth) & (noisy <= max_depth));
     }
   }

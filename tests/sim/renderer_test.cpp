@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -619,6 +621,48 @@ TEST(Renderer, ReusedFrameAndConcurrentCallsGiveIdenticalResults) {
     EXPECT_EQ(frames[t].labels, reference.labels);
     EXPECT_EQ(scans[t].ranges_m, reference_scan.ranges_m);
   }
+}
+
+// The renderer runs its per-pixel kernels in an AVX2 build where the CPU has it; the baseline
+// build (COSEEK_RENDER_KERNELS=baseline) must give the same bytes, noise included. On a CPU
+// without AVX2 both renderers below use the baseline build.
+TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytes) {
+  Scene scene = small_office();
+  std::vector<Target> apples;
+  for (int i = 0; i < 3; ++i) {
+    Target apple;
+    apple.desk_id = i + 1;
+    apple.radius_m = 0.04;
+    apple.center = {1.4 + 1.6 * i, 3.4, scene.desks[i].top_height_m + apple.radius_m};
+    apples.push_back(apple);
+  }
+  const ScenePrimitives primitives = build_primitives(scene, apples);
+  ASSERT_EQ(setenv("COSEEK_RENDER_KERNELS", "baseline", 1), 0);
+  Renderer baseline(primitives);
+  ASSERT_EQ(unsetenv("COSEEK_RENDER_KERNELS"), 0);
+  Renderer fast(primitives);
+  for (Renderer* r : {&baseline, &fast}) r->set_person(Eigen::Vector2d(3.0, 2.2));
+  const std::vector<Eigen::Isometry3d> poses = {
+      camera_pose(Pose2{1.0, 1.0, 0.8}, 0.0, -0.4), camera_pose(Pose2{3.0, 1.2, 1.6}, 0.1, -0.2),
+      camera_pose(Pose2{2.5, 2.0, 0.3}, 0.0, 0.0),  // the person fills most of the view
+      camera_pose(Pose2{4.5, 1.5, 2.4}, -0.3, -0.6)};
+  std::size_t curved = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    geometry::Rng ra(11 + i), rb(11 + i);
+    const perception::RgbdFrame a = baseline.render_rgbd(poses[i], 0.0, ra);
+    const perception::RgbdFrame b = fast.render_rgbd(poses[i], 0.0, rb);
+    ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
+    EXPECT_EQ(std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)), 0)
+        << "pose " << i;
+    EXPECT_EQ(a.rgb, b.rgb) << "pose " << i;
+    EXPECT_EQ(a.labels, b.labels) << "pose " << i;
+    for (std::uint16_t l : a.labels) {
+      const ElementKind kind = label_kind(l);
+      curved += kind == ElementKind::kTarget || kind == ElementKind::kPerson;
+    }
+  }
+  // The views include the curved surfaces (apples, person), not only box faces.
+  EXPECT_GT(curved, 1000u);
 }
 
 TEST(Renderer, MovedRendererStillRenders) {
