@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -192,6 +193,13 @@ std::string_view to_string(DetectionKind kind) {
 }
 
 ColorDetector::ColorDetector(ColorDetectorOptions options) : options_(std::move(options)) {
+  // OpenCV's own thread pool (TBB on Debian) off, once per process, before any detection: a
+  // detector works on one frame at a time in the caller's thread (parallel runs are parallel
+  // trials, each on its own thread), so the pool's workers only compete for those cores and spin
+  // in sched_yield between the small per-frame calls. Serial calls give the same results.
+  // Process-wide and not safe while OpenCV runs parallel work, hence here and only once.
+  static std::once_flag serial_opencv;
+  std::call_once(serial_opencv, [] { cv::setNumThreads(1); });
   check_range(options_.target, "target");
   check_range(options_.person, "person");
   check_probability(options_.target_miss_probability, "target_miss_probability");

@@ -620,7 +620,9 @@ Renderer::Renderer(const ScenePrimitives& primitives, CameraOptions camera, Lase
   m.avx2_kernels =
       __builtin_cpu_supports("avx2") && !(kernels != nullptr && std::string(kernels) == "baseline");
 #endif
-  m.device = rtcNewDevice(nullptr);
+  // One build thread: the static scene is built once and the person's (two primitives) at every
+  // move, where a pool of build threads would only wake up and spin next to the caller's thread.
+  m.device = rtcNewDevice("threads=1");
   if (!m.device) throw std::runtime_error("Embree: rtcNewDevice failed");
   m.static_scene = rtcNewScene(m.device);
   m.person_scene = rtcNewScene(m.device);
