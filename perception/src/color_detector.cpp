@@ -1,6 +1,7 @@
 #include "coseek/perception/color_detector.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -36,7 +37,7 @@ void check_probability(double p, const char* name) {
 // Buffers reused across calls on one thread (no allocation and page faults per frame).
 struct Workspace {
   cv::Mat hsv, mask, high, opened, labels, stats, centroids;
-  cv::Mat rgb_even, hsv_even, mask_even, high_even;  // the even pixels (2u, 2v) only
+  cv::Mat rgb_even, hsv_even;  // the even pixels (2u, 2v) only
 };
 Workspace& workspace() {
   thread_local Workspace ws;
@@ -70,21 +71,45 @@ struct Region {
   int valid = 0;
 };
 
-// Where the opened mask of `range` can be non-zero, from the HSV of the even pixels: with an
+// Whether an HSV pixel lies in `range`: the test of in_hsv_range (cv::inRange on each bound,
+// inclusive, with the two hue intervals of a wrapping range).
+[[nodiscard]] inline bool in_range(const HsvRange& r, int h, int s, int v) {
+  const bool hue = r.hue_min <= r.hue_max ? h >= r.hue_min && h <= r.hue_max
+                                          : (h >= r.hue_min && h <= 179) || h <= r.hue_max;
+  return hue && s >= r.saturation_min && v >= r.value_min;
+}
+
+// Where the opened mask of each range can be non-zero, from the HSV of the even pixels: with an
 // opening of side k >= 2 every pixel that survives lies in a k x k square of in-range pixels,
 // which holds an even pixel, so the surviving pixels lie within k - 1 of the even in-range pixels'
-// bounding box. Empty when no even pixel is in range.
-cv::Rect candidate_box(const cv::Mat& hsv_even, const HsvRange& range, int kernel_px, int width,
-                       int height) {
-  Workspace& ws = workspace();
-  in_hsv_range(hsv_even, range, ws.mask_even, ws.high_even);
-  if (cv::countNonZero(ws.mask_even) == 0) return {};
-  const cv::Rect b = cv::boundingRect(ws.mask_even);
-  const int x0 = std::max(0, 2 * b.x - (kernel_px - 1));
-  const int y0 = std::max(0, 2 * b.y - (kernel_px - 1));
-  const int x1 = std::min(width - 1, 2 * (b.x + b.width - 1) + (kernel_px - 1));
-  const int y1 = std::min(height - 1, 2 * (b.y + b.height - 1) + (kernel_px - 1));
-  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+// bounding box. Empty when no even pixel is in range. Both ranges in one pass over the pixels.
+std::array<cv::Rect, 2> candidate_boxes(const cv::Mat& hsv_even,
+                                        const std::array<const HsvRange*, 2>& ranges, int kernel_px,
+                                        int width, int height) {
+  std::array<int, 2> x_lo{hsv_even.cols, hsv_even.cols}, x_hi{-1, -1};
+  std::array<int, 2> y_lo{hsv_even.rows, hsv_even.rows}, y_hi{-1, -1};
+  for (int y = 0; y < hsv_even.rows; ++y) {
+    const std::uint8_t* px = hsv_even.ptr<std::uint8_t>(y);
+    for (int x = 0; x < hsv_even.cols; ++x, px += 3) {
+      for (int r = 0; r < 2; ++r) {
+        if (!in_range(*ranges[r], px[0], px[1], px[2])) continue;
+        x_lo[r] = std::min(x_lo[r], x);
+        x_hi[r] = std::max(x_hi[r], x);
+        y_lo[r] = std::min(y_lo[r], y);
+        y_hi[r] = y;
+      }
+    }
+  }
+  std::array<cv::Rect, 2> out;
+  for (int r = 0; r < 2; ++r) {
+    if (x_hi[r] < 0) continue;
+    const int x0 = std::max(0, 2 * x_lo[r] - (kernel_px - 1));
+    const int y0 = std::max(0, 2 * y_lo[r] - (kernel_px - 1));
+    const int x1 = std::min(width - 1, 2 * x_hi[r] + (kernel_px - 1));
+    const int y1 = std::min(height - 1, 2 * y_hi[r] + (kernel_px - 1));
+    out[r] = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+  }
+  return out;
 }
 
 // The components of the pixels in `range`, opened, with at least `min_area` pixels, in label
@@ -249,8 +274,10 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
       }
     }
     cv::cvtColor(ws.rgb_even, ws.hsv_even, cv::COLOR_RGB2HSV);
-    target_box = candidate_box(ws.hsv_even, options_.target, kernel, w, h);
-    person_box = candidate_box(ws.hsv_even, options_.person, kernel, w, h);
+    const std::array<cv::Rect, 2> boxes =
+        candidate_boxes(ws.hsv_even, {&options_.target, &options_.person}, kernel, w, h);
+    target_box = boxes[0];
+    person_box = boxes[1];
     hsv.create(h, w, CV_8UC3);
     for (const cv::Rect& box : {target_box, person_box}) {
       if (box.empty()) continue;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -465,6 +466,39 @@ TEST(ColorDetector, RegionsAtTheImageBorder) {
   EXPECT_EQ(corner.bbox.v_max, h - 1);
   EXPECT_NEAR(corner.centroid_px.x(), w - 3.5, 1e-9);
   EXPECT_NEAR(corner.centroid_px.y(), h - 4.5, 1e-9);
+}
+
+// The opening works only inside the boxes that the even pixels bound (one box per range, found in
+// one pass): squares of both sides of the wrapping apple hue, at opposite corners and in the
+// middle, and a clothing square in another corner are all found whole.
+TEST(ColorDetector, CandidateBoxesCoverBothHueSidesAndTheCorners) {
+  RgbdFrame frame;
+  frame.intrinsics = CameraIntrinsics::from_fov(640, 480, 58.0, 45.0);
+  const int w = frame.intrinsics.width, h = frame.intrinsics.height;
+  frame.rgb.assign(static_cast<std::size_t>(w * h * 3), 100);  // grey: saturation 0
+  frame.depth_m.assign(static_cast<std::size_t>(w * h), 2.0f);
+  auto paint = [&](int u0, int v0, int n, std::array<std::uint8_t, 3> c) {
+    for (int v = v0; v < v0 + n; ++v)
+      for (int u = u0; u < u0 + n; ++u)
+        std::copy(c.begin(), c.end(), frame.rgb.begin() + 3 * frame.pixel(u, v));
+  };
+  paint(1, 1, 8, {200, 20, 20});          // hue 0
+  paint(w - 9, h - 9, 8, {200, 20, 60});  // hue 173: the upper side of the range 170-10
+  paint(301, 201, 8, {200, 60, 20});      // hue 7
+  paint(w - 27, 1, 25, {20, 160, 60});    // clothing
+  const std::vector<Detection> ds = ColorDetector().detect(frame);
+  ASSERT_EQ(count_kind(ds, DetectionKind::kTarget), 3);
+  ASSERT_EQ(count_kind(ds, DetectionKind::kPerson), 1);
+  const std::vector<std::array<int, 2>> corners = {{1, 1}, {301, 201}, {w - 9, h - 9}};
+  for (std::size_t i = 0; i < 3; ++i) {  // raster order
+    EXPECT_EQ(ds[i].kind, DetectionKind::kTarget);
+    EXPECT_EQ(ds[i].pixel_count, 64) << i;
+    EXPECT_EQ(ds[i].bbox.u_min, corners[i][0]) << i;
+    EXPECT_EQ(ds[i].bbox.v_min, corners[i][1]) << i;
+    EXPECT_EQ(ds[i].bbox.u_max, corners[i][0] + 7) << i;
+  }
+  EXPECT_EQ(ds[3].pixel_count, 625);
+  EXPECT_EQ(ds[3].bbox.u_min, w - 27);
 }
 
 TEST(ColorDetector, BadInput) {
