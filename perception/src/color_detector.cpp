@@ -71,28 +71,38 @@ struct Region {
   int valid = 0;
 };
 
-// Whether an HSV pixel lies in `range`: the test of in_hsv_range (cv::inRange on each bound,
-// inclusive, with the two hue intervals of a wrapping range).
-[[nodiscard]] inline bool in_range(const HsvRange& r, int h, int s, int v) {
-  const bool hue = r.hue_min <= r.hue_max ? h >= r.hue_min && h <= r.hue_max
-                                          : (h >= r.hue_min && h <= 179) || h <= r.hue_max;
-  return hue && s >= r.saturation_min && v >= r.value_min;
-}
-
 // Where the opened mask of each range can be non-zero, from the HSV of the even pixels: with an
 // opening of side k >= 2 every pixel that survives lies in a k x k square of in-range pixels,
 // which holds an even pixel, so the surviving pixels lie within k - 1 of the even in-range pixels'
-// bounding box. Empty when no even pixel is in range. Both ranges in one pass over the pixels.
+// bounding box. Empty when no even pixel is in range. Both ranges in one pass over the pixels,
+// with the test of in_hsv_range (each channel inside its bounds, inclusive; a wrapping hue range
+// is the union of its two intervals) as one table per channel: bit r set where the value passes
+// range r.
 std::array<cv::Rect, 2> candidate_boxes(const cv::Mat& hsv_even,
                                         const std::array<const HsvRange*, 2>& ranges, int kernel_px,
                                         int width, int height) {
+  std::array<std::uint8_t, 256> hue{}, saturation{}, value{};
+  for (int r = 0; r < 2; ++r) {
+    const HsvRange& range = *ranges[r];
+    const auto bit = static_cast<std::uint8_t>(1u << r);
+    for (int x = 0; x < 256; ++x) {
+      const bool h = range.hue_min <= range.hue_max
+                         ? x >= range.hue_min && x <= range.hue_max
+                         : (x >= range.hue_min && x <= 179) || x <= range.hue_max;
+      if (h) hue[x] |= bit;
+      if (x >= range.saturation_min) saturation[x] |= bit;
+      if (x >= range.value_min) value[x] |= bit;
+    }
+  }
   std::array<int, 2> x_lo{hsv_even.cols, hsv_even.cols}, x_hi{-1, -1};
   std::array<int, 2> y_lo{hsv_even.rows, hsv_even.rows}, y_hi{-1, -1};
   for (int y = 0; y < hsv_even.rows; ++y) {
     const std::uint8_t* px = hsv_even.ptr<std::uint8_t>(y);
     for (int x = 0; x < hsv_even.cols; ++x, px += 3) {
+      const unsigned in = hue[px[0]] & saturation[px[1]] & value[px[2]];
+      if (in == 0) continue;
       for (int r = 0; r < 2; ++r) {
-        if (!in_range(*ranges[r], px[0], px[1], px[2])) continue;
+        if (!(in & (1u << r))) continue;
         x_lo[r] = std::min(x_lo[r], x);
         x_hi[r] = std::max(x_hi[r], x);
         y_lo[r] = std::min(y_lo[r], y);
@@ -224,7 +234,7 @@ ColorDetector::ColorDetector(ColorDetectorOptions options) : options_(std::move(
   // in sched_yield between the small per-frame calls. Serial calls give the same results.
   // Process-wide and not safe while OpenCV runs parallel work, hence here and only once.
   static std::once_flag serial_opencv;
-  std::call_once(serial_opencv, [] { cv::setNumThreads(1); });
+  std::call_once(serial_opencv, [] { cv::setNumThreads(0); });
   check_range(options_.target, "target");
   check_range(options_.person, "person");
   check_probability(options_.target_miss_probability, "target_miss_probability");

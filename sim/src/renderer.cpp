@@ -410,6 +410,36 @@ CameraScratch& camera_scratch() {
   return scratch;
 }
 
+// Per-thread beam directions of the last scan: a scan from the same heading (the robot standing,
+// talking or looking around) takes them instead of a sine and cosine per beam.
+struct LaserScratch {
+  double yaw_rad = std::numeric_limits<double>::quiet_NaN();
+  double angle_min_rad = 0.0, angle_increment_rad = 0.0;
+  std::vector<float> dir_x, dir_y;
+
+  // The directions for this heading and beam layout (computed as the scan always did).
+  void prepare(double yaw, const mapping::LaserScan& scan, std::size_t n_beams) {
+    if (yaw == yaw_rad && scan.angle_min_rad == angle_min_rad &&
+        scan.angle_increment_rad == angle_increment_rad && dir_x.size() == n_beams)
+      return;
+    yaw_rad = yaw;
+    angle_min_rad = scan.angle_min_rad;
+    angle_increment_rad = scan.angle_increment_rad;
+    dir_x.resize(n_beams);
+    dir_y.resize(n_beams);
+    for (std::size_t i = 0; i < n_beams; ++i) {
+      const double bearing = yaw + scan.bearing(i);
+      dir_x[i] = static_cast<float>(std::cos(bearing));
+      dir_y[i] = static_cast<float>(std::sin(bearing));
+    }
+  }
+};
+
+LaserScratch& laser_scratch() {
+  thread_local LaserScratch scratch;
+  return scratch;
+}
+
 }  // namespace
 
 Eigen::Isometry3d camera_pose(const geometry::Pose2& base, double pan_rad, double tilt_rad,
@@ -1006,16 +1036,18 @@ mapping::LaserScan Renderer::scan(const geometry::Pose2& world_T_laser, double t
   alignas(64) int valid[16];
   alignas(64) RTCRayHit16 packet;
   const float range_max = static_cast<float>(o.range_max_m);
+  LaserScratch& beams = laser_scratch();
+  beams.prepare(world_T_laser.yaw, out, n_beams);
   for (std::size_t first = 0; first < n_beams; first += 16) {
     for (std::size_t j = 0; j < 16; ++j) {
       const std::size_t i = first + j;
       valid[j] = i < n_beams ? -1 : 0;
-      const double bearing = world_T_laser.yaw + out.bearing(std::min(i, n_beams - 1));
+      const std::size_t beam = std::min(i, n_beams - 1);
       packet.ray.org_x[j] = static_cast<float>(world_T_laser.x);
       packet.ray.org_y[j] = static_cast<float>(world_T_laser.y);
       packet.ray.org_z[j] = static_cast<float>(o.height_m);
-      packet.ray.dir_x[j] = static_cast<float>(std::cos(bearing));
-      packet.ray.dir_y[j] = static_cast<float>(std::sin(bearing));
+      packet.ray.dir_x[j] = beams.dir_x[beam];
+      packet.ray.dir_y[j] = beams.dir_y[beam];
       packet.ray.dir_z[j] = 0.0f;
       packet.ray.tnear[j] = 0.0f;
       packet.ray.tfar[j] = range_max;
