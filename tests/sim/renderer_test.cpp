@@ -665,6 +665,31 @@ TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytes) {
   EXPECT_GT(curved, 1000u);
 }
 
+// Scans reuse the beam directions of the previous scan on the same thread while the heading is the
+// same: a sequence of headings and positions gives the scans a fresh thread computes for each.
+TEST(Laser, KeptBeamDirectionsGiveTheScansOfAFreshThread) {
+  const Scene scene = small_office();
+  Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
+  const std::vector<Pose2> poses = {{1.0, 1.0, 0.3}, {1.0, 1.0, 0.3}, {2.0, 1.5, 0.3},
+                                    {2.0, 1.5, 1.2}, {1.0, 1.0, 0.3}, {3.0, 2.0, -2.0}};
+  geometry::Rng rng(1);
+  for (const Pose2& p : poses) {
+    const mapping::LaserScan kept = renderer.scan(p, 0.0, rng);
+    mapping::LaserScan fresh;
+    std::thread([&] { fresh = renderer.scan(p, 0.0, rng); }).join();
+    EXPECT_EQ(kept.ranges_m, fresh.ranges_m) << p.x << " " << p.y << " " << p.yaw;
+  }
+  // A different beam layout on the same thread and heading.
+  LaserOptions coarse = noiseless_laser();
+  coarse.step_deg = 1.0;
+  Renderer other(build_primitives(scene, {}), noiseless_camera(), coarse);
+  const mapping::LaserScan a = other.scan(poses[0], 0.0, rng);
+  mapping::LaserScan b;
+  std::thread([&] { b = other.scan(poses[0], 0.0, rng); }).join();
+  EXPECT_EQ(a.ranges_m.size(), 271u);
+  EXPECT_EQ(a.ranges_m, b.ranges_m);
+}
+
 TEST(Renderer, MovedRendererStillRenders) {
   const Scene scene = small_office();
   Renderer a(build_primitives(scene, {}), noiseless_camera());
