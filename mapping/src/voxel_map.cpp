@@ -79,11 +79,14 @@ class FrameGrid {
   }
   [[nodiscard]] int lo(int axis) const { return lo_[axis]; }
   [[nodiscard]] int n(int axis) const { return n_[axis]; }
-  // The flags at a linear index (recorded for clear()).
-  std::uint8_t& at_index(std::size_t i) {
+  // Flags the voxel at a linear index free unless it is flagged occupied or free already; true
+  // when it was flagged now. Only a cell that becomes non-zero is recorded for clear().
+  bool mark_free(std::size_t i) {
     std::uint8_t& c = cells_[i];
+    if (c & (kOccupied | kFree)) return false;
     if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
-    return c;
+    c |= kFree;
+    return true;
   }
 
  private:
@@ -145,7 +148,6 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
                     const octomap::OcTreeKey& key_end, FrameGrid& grid,
                     std::vector<octomap::OcTreeKey>& free_keys) {
   if (key_origin == key_end) return;
-  constexpr std::uint8_t kSeen = FrameGrid::kOccupied | FrameGrid::kFree;
   int d[3];
   bool inside = true;
   for (int i = 0; i < 3; ++i) {
@@ -154,10 +156,7 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
   }
   std::ptrdiff_t index = inside ? static_cast<std::ptrdiff_t>(grid.index_of(d)) : 0;
   auto visit = [&](const octomap::OcTreeKey& k) {
-    std::uint8_t& f = grid.at_index(static_cast<std::size_t>(index));
-    if (f & kSeen) return;
-    f |= FrameGrid::kFree;
-    free_keys.push_back(k);
+    if (grid.mark_free(static_cast<std::size_t>(index))) free_keys.push_back(k);
   };
   // Off the box (an origin outside it): fall back to full tests for this ray.
   if (!inside) {
@@ -234,9 +233,7 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
                static_cast<unsigned>(d2) < n2;
       if (!in_box) continue;
     }
-    std::uint8_t& f = grid.at_index(static_cast<std::size_t>(index));
-    if (f & kSeen) continue;
-    f |= FrameGrid::kFree;
+    if (!grid.mark_free(static_cast<std::size_t>(index))) continue;
     free_keys.emplace_back(static_cast<octomap::key_type>(k0), static_cast<octomap::key_type>(k1),
                            static_cast<octomap::key_type>(k2));
   }
