@@ -16,6 +16,9 @@
 // user geometry with exact analytic intersection; the person is a second user geometry in a scene
 // of its own that set_person() updates and enables or disables.
 //
+// The per-pixel work is also compiled for AVX2 and chosen at run time where the CPU has it; both
+// builds do the same IEEE operations in the same order (no FMA), so they give the same bytes.
+//
 // Each call is single-threaded and uses no mutable state besides the Embree scene and per-thread
 // scratch buffers, so one Renderer can be used const from several threads at once.
 
@@ -75,7 +78,7 @@ struct Surface {
 };
 
 // The box faces' shaded colours and labels, one array per channel for the per-pixel lookup of
-// shade() (vector gathers), then one entry for "nothing hit" (black, label 0).
+// shade(), then one entry for "nothing hit" (black, label 0).
 struct FaceShades {
   std::vector<float> red{0.0f}, green{0.0f}, blue{0.0f};
   std::vector<std::uint32_t> label{0u};
