@@ -51,4 +51,48 @@ void BM_FmmFreshAfterReveal(benchmark::State& state) {
 }
 BENCHMARK(BM_FmmFreshAfterReveal)->Unit(benchmark::kMillisecond);
 
+// The robot's person fields on an office-sized map (420 x 420 cells at 0.05 m, explored up to its
+// middle): a desk's field (sources on its outline, occupied cells) and a point's field, solved
+// back to back as the route prediction does after a map change.
+g::FmmIncrementalScenario office_map() { return g::fmm_incremental_scenario(420); }
+
+std::vector<g::Cell> block_outline(const g::Grid2& grid, std::vector<g::Occupancy>& occ, g::Cell lo,
+                                   g::Cell hi) {
+  std::vector<g::Cell> out;
+  for (int y = lo.y; y <= hi.y; ++y) {
+    for (int x = lo.x; x <= hi.x; ++x) {
+      occ[grid.index({x, y})] = g::Occupancy::kOccupied;
+      if (x == lo.x || x == hi.x || y == lo.y || y == hi.y) out.push_back({x, y});
+    }
+  }
+  return out;
+}
+
+void BM_FmmOfficeDeskField(benchmark::State& state) {
+  g::FmmIncrementalScenario s = office_map();
+  const g::Cell c = s.source;
+  const auto outline =
+      block_outline(s.grid, s.occupancy, {c.x + 10, c.y + 10}, {c.x + 33, c.y + 23});
+  const g::SpeedMap speeds(s.grid, s.occupancy);
+  const g::FieldSources src{{}, outline};
+  for (auto _ : state) {
+    g::TravelTimeField f(speeds, src);
+    benchmark::DoNotOptimize(f.reachable_cells());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
+}
+BENCHMARK(BM_FmmOfficeDeskField)->Unit(benchmark::kMicrosecond);
+
+void BM_FmmOfficePointField(benchmark::State& state) {
+  const g::FmmIncrementalScenario s = office_map();
+  const g::SpeedMap speeds(s.grid, s.occupancy);
+  const g::FieldSources src{{s.grid.center_of(s.source)}, {}};
+  for (auto _ : state) {
+    g::TravelTimeField f(speeds, src);
+    benchmark::DoNotOptimize(f.reachable_cells());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
+}
+BENCHMARK(BM_FmmOfficePointField)->Unit(benchmark::kMicrosecond);
+
 }  // namespace

@@ -56,6 +56,35 @@ SpeedMap::SpeedMap(const Grid2& grid, std::vector<Occupancy> occupancy, const Sp
     }
   }
   for (std::size_t i = 0; i < occupancy_.size(); ++i) speed_[i] = speed_for(i);
+  row_passable_.assign(static_cast<std::size_t>(h), 0);
+  col_passable_.assign(static_cast<std::size_t>(w), 0);
+  for (int y = 0; y < h; ++y) {
+    const double* row = speed_.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    std::int32_t n = 0;
+    for (int x = 0; x < w; ++x) {
+      const std::int32_t pass = row[x] > 0.0 ? 1 : 0;
+      n += pass;
+      col_passable_[static_cast<std::size_t>(x)] += pass;
+    }
+    row_passable_[static_cast<std::size_t>(y)] = n;
+  }
+}
+
+bool SpeedMap::passable_bounds(Cell* lo, Cell* hi) const {
+  const auto first = [](const std::vector<std::int32_t>& v) {
+    return static_cast<int>(std::find_if(v.begin(), v.end(), [](std::int32_t n) { return n > 0; }) -
+                            v.begin());
+  };
+  const auto last = [](const std::vector<std::int32_t>& v) {
+    return static_cast<int>(v.rend() - std::find_if(v.rbegin(), v.rend(),
+                                                    [](std::int32_t n) { return n > 0; })) -
+           1;
+  };
+  const int y0 = first(row_passable_);
+  if (y0 >= static_cast<int>(row_passable_.size())) return false;
+  *lo = {first(col_passable_), y0};
+  *hi = {last(col_passable_), last(row_passable_)};
+  return true;
 }
 
 SpeedMap SpeedMap::all_free(const Grid2& grid, const SpeedOptions& options) {
@@ -101,6 +130,12 @@ std::vector<std::size_t> SpeedMap::apply(const std::vector<Change>& changes) {
   for (std::size_t i : touched) {
     const double s = speed_for(i);
     if (s != speed_[i]) {
+      const std::int32_t delta = (s > 0.0 ? 1 : 0) - (speed_[i] > 0.0 ? 1 : 0);
+      if (delta != 0) {
+        const Cell c = grid_.cell_at(i);
+        row_passable_[static_cast<std::size_t>(c.y)] += delta;
+        col_passable_[static_cast<std::size_t>(c.x)] += delta;
+      }
       speed_[i] = s;
       changed.push_back(i);
     }

@@ -119,8 +119,41 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
     throw Error("travel time field: order must be 1 or 2, got " + std::to_string(options_.order));
   }
   if (std::isnan(options_.max_time_s)) throw Error("travel time field: max_time_s is NaN");
-  stride_ = grid_.width + 2 * kPad;
-  const std::size_t n = static_cast<std::size_t>(stride_) * (grid_.height + 2 * kPad);
+  allocate(speeds);
+  initialise();
+}
+
+TravelTimeField::~TravelTimeField() {
+  release_pooled(t_);
+  release_pooled(state_);
+  release_pooled(speed_class_);
+  release_pooled(target_flag_);
+}
+
+void TravelTimeField::allocate(const SpeedMap& speeds) {
+  // The box: passable cells, sources and targets (every other cell is blocked and never reached,
+  // so the march over the box is the march over the whole grid, cell for cell; row-major order
+  // and with it every tie is kept).
+  Cell lo{0, 0}, hi{-1, -1};
+  bool any = speeds.passable_bounds(&lo, &hi);
+  const auto include = [&](const Cell& c) {
+    if (!grid_.contains(c)) return;
+    if (!any) {
+      lo = hi = c;
+      any = true;
+      return;
+    }
+    lo = {std::min(lo.x, c.x), std::min(lo.y, c.y)};
+    hi = {std::max(hi.x, c.x), std::max(hi.y, c.y)};
+  };
+  for (const Eigen::Vector2d& p : sources_.points) include(grid_.cell_of(p));
+  for (const Cell& c : sources_.cells) include(c);
+  for (const Cell& c : options_.stop_at_cells) include(c);
+  box_lo_ = any ? lo : Cell{0, 0};
+  box_width_ = any ? hi.x - lo.x + 1 : 0;
+  box_height_ = any ? hi.y - lo.y + 1 : 0;
+  stride_ = box_width_ + 2 * kPad;
+  const std::size_t n = static_cast<std::size_t>(stride_) * (box_height_ + 2 * kPad);
   // Until initialise(): t_ is +inf at passable cells and -inf at blocked ones (the border too),
   // the layout of the uniform march, written in the same pass as the classes.
   // The padding of t_ is written here, its cells in the pass below (no fill pass before it).
@@ -128,36 +161,44 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
   const std::size_t pad_rows = static_cast<std::size_t>(kPad) * static_cast<std::size_t>(stride_);
   std::fill(t_.begin(), t_.begin() + static_cast<std::ptrdiff_t>(pad_rows), -kInf);
   std::fill(t_.end() - static_cast<std::ptrdiff_t>(pad_rows), t_.end(), -kInf);
-  for (int y = 0; y < grid_.height; ++y) {
-    double* row = t_.data() + padded({0, y});
+  const int x0 = box_lo_.x, y0 = box_lo_.y;
+  for (int y = y0; y < y0 + box_height_; ++y) {
+    double* row = t_.data() + padded({x0, y});
     std::fill(row - kPad, row, -kInf);
-    std::fill(row + grid_.width, row + grid_.width + kPad, -kInf);
+    std::fill(row + box_width_, row + box_width_ + kPad, -kInf);
   }
   assign_pooled(state_, n, std::uint8_t{kBlocked});
   assign_pooled(speed_class_, n, std::uint8_t{0});
   palette_ = {kInf};
   palette_speed_ = {0.0};
   const std::vector<double>& sp = speeds.speeds();
+  const auto speed_row = [&](int y) {
+    return sp.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(grid_.width) + x0;
+  };
   // Most maps have one passable speed: classify without branches (random clutter would
-  // mispredict them), and per cell through the palette only if a second speed shows up.
+  // mispredict them), and per cell through the palette only if a second speed shows up. The
+  // first passable cell of the box in row-major order is the grid's (the box holds them all).
   double first_speed = 0.0;
-  for (const double v : sp) {
-    if (v > 0.0) {
-      first_speed = v;
-      break;
+  for (int y = y0; y < y0 + box_height_ && !(first_speed > 0.0); ++y) {
+    const double* row = speed_row(y);
+    for (int x = 0; x < box_width_; ++x) {
+      if (row[x] > 0.0) {
+        first_speed = row[x];
+        break;
+      }
     }
   }
   const std::uint8_t first_class = first_speed > 0.0 ? speed_class(first_speed) : 0;
   std::uint64_t inf_bits;
   std::memcpy(&inf_bits, &kInf, sizeof inf_bits);
   bool mixed = false;
-  for (int y = 0; y < grid_.height; ++y) {
-    const double* row = sp.data() + static_cast<std::size_t>(y) * grid_.width;
-    const std::size_t p0 = static_cast<std::size_t>(padded({0, y}));
+  for (int y = y0; y < y0 + box_height_; ++y) {
+    const double* row = speed_row(y);
+    const std::size_t p0 = static_cast<std::size_t>(padded({x0, y}));
     std::uint8_t* cls = speed_class_.data() + p0;
     std::uint8_t* st = state_.data() + p0;
     double* t = t_.data() + p0;
-    for (int x = 0; x < grid_.width; ++x) {
+    for (int x = 0; x < box_width_; ++x) {
       const bool pass = row[x] > 0.0;
       mixed |= pass & (row[x] != first_speed);
       const auto mask = static_cast<std::uint8_t>(-static_cast<int>(pass));
@@ -168,25 +209,71 @@ TravelTimeField::TravelTimeField(const SpeedMap& speeds, FieldSources sources,
     }
   }
   if (mixed) {
-    for (int y = 0; y < grid_.height; ++y) {
-      const std::size_t row = static_cast<std::size_t>(y) * grid_.width;
-      std::int32_t pi = padded({0, y});
-      for (int x = 0; x < grid_.width; ++x, ++pi) {
-        const std::uint8_t k = speed_class(sp[row + x]);
+    for (int y = y0; y < y0 + box_height_; ++y) {
+      const double* row = speed_row(y);
+      std::int32_t pi = padded({x0, y});
+      for (int x = 0; x < box_width_; ++x, ++pi) {
+        const std::uint8_t k = speed_class(row[x]);
         speed_class_[pi] = k;
         state_[pi] = k != 0 ? kUnknown : kBlocked;
         t_[pi] = k != 0 ? kInf : -kInf;
       }
     }
   }
-  initialise();
 }
 
-TravelTimeField::~TravelTimeField() {
+void TravelTimeField::grow_to_grid() {
+  if (box_lo_.x == 0 && box_lo_.y == 0 && box_width_ == grid_.width &&
+      box_height_ == grid_.height) {
+    return;
+  }
+  // Cells outside the box are blocked and unreached: +inf (the layout after initialise()),
+  // blocked, class 0, no target. Indices held elsewhere (sources, targets, the band's queue)
+  // move to the new layout.
+  const Cell old_lo = box_lo_;
+  const std::int32_t old_stride = stride_;
+  const int old_w = box_width_, old_h = box_height_;
+  const auto moved = [&](std::int32_t i) {
+    const int x = static_cast<int>(i % old_stride) - kPad + old_lo.x;
+    const int y = static_cast<int>(i / old_stride) - kPad + old_lo.y;
+    return static_cast<std::int32_t>((y + kPad) * (grid_.width + 2 * kPad) + (x + kPad));
+  };
+  detail::UninitVector<double> t;
+  std::vector<std::uint8_t> state, cls, flag;
+  const std::int32_t stride = grid_.width + 2 * kPad;
+  const std::size_t n = static_cast<std::size_t>(stride) * (grid_.height + 2 * kPad);
+  resize_pooled(t, n);
+  std::fill(t.begin(), t.end(), kInf);
+  assign_pooled(state, n, std::uint8_t{kBlocked});
+  assign_pooled(cls, n, std::uint8_t{0});
+  if (!target_flag_.empty()) assign_pooled(flag, n, std::uint8_t{0});
+  for (int y = 0; y < old_h; ++y) {
+    const std::int32_t from = (y + kPad) * old_stride + kPad;
+    const std::int32_t to = moved(from);
+    std::copy_n(t_.data() + from, old_w, t.data() + to);
+    std::copy_n(state_.data() + from, old_w, state.data() + to);
+    std::copy_n(speed_class_.data() + from, old_w, cls.data() + to);
+    if (!flag.empty()) std::copy_n(target_flag_.data() + from, old_w, flag.data() + to);
+  }
+  for (auto& s : source_list_) s.first = moved(s.first);
+  for (auto& i : targets_) i = moved(i);
+  for (auto& e : current_) e.i = moved(e.i);
+  for (auto& b : buckets_) {
+    for (auto& e : b) e.i = moved(e.i);
+  }
+  for (auto& e : overflow_) e.i = moved(e.i);
   release_pooled(t_);
   release_pooled(state_);
   release_pooled(speed_class_);
   release_pooled(target_flag_);
+  t_ = std::move(t);
+  state_ = std::move(state);
+  speed_class_ = std::move(cls);
+  target_flag_ = std::move(flag);
+  box_lo_ = {0, 0};
+  box_width_ = grid_.width;
+  box_height_ = grid_.height;
+  stride_ = stride;
 }
 
 std::uint8_t TravelTimeField::speed_class(double speed_mps) {
@@ -522,13 +609,15 @@ void TravelTimeField::extend_to(double max_time_s) {
 
 bool TravelTimeField::affected_by(const std::vector<std::size_t>& changed) const {
   const int reach = options_.order == 2 ? 2 : 1;
+  const auto reached = [&](const Cell& c) {
+    if (!in_box(c)) return false;  // blocked, unreached
+    const std::uint8_t st = state_[padded(c)];
+    return st == kFrozen || st == kBand;
+  };
   for (std::size_t idx : changed) {
     const Cell c = grid_.cell_at(idx);
-    const std::int32_t i = padded(c);
     for (int d = -reach; d <= reach; ++d) {
-      const std::int32_t a = i + d, b = i + d * stride_;
-      if (state_[a] == kFrozen || state_[a] == kBand) return true;
-      if (state_[b] == kFrozen || state_[b] == kBand) return true;
+      if (reached({c.x + d, c.y}) || reached({c.x, c.y + d})) return true;
     }
   }
   return false;
@@ -541,7 +630,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds) {
   for (int y = 0; y < grid_.height; ++y) {
     for (int x = 0; x < grid_.width; ++x) {
       const std::size_t idx = static_cast<std::size_t>(y) * grid_.width + x;
-      const double old = palette_speed_[speed_class_[padded({x, y})]];
+      const double old = in_box({x, y}) ? palette_speed_[speed_class_[padded({x, y})]] : 0.0;
       if (std::max(sp[idx], 0.0) != old) changed.push_back(idx);
     }
   }
@@ -559,6 +648,13 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
     stats.changed_cells = changed.size();
     stats.fresh_solve = true;
     return stats;
+  }
+  // A cell outside the box that became passable: the arrays cover the whole grid from now on.
+  for (std::size_t idx : changed) {
+    if (!in_box(grid_.cell_at(idx))) {
+      grow_to_grid();
+      break;
+    }
   }
   // Old times of reached cells (frozen or band), inf elsewhere.
   auto old_value = [&](std::int32_t i) {
@@ -644,7 +740,7 @@ FieldUpdateStats TravelTimeField::update(const SpeedMap& speeds,
 }
 
 double TravelTimeField::time_at(const Cell& c) const {
-  if (!grid_.contains(c)) return kInf;
+  if (!in_box(c)) return kInf;  // outside the box: blocked, unreached
   const std::int32_t i = padded(c);
   return state_[i] == kFrozen ? t_[i] : kInf;
 }
@@ -673,10 +769,10 @@ double TravelTimeField::time_at(const Eigen::Vector2d& p) const {
 
 std::vector<double> TravelTimeField::times() const {
   std::vector<double> out(grid_.size(), kInf);
-  for (int y = 0; y < grid_.height; ++y) {
-    std::int32_t pi = padded({0, y});
-    double* row = out.data() + static_cast<std::size_t>(y) * grid_.width;
-    for (int x = 0; x < grid_.width; ++x, ++pi) {
+  for (int y = box_lo_.y; y < box_lo_.y + box_height_; ++y) {
+    std::int32_t pi = padded({box_lo_.x, y});
+    double* row = out.data() + static_cast<std::size_t>(y) * grid_.width + box_lo_.x;
+    for (int x = 0; x < box_width_; ++x, ++pi) {
       if (state_[pi] == kFrozen) row[x] = t_[pi];
     }
   }
@@ -685,9 +781,9 @@ std::vector<double> TravelTimeField::times() const {
 
 std::size_t TravelTimeField::reachable_cells() const {
   std::size_t n = 0;
-  for (int y = 0; y < grid_.height; ++y) {
-    std::int32_t pi = padded({0, y});
-    for (int x = 0; x < grid_.width; ++x, ++pi) n += state_[pi] == kFrozen ? 1 : 0;
+  for (int y = box_lo_.y; y < box_lo_.y + box_height_; ++y) {
+    std::int32_t pi = padded({box_lo_.x, y});
+    for (int x = 0; x < box_width_; ++x, ++pi) n += state_[pi] == kFrozen ? 1 : 0;
   }
   return n;
 }
@@ -740,7 +836,7 @@ std::optional<std::vector<Eigen::Vector2d>> TravelTimeField::path_from(
   // (sources allowed at the end of the path).
   auto clear = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     for (const Cell& c : cells_on_segment(grid_, a, b)) {
-      if (!grid_.contains(c)) return false;
+      if (!in_box(c)) return false;  // outside the grid, or blocked
       const std::int32_t k = padded(c);
       if (speed_class_[k] == 0 && !is_source(k)) return false;
     }

@@ -86,6 +86,9 @@ class SpeedMap {
   [[nodiscard]] bool passable(const Cell& c) const {
     return grid_.contains(c) && speed_[grid_.index(c)] > 0.0;
   }
+  // The smallest cell box holding every passable cell (inclusive corners); false when no cell is
+  // passable. O(width + height): the map counts passable cells per row and per column.
+  [[nodiscard]] bool passable_bounds(Cell* lo, Cell* hi) const;
 
   // Applies occupancy changes; returns the row-major indices whose speed changed (sorted, unique).
   std::vector<std::size_t> apply(const std::vector<Change>& changes);
@@ -100,8 +103,10 @@ class SpeedMap {
   SpeedOptions options_;
   std::vector<Occupancy> occupancy_;
   std::vector<double> speed_;
-  std::vector<std::int32_t> blockers_;  // occupied cells within the inflation radius
-  std::vector<Cell> disk_;              // offsets within the inflation radius
+  std::vector<std::int32_t> blockers_;      // occupied cells within the inflation radius
+  std::vector<Cell> disk_;                  // offsets within the inflation radius
+  std::vector<std::int32_t> row_passable_;  // passable cells per row
+  std::vector<std::int32_t> col_passable_;  // passable cells per column
 };
 
 // Where the wave starts (T = 0): world points and/or cells (a desk outline, a frontier). A point
@@ -188,12 +193,21 @@ class TravelTimeField {
   [[nodiscard]] bool stop_now(double top_t, double floor_s) const;
   [[nodiscard]] std::uint8_t speed_class(double speed_mps);
   [[nodiscard]] double slowness(std::int32_t i) const { return palette_[speed_class_[i]]; }
+  // The arrays cover box_ (the passable cells, sources and targets; cells outside it are
+  // blocked and unreached) plus kPad cells around it.
   [[nodiscard]] std::int32_t padded(const Cell& c) const {
-    return static_cast<std::int32_t>((c.y + kPad) * stride_ + (c.x + kPad));
+    return static_cast<std::int32_t>((c.y - box_lo_.y + kPad) * stride_ + (c.x - box_lo_.x + kPad));
   }
   [[nodiscard]] Cell unpadded(std::int32_t i) const {
-    return {static_cast<int>(i % stride_) - kPad, static_cast<int>(i / stride_) - kPad};
+    return {static_cast<int>(i % stride_) - kPad + box_lo_.x,
+            static_cast<int>(i / stride_) - kPad + box_lo_.y};
   }
+  [[nodiscard]] bool in_box(const Cell& c) const {
+    return c.x >= box_lo_.x && c.y >= box_lo_.y && c.x < box_lo_.x + box_width_ &&
+           c.y < box_lo_.y + box_height_;
+  }
+  void allocate(const SpeedMap& speeds);  // box_, stride_ and the arrays' layout
+  void grow_to_grid();                    // box_ = the whole grid, the solution unchanged
   [[nodiscard]] double source_time(std::int32_t i) const;  // initial time, inf if no source
   [[nodiscard]] bool is_source(std::int32_t i) const { return source_time(i) < kInfiniteTime; }
 
@@ -202,6 +216,9 @@ class TravelTimeField {
   Grid2 grid_;
   TravelTimeOptions options_;
   FieldSources sources_;
+  Cell box_lo_;
+  int box_width_ = 0;
+  int box_height_ = 0;
   std::int32_t stride_ = 0;
   // Arrival times (padded): frozen times, tentative times in the band, inf elsewhere.
   detail::UninitVector<double> t_;
