@@ -311,8 +311,9 @@ void TravelTimeField::initialise() {
   const std::size_t n = t_.size();
   // A full first-order march with one passable speed from passable sources (every map without
   // passable unknown cells): the bucketed march of fmm_uniform_march.cpp.
-  bool uniform = options_.order == 1 && palette_.size() == 2 && options_.max_time_s == kInf &&
-                 targets_.empty();
+  const double max_s = options_.max_time_s;
+  bool uniform = options_.order == 1 && palette_.size() == 2 &&
+                 (max_s == kInf || options_.match_unbounded) && targets_.empty();
   for (const auto& src : source_list_) uniform = uniform && speed_class_[src.first] != 0;
   if (!uniform) {
     for (std::size_t k = 0; k < n; ++k) t[k] = std::fabs(t[k]);  // +inf everywhere
@@ -325,7 +326,30 @@ void TravelTimeField::initialise() {
   std::sort(seeds.begin(), seeds.end(), [](const auto& a, const auto& b) {
     return a.second != b.second ? a.second < b.second : a.first < b.first;
   });
-  const detail::UniformMarchResult r = detail::uniform_march(t, stride_, palette_[1], seeds);
+  const detail::UniformMarchResult r = detail::uniform_march(t, stride_, palette_[1], seeds, max_s);
+  if (max_s < kInf) {
+    // Stopped past max_time_s: times up to it are final and frozen, later ones form the band
+    // (tentative, as the heap-ordered march would leave them for extend_to()).
+    frozen_max_s_ = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double v = std::fabs(t[k]);
+      t[k] = v;
+      if (v <= max_s) {
+        state[k] = kFrozen;
+        frozen_max_s_ = std::max(frozen_max_s_, v);
+      }
+    }
+    current_bucket_ = static_cast<std::int64_t>(frozen_max_s_ / bucket_s_);
+    band_cells_ = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (t[k] > max_s && t[k] < kInf) {
+        state[k] = kBand;
+        ++band_cells_;
+        heap_push(static_cast<std::int32_t>(k), t[k]);
+      }
+    }
+    return;
+  }
   // Back to +inf at blocked cells (reached times are >= 0); reached cells are frozen.
   for (std::size_t k = 0; k < n; ++k) {
     const double v = std::fabs(t[k]);

@@ -64,7 +64,8 @@ inline double solve1(double ax, double ay, double h, double two_h2) {
 }  // namespace
 
 UniformMarchResult uniform_march(double* t, std::int32_t stride, double slowness_s,
-                                 const std::vector<std::pair<std::int32_t, double>>& seeds) {
+                                 const std::vector<std::pair<std::int32_t, double>>& seeds,
+                                 double max_time_s) {
   const double h = slowness_s;
   const double inv_w = static_cast<double>(kSubdivisions) / h;
   // The ring's buckets keep their capacity from one march to the next (per thread).
@@ -106,7 +107,10 @@ UniformMarchResult uniform_march(double* t, std::int32_t stride, double slowness
 #else
   const double two_h2 = 2.0 * h * h;
 #endif
+  // The first bucket not processed: it starts more than one cell's time past max_time_s.
+  const double stop_bucket = std::floor((max_time_s + h) * inv_w) + 1.0;
   for (; pending > 0; ++cur) {
+    if (static_cast<double>(cur) >= stop_bucket) break;
     std::vector<Entry>& bucket = ring[cur & (kRing - 1)];
     for (std::size_t k = 0; k < bucket.size(); ++k) {  // grows while processed
       const Entry e = bucket[k];

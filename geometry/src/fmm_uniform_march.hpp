@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -19,7 +20,13 @@ struct UniformMarchResult {
 // passable cells (unreached), -inf at blocked cells (the border included). `slowness_s` is one
 // cell's travel time at the passable speed. On return every reached cell holds its arrival time
 // (the fixed point of the first-order upwind equations 3.1-3.4); blocked cells are still -inf.
+//
+// With a finite max_time_s the march stops before the first bucket starting more than one cell's
+// time beyond it: every time <= max_time_s then holds its final value, bit for bit (a lowering
+// after that point yields a time no earlier than the bucket's start, less rounding); later cells
+// hold tentative times (upper bounds) or +inf.
 UniformMarchResult uniform_march(double* t, std::int32_t stride, double slowness_s,
-                                 const std::vector<std::pair<std::int32_t, double>>& seeds);
+                                 const std::vector<std::pair<std::int32_t, double>>& seeds,
+                                 double max_time_s = std::numeric_limits<double>::infinity());
 
 }  // namespace coseek::geometry::detail

@@ -23,6 +23,11 @@ struct FmmTravelTimes::Impl {
   double unknown_speed_mps = 1.0;
   geometry::TravelTimeCache known;
   std::optional<geometry::TravelTimeCache> unknown;  // rebuilt when the map or frontiers change
+  // The same fields marched up to a time bound (thesis 3.3.1 minimum stays compared with an
+  // elapsed time), with the labels of the unknown's 4-connected passable parts (-1: blocked).
+  std::optional<geometry::TravelTimeCache> unknown_bounded;
+  double unknown_bound_s = 0.0;
+  std::vector<std::int32_t> unknown_parts;
   std::map<int, std::vector<Cell>> desks;
   std::map<int, std::vector<Cell>> frontiers;
 
@@ -98,20 +103,76 @@ struct FmmTravelTimes::Impl {
     return best;
   }
 
-  geometry::TravelTimeCache& unknown_cache() {
-    if (!unknown) {
-      std::vector<Occupancy> occ(occupancy.size(), Occupancy::kOccupied);
-      for (std::size_t i = 0; i < occ.size(); ++i) {
-        if (occupancy[i] == Occupancy::kUnknown) occ[i] = Occupancy::kFree;
+  // The unknown's speed map: unknown and frontier cells free, everything else occupied.
+  [[nodiscard]] geometry::SpeedMap unknown_speeds() const {
+    std::vector<Occupancy> occ(occupancy.size(), Occupancy::kOccupied);
+    for (std::size_t i = 0; i < occ.size(); ++i) {
+      if (occupancy[i] == Occupancy::kUnknown) occ[i] = Occupancy::kFree;
+    }
+    for (const auto& [id, cells] : frontiers) {
+      for (const Cell& c : cells) {
+        if (grid.contains(c)) occ[grid.index(c)] = Occupancy::kFree;
       }
+    }
+    geometry::SpeedOptions s;
+    s.nominal_speed_mps = unknown_speed_mps;
+    return geometry::SpeedMap(grid, std::move(occ), s);
+  }
+
+  void forget_unknown() {  // the map or the frontiers changed
+    unknown.reset();
+    unknown_bounded.reset();
+    unknown_parts.clear();
+  }
+
+  geometry::TravelTimeCache& bounded_unknown_cache(double bound_s) {
+    if (!unknown_bounded || unknown_bound_s != bound_s) {
+      geometry::TravelTimeOptions o = fmm;
+      o.max_time_s = bound_s;
+      o.match_unbounded = true;
+      unknown_bounded.emplace(
+          unknown_bounded ? geometry::SpeedMap(unknown_bounded->speeds()) : unknown_speeds(), o);
+      unknown_bound_s = bound_s;
       for (const auto& [id, cells] : frontiers) {
-        for (const Cell& c : cells) {
-          if (grid.contains(c)) occ[grid.index(c)] = Occupancy::kFree;
+        geometry::FieldSources src;
+        src.cells = cells;
+        unknown_bounded->set_source({SourceKind::kFrontier, id}, src);
+      }
+    }
+    return *unknown_bounded;
+  }
+
+  // Labels of the 4-connected passable parts of the unknown's speed map.
+  const std::vector<std::int32_t>& parts(const geometry::SpeedMap& speeds) {
+    if (!unknown_parts.empty()) return unknown_parts;
+    unknown_parts.assign(grid.size(), -1);
+    std::vector<std::size_t> stack;
+    std::int32_t label = 0;
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      if (unknown_parts[i] >= 0 || !(speeds.speed_mps(i) > 0.0)) continue;
+      unknown_parts[i] = label;
+      stack.assign(1, i);
+      while (!stack.empty()) {
+        const Cell c = grid.cell_at(stack.back());
+        stack.pop_back();
+        for (const Cell& d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
+          const Cell n{c.x + d.x, c.y + d.y};
+          if (!speeds.passable(n)) continue;
+          const std::size_t k = grid.index(n);
+          if (unknown_parts[k] >= 0) continue;
+          unknown_parts[k] = label;
+          stack.push_back(k);
         }
       }
-      geometry::SpeedOptions s;
-      s.nominal_speed_mps = unknown_speed_mps;
-      unknown.emplace(geometry::SpeedMap(grid, std::move(occ), s), fmm);
+      ++label;
+    }
+    return unknown_parts;
+  }
+
+  geometry::TravelTimeCache& unknown_cache() {
+    if (!unknown) {
+      unknown.emplace(
+          unknown_bounded ? geometry::SpeedMap(unknown_bounded->speeds()) : unknown_speeds(), fmm);
       for (const auto& [id, cells] : frontiers) {
         geometry::FieldSources src;
         src.cells = cells;
@@ -152,7 +213,7 @@ void FmmTravelTimes::set_frontier(int id, const std::vector<geometry::Cell>& cel
   geometry::FieldSources s;
   s.cells = cells;
   impl_->known.set_source({SourceKind::kFrontier, id}, s);
-  impl_->unknown.reset();
+  impl_->forget_unknown();
 }
 
 void FmmTravelTimes::apply(const std::vector<geometry::SpeedMap::Change>& changes) {
@@ -160,7 +221,7 @@ void FmmTravelTimes::apply(const std::vector<geometry::SpeedMap::Change>& change
   for (const auto& c : changes) {
     if (grid_.contains(c.cell)) impl_->occupancy[grid_.index(c.cell)] = c.occupancy;
   }
-  impl_->unknown.reset();
+  impl_->forget_unknown();
 }
 
 void FmmTravelTimes::reset(std::vector<geometry::Occupancy> occupancy) {
@@ -170,7 +231,7 @@ void FmmTravelTimes::reset(std::vector<geometry::Occupancy> occupancy) {
   }
   impl_->known.reset(occupancy);
   impl_->occupancy = std::move(occupancy);
-  impl_->unknown.reset();
+  impl_->forget_unknown();
   impl_->desks.clear();
   impl_->frontiers.clear();
 }
@@ -206,6 +267,41 @@ double FmmTravelTimes::min_stay_s(const Place& a, const Place& b) const {
   const TravelTimeField* f = impl_->unknown_cache().field({SourceKind::kFrontier, a.id});
   if (f == nullptr) return kUnreachable;
   return impl_->time_to_cells(*f, *cb, options_.unknown_speed_mps);
+}
+
+double FmmTravelTimes::min_stay_within_s(const Place& a, const Place& b, double limit_s) const {
+  const auto* ca = impl_->cells_of(a);
+  const auto* cb = impl_->cells_of(b);
+  if (a.same_as(b) || ca == nullptr || cb == nullptr || a.kind != Place::Kind::kFrontier ||
+      b.kind != Place::Kind::kFrontier || !(limit_s < kUnreachable)) {
+    return min_stay_s(a, b);
+  }
+  // Times up to the bound are the full field's; a result within it is exact (a cell beyond the
+  // bound contributes no less than its own time, so nothing below the bound is missed).
+  constexpr double kMarginS = 1.0;
+  const double bound_s = limit_s + kMarginS;
+  geometry::TravelTimeCache& cache = impl_->bounded_unknown_cache(bound_s);
+  const TravelTimeField* f = cache.field({SourceKind::kFrontier, a.id});
+  if (f == nullptr) return kUnreachable;
+  const double t = impl_->time_to_cells(*f, *cb, options_.unknown_speed_mps);
+  if (t <= bound_s - 1e-6) return t;
+  // Beyond the bound: reachable when a cell of b, or a neighbour of one, shares a part with a.
+  const std::vector<std::int32_t>& part = impl_->parts(cache.speeds());
+  std::vector<std::int32_t> from;
+  for (const Cell& c : *ca) {
+    if (grid_.contains(c) && part[grid_.index(c)] >= 0) from.push_back(part[grid_.index(c)]);
+  }
+  const auto shares = [&](const Cell& c) {
+    return grid_.contains(c) && part[grid_.index(c)] >= 0 &&
+           std::find(from.begin(), from.end(), part[grid_.index(c)]) != from.end();
+  };
+  for (const Cell& c : *cb) {
+    if (shares(c)) return bound_s;
+    for (const Cell& d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
+      if (shares({c.x + d.x, c.y + d.y})) return bound_s;
+    }
+  }
+  return kUnreachable;
 }
 
 std::optional<std::vector<Eigen::Vector2d>> FmmTravelTimes::path(const Place& from,

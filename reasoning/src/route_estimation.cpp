@@ -251,7 +251,11 @@ EstimationResult estimate_routes(const EstimationProblem& problem, const TravelT
       el.step = RouteStep::passage(places[el.start], places[el.end]);
       el.enter = static_cast<int>(a);
       el.exit = static_cast<int>(b);
-      el.min_stay_s = travel.min_stay_s(places[el.start], places[el.end]);
+      // Only compared with the elapsed time (a trace records the exact values).
+      el.min_stay_s =
+          options.record_trace
+              ? travel.min_stay_s(places[el.start], places[el.end])
+              : travel.min_stay_within_s(places[el.start], places[el.end], problem.elapsed_s);
       s.elements.push_back(el);
     }
   }

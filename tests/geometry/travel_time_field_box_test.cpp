@@ -182,5 +182,48 @@ TEST(TravelTimeFieldBox, UpdateBeyondTheBoxEqualsUpdateOverTheWholeGrid) {
   }
 }
 
+// A bounded solve that matches the unbounded one: every time up to the bound bit for bit, none
+// beyond; extending it reaches every cell (up to rounding, as the heap-ordered continuation).
+TEST(TravelTimeFieldBox, BoundedSolveMatchesTheUnboundedOne) {
+  Rng rng(derive_seed(17, "bounded-uniform"));
+  for (int trial = 0; trial < 12; ++trial) {
+    const Maps m = random_maps(rng, 80, 70, 0.15);
+    const SpeedMap sm(m.grid, m.region);
+    FieldSources src;
+    const Cell c{m.grid.width / 2, m.grid.height / 2};
+    if (trial % 2 == 0) {
+      src.points.push_back(m.grid.center_of(c) + Eigen::Vector2d(0.01, -0.02));
+    } else {
+      for (int d = -4; d <= 4; ++d) {
+        if (sm.passable({c.x + d, c.y})) src.cells.push_back({c.x + d, c.y});
+      }
+    }
+    if (!sm.passable(c) && src.cells.empty()) continue;
+    TravelTimeOptions to;
+    to.max_time_s = 0.3 + 0.1 * trial;
+    to.match_unbounded = true;
+    const TravelTimeField full(sm, src);
+    TravelTimeField bounded(sm, src, to);
+    const std::vector<double> tf = full.times(), tb = bounded.times();
+    std::size_t within = 0;
+    for (std::size_t i = 0; i < tf.size(); ++i) {
+      if (tf[i] <= to.max_time_s) {
+        ++within;
+        EXPECT_TRUE(same_bits(tb[i], tf[i])) << "trial " << trial << " cell " << i;
+      } else {
+        EXPECT_FALSE(std::isfinite(tb[i])) << "trial " << trial << " cell " << i;
+      }
+    }
+    EXPECT_GT(within, 0u);
+    EXPECT_LT(bounded.reachable_cells(), full.reachable_cells());
+    bounded.extend_to(kInfiniteTime);
+    const std::vector<double> te = bounded.times();
+    for (std::size_t i = 0; i < tf.size(); ++i) {
+      ASSERT_EQ(std::isfinite(te[i]), std::isfinite(tf[i])) << "trial " << trial << " cell " << i;
+      if (std::isfinite(tf[i])) EXPECT_NEAR(te[i], tf[i], 1e-9 * (1.0 + tf[i]));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace coseek::geometry

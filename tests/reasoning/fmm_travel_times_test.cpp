@@ -184,6 +184,49 @@ TEST(FmmTravelTimes, MinimumStayThroughUnknown) {
   EXPECT_NEAR(fmm.min_stay_s(p2, p1), stay, 0.2);
 }
 
+// The bounded minimum stay: the exact one where it is within the limit; beyond, a finite value
+// above the limit when the frontiers are connected through the unknown, kUnreachable when not.
+TEST(FmmTravelTimes, BoundedMinimumStayAnswersComparisonsAsTheExactOne) {
+  Room room;
+  room.block(5.0, 0.0, 10.0, 10.0, Occupancy::kUnknown);
+  room.block(5.0, 4.95, 8.0, 5.05, Occupancy::kOccupied);   // a wall inside the unknown
+  room.block(5.0, 6.45, 10.0, 6.55, Occupancy::kOccupied);  // seals frontier 3 off
+  FmmTravelTimes fmm(room.grid, room.occ);
+  std::vector<Cell> f1, f2, f3;
+  for (int y = 10; y < 20; ++y) f1.push_back({49, y});  // below the first wall
+  for (int y = 52; y < 62; ++y) f2.push_back({49, y});  // between the walls
+  for (int y = 80; y < 90; ++y) f3.push_back({49, y});  // above the second wall
+  fmm.set_frontier(1, f1);
+  fmm.set_frontier(2, f2);
+  fmm.set_frontier(3, f3);
+  const std::vector<Place> fs{Place::frontier({1, {4.95, 1.5}, 1.0, true}),
+                              Place::frontier({2, {4.95, 5.7}, 1.0, true}),
+                              Place::frontier({3, {4.95, 8.5}, 1.0, true})};
+  int exact = 0, beyond = 0, unreachable = 0;
+  for (const double limit : {0.5, 2.0, 4.0, 7.0, 12.0, 100.0}) {
+    for (const Place& a : fs) {
+      for (const Place& b : fs) {
+        const double want = fmm.min_stay_s(a, b);
+        const double got = fmm.min_stay_within_s(a, b, limit);
+        if (want <= limit) {
+          EXPECT_EQ(got, want) << a.id << " " << b.id << " limit " << limit;
+          ++exact;
+        } else if (std::isfinite(want)) {
+          EXPECT_GT(got, limit) << a.id << " " << b.id << " limit " << limit;
+          EXPECT_TRUE(std::isfinite(got));
+          ++beyond;
+        } else {
+          EXPECT_FALSE(std::isfinite(got));
+          ++unreachable;
+        }
+      }
+    }
+  }
+  EXPECT_GT(exact, 6);
+  EXPECT_GT(beyond, 3);
+  EXPECT_GT(unreachable, 3);
+}
+
 TEST(FmmTravelTimes, MapChangesAreApplied) {
   Room room;
   FmmTravelTimes fmm(room.grid, room.occ);

@@ -120,6 +120,11 @@ struct TravelTimeOptions {
   int order = 1;                      // 1: first-order upwind (eq. 3.1); 2: second-order stencil
   double max_time_s = kInfiniteTime;  // stop marching once the band passes this time
   std::vector<Cell> stop_at_cells;    // stop once all of these are frozen (or unreachable)
+  // With a finite max_time_s, one passable speed, passable sources, order 1 and no
+  // stop_at_cells: the frozen times are bit for bit those of the unbounded solve (its bucketed
+  // march, stopped once past max_time_s), not those of the heap-ordered march, which agree up to
+  // rounding only.
+  bool match_unbounded = false;
 };
 
 // What an update did.

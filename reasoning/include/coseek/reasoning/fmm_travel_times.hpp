@@ -58,6 +58,11 @@ class FmmTravelTimes final : public TravelTimeOracle {
   // thesis 3.3.1: a field from frontier a through unknown cells (and frontier cells) to b's cells;
   // same_frontier_min_stay_s when a == b; kUnreachable when b cannot be reached that way.
   [[nodiscard]] double min_stay_s(const Place& a, const Place& b) const override;
+  // The same field marched only up to limit_s plus a margin (bit for bit the times of the full
+  // one there); beyond it, limit_s plus the margin when b's cells are connected to a's through
+  // the unknown (a labelling of the unknown's connected parts), kUnreachable when not.
+  [[nodiscard]] double min_stay_within_s(const Place& a, const Place& b,
+                                         double limit_s) const override;
 
   // The path (world points) the person would walk from `from` to `to` through known free space,
   // by steepest descent on `to`'s field (geometry::TravelTimeField::path_from); starts at `from`'s

@@ -68,6 +68,14 @@ class TravelTimeOracle {
   // time a person passing a ~ b in the unknown must have stayed there (5 s when a == b).
   [[nodiscard]] virtual double min_stay_s(const Place& frontier_a,
                                           const Place& frontier_b) const = 0;
+  // min_stay_s(a, b) where it is at most limit_s; beyond, any finite value above limit_s when b
+  // can be reached that way, kUnreachable when not. A route estimation only compares minimum
+  // stays with its elapsed time, so this answers it the same; an oracle may answer it faster.
+  [[nodiscard]] virtual double min_stay_within_s(const Place& frontier_a, const Place& frontier_b,
+                                                 double limit_s) const {
+    static_cast<void>(limit_s);
+    return min_stay_s(frontier_a, frontier_b);
+  }
 };
 
 // thesis 3.3.1: leaving and re-entering the unknown at the same frontier takes at least 5 s.
