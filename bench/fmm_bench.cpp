@@ -53,7 +53,8 @@ BENCHMARK(BM_FmmFreshAfterReveal)->Unit(benchmark::kMillisecond);
 
 // The robot's person fields on an office-sized map (420 x 420 cells at 0.05 m, explored up to its
 // middle): a desk's field (sources on its outline, occupied cells) and a point's field, solved
-// back to back as the route prediction does after a map change.
+// back to back as the route prediction does after a map change; argument 1: arrays over the
+// passable box only (TravelTimeOptions::crop_to_passable).
 g::FmmIncrementalScenario office_map() { return g::fmm_incremental_scenario(420); }
 
 std::vector<g::Cell> block_outline(const g::Grid2& grid, std::vector<g::Occupancy>& occ, g::Cell lo,
@@ -75,24 +76,28 @@ void BM_FmmOfficeDeskField(benchmark::State& state) {
       block_outline(s.grid, s.occupancy, {c.x + 10, c.y + 10}, {c.x + 33, c.y + 23});
   const g::SpeedMap speeds(s.grid, s.occupancy);
   const g::FieldSources src{{}, outline};
+  g::TravelTimeOptions to;
+  to.crop_to_passable = state.range(0) != 0;
   for (auto _ : state) {
-    g::TravelTimeField f(speeds, src);
+    g::TravelTimeField f(speeds, src, to);
     benchmark::DoNotOptimize(f.reachable_cells());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
 }
-BENCHMARK(BM_FmmOfficeDeskField)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FmmOfficeDeskField)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_FmmOfficePointField(benchmark::State& state) {
   const g::FmmIncrementalScenario s = office_map();
   const g::SpeedMap speeds(s.grid, s.occupancy);
   const g::FieldSources src{{s.grid.center_of(s.source)}, {}};
+  g::TravelTimeOptions to;
+  to.crop_to_passable = state.range(0) != 0;
   for (auto _ : state) {
-    g::TravelTimeField f(speeds, src);
+    g::TravelTimeField f(speeds, src, to);
     benchmark::DoNotOptimize(f.reachable_cells());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
 }
-BENCHMARK(BM_FmmOfficePointField)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FmmOfficePointField)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -135,7 +135,13 @@ void TravelTimeField::allocate(const SpeedMap& speeds) {
   // so the march over the box is the march over the whole grid, cell for cell; row-major order
   // and with it every tie is kept).
   Cell lo{0, 0}, hi{-1, -1};
-  bool any = speeds.passable_bounds(&lo, &hi);
+  bool any = true;
+  if (options_.crop_to_passable) {
+    any = speeds.passable_bounds(&lo, &hi);
+  } else {
+    hi = {grid_.width - 1, grid_.height - 1};
+    any = grid_.width > 0 && grid_.height > 0;
+  }
   const auto include = [&](const Cell& c) {
     if (!grid_.contains(c)) return;
     if (!any) {

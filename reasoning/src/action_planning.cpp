@@ -401,7 +401,9 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   const geometry::SpeedMap& speeds = own_speeds ? *own_speeds : *input.speeds;
   geometry::FieldSources src;
   src.points.push_back(input.robot_m);
-  const geometry::TravelTimeField field(speeds, src);
+  geometry::TravelTimeOptions to;
+  to.crop_to_passable = true;  // solved once per decision, never updated
+  const geometry::TravelTimeField field(speeds, src, to);
 
   // Viewpoint counts from earlier calls (grid occlusion only).
   ViewpointCache::Impl* vc = nullptr;

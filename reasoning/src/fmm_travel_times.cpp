@@ -42,6 +42,9 @@ struct FmmTravelTimes::Impl {
   static geometry::TravelTimeOptions make_fmm(const FmmTravelTimeOptions& o) {
     geometry::TravelTimeOptions t;
     t.order = o.fmm_order;
+    // Fields are solved afresh after map changes (reset()); apply() re-lays a field whose box
+    // the change leaves.
+    t.crop_to_passable = true;
     return t;
   }
   static geometry::SpeedOptions known_speed_options(const FmmTravelTimeOptions& o) {

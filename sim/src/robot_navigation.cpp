@@ -84,6 +84,7 @@ bool RobotAgent::Impl::plan_path_to(const Eigen::Vector2d& goal) {
   src.points.push_back(goal);
   geometry::TravelTimeOptions to;
   to.stop_at_cells.push_back(grid.cell_of(start));
+  to.crop_to_passable = true;  // solved once per plan, never updated
   const geometry::TravelTimeField field(robot_speeds, src, to);
   const auto p = field.path_from(start);
   if (!p) return false;

@@ -1,5 +1,6 @@
-// A field's arrays cover only the box of passable cells, sources and targets: the times, the
-// paths and the incremental update are bit for bit those of arrays covering the whole grid.
+// With crop_to_passable a field's arrays cover only the box of passable cells, sources and
+// targets: the times, the paths and the incremental update are bit for bit those of arrays
+// covering the whole grid.
 
 #include <gtest/gtest.h>
 
@@ -134,7 +135,9 @@ TEST(TravelTimeFieldBox, SameTimesAndPathsAsOverTheWholeGrid) {
     }
     if (trial % 5 == 4) to.max_time_s = 1.0;
     if (trial % 6 == 5) to.order = 2;
-    const TravelTimeField a(region, src, to), b(whole, src, to);
+    TravelTimeOptions cropped = to;
+    cropped.crop_to_passable = true;
+    const TravelTimeField a(region, src, cropped), b(whole, src, to);
     SCOPED_TRACE("trial " + std::to_string(trial));
     expect_same_field(a, b, m.grid);
     for (int k = 0; k < 10; ++k) {
@@ -154,7 +157,9 @@ TEST(TravelTimeFieldBox, UpdateBeyondTheBoxEqualsUpdateOverTheWholeGrid) {
     const Maps m = random_maps(rng, 60, 50, 0.1);
     SpeedMap region(m.grid, m.region), whole(m.grid, m.corners);
     const FieldSources src{{m.grid.center_of({m.grid.width / 2, m.grid.height / 2})}, {}};
-    TravelTimeField a(region, src), b(whole, src);
+    TravelTimeOptions cropped;
+    cropped.crop_to_passable = true;
+    TravelTimeField a(region, src, cropped), b(whole, src);
     // Free space revealed across the region's edge (outside a's box), then a wall inside it.
     std::vector<SpeedMap::Change> reveal;
     const int y = 10 + static_cast<int>(uniform01(rng) * 30);
@@ -202,6 +207,7 @@ TEST(TravelTimeFieldBox, BoundedSolveMatchesTheUnboundedOne) {
     TravelTimeOptions to;
     to.max_time_s = 0.3 + 0.1 * trial;
     to.match_unbounded = true;
+    to.crop_to_passable = trial % 2 == 1;
     const TravelTimeField full(sm, src);
     TravelTimeField bounded(sm, src, to);
     const std::vector<double> tf = full.times(), tb = bounded.times();

@@ -125,6 +125,11 @@ struct TravelTimeOptions {
   // march, stopped once past max_time_s), not those of the heap-ordered march, which agree up to
   // rounding only.
   bool match_unbounded = false;
+  // Arrays over the box of passable cells, sources and targets only (the same results, bit for
+  // bit, with less memory to fill and walk; docs/fmm.md). An update() that opens a cell beyond
+  // the box first re-lays the arrays over the whole grid: leave it off for fields that are
+  // updated as the map grows at its frontier.
+  bool crop_to_passable = false;
 };
 
 // What an update did.
