@@ -24,6 +24,133 @@ inline std::uint64_t bit_of(unsigned x, unsigned y) {
   return std::uint64_t{1} << (((y & kBlockMask) << 3) | (x & kBlockMask));
 }
 
+constexpr double kBoundaryMargin = 1e-6;  // cells
+
+// One axis of a beam in cell units: from cell f to cell e in direction kS (+1 / -1), the origin
+// u, the extent d and 1 / d (0 when f == e) as in traverse_ray.
+template <int kS>
+struct BeamAxis {
+  int f, e;
+  double u, inv_d, d;
+  // t of the boundary the beam crosses leaving cell c, from its coordinate (as traverse_ray).
+  [[nodiscard]] double t_leaving(int c) const {
+    return (static_cast<double>(kS > 0 ? c + 1 : c) - u) * inv_d;
+  }
+  // The beam's cell along this axis at parameter t of a boundary of the other axis: the
+  // boundaries of this axis crossed by then are those with t_b < t (kStrict: this is y, as x
+  // steps first on ties) or t_b <= t (this is x), clamped to the beam's cells. Away from a
+  // boundary it is the line's cell: the rounding of t and of the line's coordinate is below
+  // 1e-12 cells for coordinates up to 2^20 cells, far inside the margin.
+  template <bool kStrict>
+  [[nodiscard]] int cell_at(double t) const {
+    const double p = u + t * d;
+    const int ip = static_cast<int>(p);
+    const double frac = p - ip;
+    int c = ip;
+    if (__builtin_expect(!(frac > kBoundaryMargin && frac < 1.0 - kBoundaryMargin), 0)) {
+      c = near_boundary<kStrict>(t, frac > 0.5 ? ip + 1 : ip);
+    }
+    const int lo = kS > 0 ? f : e, hi = kS > 0 ? e : f;
+    return c < lo ? lo : (c > hi ? hi : c);
+  }
+  // cell_at when the line is within the margin of boundary b: the exact comparison.
+  template <bool kStrict>
+  [[nodiscard]] __attribute__((noinline)) int near_boundary(double t, int b) const {
+    const double tb = (static_cast<double>(b) - u) * inv_d;
+    const bool crossed = kStrict ? tb < t : tb <= t;
+    return (kS > 0) == crossed ? b : b - 1;  // crossing b enters cell b (kS > 0) or b - 1
+  }
+};
+
+// The cells of one beam that a miss changes, listed block by block (see integrate()).
+template <typename Block, typename Entry, typename Cell>
+struct BlockWalk {
+  Block* blocks;
+  std::size_t blocks_w;
+  unsigned w;
+  const Cell* cells;
+  std::vector<Entry>* list;
+  std::size_t miss_count, visited, skipped;
+  std::vector<std::uint32_t>* touched;
+
+  // kXMajor: `ma` is x (the axis with more steps) and `mi` is y; else the other way round.
+  template <bool kXMajor, int kSa, int kSb>
+  void run(const BeamAxis<kSa>& ma, const BeamAxis<kSb>& mi) {
+    constexpr bool kMajorStrict = !kXMajor, kMinorStrict = kXMajor;  // y boundaries are strict
+    const int c_end = ma.e >> 3;
+    int m_in = mi.f;  // the minor cell where the beam enters the current block column
+    for (int c = ma.f >> 3;; c += kSa) {
+      // The beam's major cells in block column c, in beam order, and its minor cell leaving it.
+      const int a_first = c == (ma.f >> 3) ? ma.f : (kSa > 0 ? c << 3 : (c << 3) + 7);
+      const int a_last = c == c_end ? ma.e : (kSa > 0 ? (c << 3) + 7 : c << 3);
+      const int m_out = c == c_end ? mi.e : mi.template cell_at<kMinorStrict>(ma.t_leaving(a_last));
+      const int cb_end = m_out >> 3;
+      for (int cb = m_in >> 3;; cb += kSb) {
+        const std::size_t b = kXMajor ? static_cast<std::size_t>(cb) * blocks_w + c
+                                      : static_cast<std::size_t>(c) * blocks_w + cb;
+        std::uint64_t pending = blocks[b].live & ~blocks[b].done;
+        if (pending == 0) {
+          ++skipped;
+        } else {
+          const std::uint64_t done_before = blocks[b].done;
+          std::uint64_t done = done_before;
+          // The beam's minor lines in this block, each with its run of major cells.
+          const int l_first = cb == (m_in >> 3) ? m_in : (kSb > 0 ? cb << 3 : (cb << 3) + 7);
+          const int l_last = cb == cb_end ? m_out : (kSb > 0 ? (cb << 3) + 7 : cb << 3);
+          int enter = l_first == m_in
+                          ? a_first
+                          : ma.template cell_at<kMajorStrict>(mi.t_leaving(l_first - kSb));
+          for (int l = l_first;; l += kSb) {
+            int leave = l == m_out ? a_last : ma.template cell_at<kMajorStrict>(mi.t_leaving(l));
+            const int next_enter = leave;
+            bool empty = false;
+            if (l == mi.e && leave == ma.e) {  // the end cell gets no miss
+              empty = leave == enter;
+              leave -= kSa;
+            }
+            if (!empty) {
+              const int a = enter & 7, z = leave & 7;
+              const int low = a < z ? a : z, n = a < z ? z - a : a - z;
+              const int line = l & 7;
+              visited += static_cast<std::size_t>(n + 1);
+              const std::uint64_t run =
+                  kXMajor ? ((0xffull >> (7 - n)) << low) << (8 * line)
+                          : ((~0ull >> (8 * (7 - n))) << (8 * low)) & (kRowRepeat << line);
+              std::uint64_t todo = run & pending;
+              if (todo != 0) {
+                pending &= ~todo;
+                done |= todo;
+                if (miss_count + 8 > list->size()) list->resize(2 * list->size() + 1024);
+                Entry* const out = list->data();
+                const unsigned bx = kXMajor ? c : cb, by = kXMajor ? cb : c;
+                const std::uint32_t base_idx = (by << 3) * w + (bx << 3);
+                do {
+                  const int bit = kSa > 0 ? __builtin_ctzll(todo) : 63 - __builtin_clzll(todo);
+                  todo &= ~(std::uint64_t{1} << bit);
+                  const std::uint32_t idx = base_idx + (bit >> 3) * w + (bit & 7);
+                  __builtin_prefetch(cells + idx, 1);  // applied after the traversal
+                  out[miss_count++] = {idx, static_cast<std::uint32_t>(b << 6 | bit)};
+                } while (todo != 0);
+              }
+            }
+            if (l == l_last || pending == 0) break;
+            enter = next_enter;
+          }
+          if (done != done_before) {
+            if (done_before == 0) touched->push_back(static_cast<std::uint32_t>(b));
+            blocks[b].done = done;
+          } else {
+            ++skipped;
+          }
+        }
+        if (cb == cb_end) break;
+      }
+      if (c == c_end) break;
+      m_in = m_out;
+    }
+  }
+};
+
 }  // namespace
 
 OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options) : options_(options) {
@@ -296,133 +423,58 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
     }
     // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
-    // coordinate), the end cell excluded, on two levels. Blocks with nothing left to update (every
-    // cell at the lower clamp or updated already this scan) are crossed as a traversal of the
-    // block grid: block boundaries are cell boundaries with the same t, so it takes the blocks in
-    // the cells' order. In a block with something to update, the cell where the beam entered is
-    // found from the entry t (the cells' boundaries passed before it: a monotone test), then the
-    // beam steps cell by cell.
-    const int end_bx = end.x >> kBlockShift, end_by = end.y >> kBlockShift;
+    // coordinate, never accumulated), the end cell excluded, computed per 8 x 8 block instead of
+    // stepped. The beam's cells are a monotone staircase: the cell after k steps along one axis
+    // and j along the other. With t of every boundary exact, step k in x comes before step j in
+    // y exactly when t_x(k) <= t_y(j) (ties to x), so the row reached at any x boundary is a
+    // count of y boundaries, and the other way round. The beam goes through the block columns
+    // of its major axis; in each the rows (minor) it spans follow from one count at the column's
+    // far boundary, and the blocks there are looked at; in a block with cells a miss would still
+    // change, each of the beam's minor lines gives the run of major cells it holds (one more
+    // count), and only the cells of those runs with their bit set are listed, in beam order.
     const double inv_dx = end.x != from.x ? 1.0 / dx : 0.0;
     const double inv_dy = end.y != from.y ? 1.0 / dy : 0.0;
-    const double bstep_x = sx_sign, bstep_y = sy_sign;
-    const long step_x = sx_sign;
-    const long step_y = sy_sign > 0 ? static_cast<long>(w) : -static_cast<long>(w);
-    const int bit_step_y = 8 * sy_sign;
-    // t of the cell boundary crossed to enter column cx / row cy.
-    auto t_enter_x = [&](int cx) { return (cx + (sx_sign > 0 ? 0 : 1) - ux) * inv_dx; };
-    auto t_enter_y = [&](int cy) { return (cy + (sy_sign > 0 ? 0 : 1) - uy) * inv_dy; };
-    MissEntry* out = misses_.data();
-    std::size_t miss_capacity = misses_.size();
-    int x = from.x, y = from.y;                        // the cell (valid when `exact`)
-    int bx = x >> kBlockShift, by = y >> kBlockShift;  // its block
-    bool exact = true;
-    bool entered_x = false;  // the last block crossing was through an x boundary, at t_entry
-    double t_entry = 0.0;
-    for (;;) {
-      const std::size_t b = static_cast<std::size_t>(by) * blocks_w_ + static_cast<unsigned>(bx);
-      std::uint64_t done = blocks[b].done;
-      std::uint64_t pending = blocks[b].live & ~done;
-      if (pending != 0) {
-        if (!exact) {
-          // The cell where the beam entered this block: one coordinate from the crossing, the
-          // other the farthest cell whose entry boundary comes before t_entry (x first on ties).
-          const int lo_x = bx << kBlockShift, lo_y = by << kBlockShift;
-          if (entered_x) {
-            x = sx_sign > 0 ? lo_x : lo_x + kBlockMask;
-            // Rows of this block between from.y and end.y, in beam order.
-            int first = sy_sign > 0 ? std::max(lo_y, from.y) : std::min(lo_y + kBlockMask, from.y);
-            int last = sy_sign > 0 ? std::min(lo_y + kBlockMask, end.y) : std::max(lo_y, end.y);
-            int c = first;
-            while (c != last && t_enter_y(c + sy_sign) < t_entry) c += sy_sign;
-            y = c;
-          } else {
-            y = sy_sign > 0 ? lo_y : lo_y + kBlockMask;
-            int first = sx_sign > 0 ? std::max(lo_x, from.x) : std::min(lo_x + kBlockMask, from.x);
-            int last = sx_sign > 0 ? std::min(lo_x + kBlockMask, end.x) : std::max(lo_x, end.x);
-            int c = first;
-            while (c != last && t_enter_x(c + sx_sign) <= t_entry) c += sx_sign;
-            x = c;
-          }
-          exact = true;
-        }
-        int left_x = std::abs(end.x - x), left_y = std::abs(end.y - y);
-        if (left_x + left_y == 0) break;  // entered the block at the end cell
-        const int in_x = sx_sign > 0 ? kBlockMask - (x & kBlockMask) : (x & kBlockMask);
-        const int in_y = sy_sign > 0 ? kBlockMask - (y & kBlockMask) : (y & kBlockMask);
-        // Only cells in the box from this cell to the block's far corner or the end cell.
-        const int lx = x & kBlockMask, ly = y & kBlockMask;
-        const int kx = std::min(left_x, in_x), ky = std::min(left_y, in_y);
-        const int x0 = sx_sign > 0 ? lx : lx - kx, y0 = sy_sign > 0 ? ly : ly - ky;
-        const std::uint64_t cols = ((0xffu >> (kBlockMask - kx)) << x0) * kRowRepeat;
-        const std::uint64_t rows = (~std::uint64_t{0} >> (8 * (kBlockMask - ky))) << (8 * y0);
-        pending &= cols & rows;
-        if (pending != 0) {
-          // Cell by cell until the beam leaves the block, ends, or nothing is left to update
-          // here; only cells with their bit in `pending` touch memory.
-          const std::uint64_t done_before = done;
-          double bound_x = x + (sx_sign > 0 ? 1 : 0), bound_y = y + (sy_sign > 0 ? 1 : 0);
-          double t_max_x = (bound_x - ux) * inv_dx, t_max_y = (bound_y - uy) * inv_dy;
-          long idx = static_cast<long>(y) * static_cast<long>(w) + x;
-          int bit = (ly << 3) | lx;
-          int room_x = in_x, room_y = in_y;
-          for (;;) {
-            ++visited;
-            if ((pending >> bit) & 1) {
-              const std::uint64_t m = std::uint64_t{1} << bit;
-              done |= m;
-              pending &= ~m;
-              if (miss_count == miss_capacity) {  // grow the list (rare)
-                misses_.resize(2 * misses_.size() + 1024);
-                out = misses_.data();
-                miss_capacity = misses_.size();
-              }
-              __builtin_prefetch(pc + idx, 1);  // applied after the traversal
-              out[miss_count++] = {static_cast<std::uint32_t>(idx),
-                                   static_cast<std::uint32_t>(b << 6 | static_cast<unsigned>(bit))};
-              if (pending == 0) break;  // the rest of the block: crossed whole
-            }
-            // Branch-free step (the axis is unpredictable); an exhausted axis is never chosen.
-            const bool sx = (left_y == 0) | ((left_x != 0) & (t_max_x <= t_max_y));
-            const int ax = sx, ay = !sx;
-            idx += sx ? step_x : step_y;
-            bit += sx ? sx_sign : bit_step_y;
-            x += sx ? sx_sign : 0;
-            y += sx ? 0 : sy_sign;
-            left_x -= ax;
-            left_y -= ay;
-            room_x -= ax;
-            room_y -= ay;
-            bound_x += sx ? bstep_x : 0.0;
-            bound_y += sx ? 0.0 : bstep_y;
-            t_max_x = (bound_x - ux) * inv_dx;
-            t_max_y = (bound_y - uy) * inv_dy;
-            if ((left_x + left_y == 0) | (room_x < 0) | (room_y < 0)) break;
-          }
-          if (done != done_before) {
-            if (done_before == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(b));
-            blocks[b].done = done;
-          }
-          if (left_x + left_y == 0) break;    // at the end cell
-          if ((room_x < 0) | (room_y < 0)) {  // stepped into the next block: cell known
-            bx = x >> kBlockShift;
-            by = y >> kBlockShift;
-            continue;
-          }
-        }
+    BlockWalk<BlockMasks, MissEntry, PackedCell> walk{
+        blocks, blocks_w_, w, pc, &misses_, miss_count, visited, skipped, &touched_blocks_};
+    const BeamAxis<1> xp{from.x, end.x, ux, inv_dx, dx};
+    const BeamAxis<-1> xn{from.x, end.x, ux, inv_dx, dx};
+    const BeamAxis<1> yp{from.y, end.y, uy, inv_dy, dy};
+    const BeamAxis<-1> yn{from.y, end.y, uy, inv_dy, dy};
+    const int quadrant = (sx_sign > 0 ? 0 : 1) | (sy_sign > 0 ? 0 : 2);
+    if (std::abs(end.x - from.x) >= std::abs(end.y - from.y)) {
+      switch (quadrant) {
+        case 0:
+          walk.run<true>(xp, yp);
+          break;
+        case 1:
+          walk.run<true>(xn, yp);
+          break;
+        case 2:
+          walk.run<true>(xp, yn);
+          break;
+        default:
+          walk.run<true>(xn, yn);
+          break;
       }
-      // Cross the rest of this block in one step.
-      ++skipped;
-      if (bx == end_bx && by == end_by) break;  // the beam ends in this block
-      const double t_bx = ((bx + (sx_sign > 0 ? 1 : 0)) * 8.0 - ux) * inv_dx;
-      const double t_by = ((by + (sy_sign > 0 ? 1 : 0)) * 8.0 - uy) * inv_dy;
-      const bool cross_x = (bx != end_bx) & ((by == end_by) | (t_bx <= t_by));
-      bx += cross_x ? sx_sign : 0;
-      by += cross_x ? 0 : sy_sign;
-      t_entry = cross_x ? t_bx : t_by;
-      entered_x = cross_x;
-      exact = false;
+    } else {
+      switch (quadrant) {
+        case 0:
+          walk.run<false>(yp, xp);
+          break;
+        case 1:
+          walk.run<false>(yp, xn);
+          break;
+        case 2:
+          walk.run<false>(yn, xp);
+          break;
+        default:
+          walk.run<false>(yn, xn);
+          break;
+      }
     }
+    miss_count = walk.miss_count;
+    visited = walk.visited;
+    skipped = walk.skipped;
   }
   // The misses, in traversal order (the cells' loads issued ahead: they are far apart in memory).
   {
