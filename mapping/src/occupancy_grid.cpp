@@ -97,10 +97,21 @@ struct BlockWalk {
           // The beam's minor lines in this block, each with its run of major cells.
           const int l_first = cb == (m_in >> 3) ? m_in : (kSb > 0 ? cb << 3 : (cb << 3) + 7);
           const int l_last = cb == cb_end ? m_out : (kSb > 0 ? (cb << 3) + 7 : cb << 3);
-          int enter = l_first == m_in
+          // Only cells in the box of the beam's cells here: often none of the pending ones.
+          {
+            const int a0 = a_first & 7, a1 = a_last & 7, b0 = l_first & 7, b1 = l_last & 7;
+            const int x0 = kXMajor ? std::min(a0, a1) : std::min(b0, b1);
+            const int nx = kXMajor ? std::abs(a1 - a0) : std::abs(b1 - b0);
+            const int y0 = kXMajor ? std::min(b0, b1) : std::min(a0, a1);
+            const int ny = kXMajor ? std::abs(b1 - b0) : std::abs(a1 - a0);
+            pending &= (((0xffull >> (7 - nx)) << x0) * kRowRepeat) &
+                       ((~0ull >> (8 * (7 - ny))) << (8 * y0));
+          }
+          int enter = pending == 0 ? 0
+                      : l_first == m_in
                           ? a_first
                           : ma.template cell_at<kMajorStrict>(mi.t_leaving(l_first - kSb));
-          for (int l = l_first;; l += kSb) {
+          for (int l = l_first; pending != 0; l += kSb) {
             int leave = l == m_out ? a_last : ma.template cell_at<kMajorStrict>(mi.t_leaving(l));
             const int next_enter = leave;
             bool empty = false;
@@ -490,9 +501,9 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       float l = c.log_odds + miss;  // 0 while unknown
       l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
       c.log_odds = l;
-      if (l <= lo_min) {
-        blocks[list[k].block_bit >> 6].live &= ~(std::uint64_t{1} << (list[k].block_bit & 63));
-      }
+      // At the lower clamp now: no later miss changes it (branch-free: it is unpredictable).
+      const std::uint64_t clamped = l <= lo_min;
+      blocks[list[k].block_bit >> 6].live &= ~(clamped << (list[k].block_bit & 63));
       const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
       c.state = now;
       if (now != old) record_change(idx);
