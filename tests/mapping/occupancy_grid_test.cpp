@@ -739,5 +739,93 @@ TEST(OccupancyGrid, LiveCellsInClampedBlocksEqualThePlainModelBitForBit) {
   EXPECT_GT(total_live_misses, 60u * 20u);  // the live cells were crossed
 }
 
+// Cells in the plain model's update order: the hits in beam order, then the misses in beam and
+// traversal order, each cell once (a hit's cell takes no miss).
+std::vector<std::size_t> update_order(const Grid2& g, const LaserScan& scan) {
+  std::vector<std::size_t> hits, misses;
+  std::set<std::size_t> seen;
+  const Eigen::Vector2d origin = scan.world_T_laser.position();
+  const double cy = std::cos(scan.world_T_laser.yaw), sy = std::sin(scan.world_T_laser.yaw);
+  std::vector<Eigen::Vector2d> ends(scan.ranges_m.size());
+  std::vector<bool> used(scan.ranges_m.size(), false);
+  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    const float r = scan.ranges_m[i];
+    if (std::isnan(r) || r < scan.range_min_m) continue;
+    used[i] = true;
+    const double range = r <= scan.range_max_m ? r : scan.range_max_m;
+    const double c = std::cos(scan.bearing(i)), s = std::sin(scan.bearing(i));
+    ends[i] = {origin.x() + range * (cy * c - sy * s), origin.y() + range * (sy * c + cy * s)};
+    const Cell e = g.cell_of(ends[i]);
+    if (r <= scan.range_max_m && g.contains(e) && seen.insert(g.index(e)).second) {
+      hits.push_back(g.index(e));
+    }
+  }
+  for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+    if (!used[i]) continue;
+    const Cell e = g.cell_of(ends[i]);
+    traverse_ray(g, origin, ends[i], [&](const Cell& cell) {
+      if (cell == e) return false;
+      if (g.contains(cell) && seen.insert(g.index(cell)).second) misses.push_back(g.index(cell));
+      return true;
+    });
+  }
+  hits.insert(hits.end(), misses.begin(), misses.end());
+  return hits;
+}
+
+// Beams along rational directions from within 1e-9 to 4e-6 cells of cell corners, so that they
+// pass next to many cell corners (where the beam's cell at a
+// boundary needs the exact comparison of boundary parameters, ties to x): every cell equals
+// the plain model's bit for bit after every scan, and the changed cells come in update order.
+TEST(OccupancyGrid, BeamsThroughAndNearCellCornersEqualThePlainModelInUpdateOrder) {
+  const Grid2 g = test_grid();
+  OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  OccupancyGrid grid(g, o);
+  PlainModel model(g);
+  geometry::Rng rng(geometry::derive_seed(23, "grid-corner-beams"));
+  auto u01 = [&] { return geometry::uniform01(rng); };
+  const int directions[][2] = {{1, 0}, {1, 1}, {2, 1}, {1, 2}, {3, 1}, {3, 2}, {5, 3}, {7, 2}};
+  // Offsets of the sensor from the corner in cells, below and above the 1e-6 margin (never on the
+  // corner: there the sensor's cell by division and the traversal's by multiplication can differ,
+  // which changes which beam updates a cell next to the sensor first).
+  const double offsets[] = {1e-9, -1e-9, 3e-7, -3e-7, 4e-6, -4e-6};
+  std::size_t changed_total = 0;
+  for (int k = 0; k < 160; ++k) {
+    const int* d = directions[static_cast<int>(8 * u01())];
+    const Cell corner{70 + static_cast<int>(60 * u01()), 70 + static_cast<int>(60 * u01())};
+    const double ox = offsets[static_cast<int>(6 * u01())] * g.resolution;
+    const double oy = offsets[static_cast<int>(6 * u01())] * g.resolution;
+    const Eigen::Vector2d p = g.center_of(corner) - 0.5 * g.resolution * Eigen::Vector2d::Ones() +
+                              Eigen::Vector2d(ox, oy);
+    LaserScan scan;
+    // Four beams 90 degrees apart: both major axes, all four quadrants.
+    scan.world_T_laser = {p.x(), p.y(), std::atan2(d[1], d[0])};
+    scan.angle_min_rad = 0.0;
+    scan.angle_increment_rad = 0.5 * 3.141592653589793;
+    scan.range_max_m = 4.0;
+    const double step_m = std::hypot(d[0], d[1]) * g.resolution;  // corner to corner
+    for (int b = 0; b < 4; ++b) {
+      const double u = u01();
+      double r = step_m * (1 + static_cast<int>(std::floor(4.0 / step_m) * u01()));
+      if (u < 0.3) r += (u01() - 0.5) * 1e-7;  // ending next to a corner
+      if (u > 0.85) r = LaserScan::no_return();
+      scan.ranges_m.push_back(static_cast<float>(r));
+    }
+    const ReferenceSets ref = reference_sets(g, scan);
+    const std::set<std::size_t> changed = model.apply(ref);
+    (void)grid.integrate(scan);
+    ASSERT_TRUE(model.matches(grid)) << "scan " << k;
+    std::vector<std::size_t> want;
+    for (std::size_t i : update_order(g, scan)) {
+      if (changed.count(i)) want.push_back(i);
+    }
+    const std::vector<std::size_t> got(grid.changed_cells().begin(), grid.changed_cells().end());
+    ASSERT_EQ(got, want) << "scan " << k;
+    changed_total += want.size();
+  }
+  EXPECT_GT(changed_total, 160u * 10u);
+}
+
 }  // namespace
 }  // namespace coseek::mapping
