@@ -26,6 +26,14 @@ inline std::uint64_t bit_of(unsigned x, unsigned y) {
 
 constexpr double kBoundaryMargin = 1e-6;  // cells
 
+// Bits lo .. hi (0 <= lo <= hi <= 7) of every row of a block's mask / rows lo .. hi whole.
+inline std::uint64_t columns_between(int lo, int hi) {
+  return ((std::uint64_t{2} << hi) - (std::uint64_t{1} << lo)) * kRowRepeat;
+}
+inline std::uint64_t rows_between(int lo, int hi) {
+  return (~std::uint64_t{0} << (8 * lo)) & (~std::uint64_t{0} >> (8 * (7 - hi)));
+}
+
 // One axis of a beam in cell units: from cell f to cell e in direction kS (+1 / -1), the origin
 // u, the extent d and 1 / d (0 when f == e) as in traverse_ray.
 template <int kS>
@@ -99,13 +107,12 @@ struct BlockWalk {
           const int l_last = cb == cb_end ? m_out : (kSb > 0 ? (cb << 3) + 7 : cb << 3);
           // Only cells in the box of the beam's cells here: often none of the pending ones.
           {
-            const int a0 = a_first & 7, a1 = a_last & 7, b0 = l_first & 7, b1 = l_last & 7;
-            const int x0 = kXMajor ? std::min(a0, a1) : std::min(b0, b1);
-            const int nx = kXMajor ? std::abs(a1 - a0) : std::abs(b1 - b0);
-            const int y0 = kXMajor ? std::min(b0, b1) : std::min(a0, a1);
-            const int ny = kXMajor ? std::abs(b1 - b0) : std::abs(a1 - a0);
-            pending &= (((0xffull >> (7 - nx)) << x0) * kRowRepeat) &
-                       ((~0ull >> (8 * (7 - ny))) << (8 * y0));
+            const int a_lo = (kSa > 0 ? a_first : a_last) & 7,
+                      a_hi = (kSa > 0 ? a_last : a_first) & 7;
+            const int l_lo = (kSb > 0 ? l_first : l_last) & 7,
+                      l_hi = (kSb > 0 ? l_last : l_first) & 7;
+            pending &= kXMajor ? columns_between(a_lo, a_hi) & rows_between(l_lo, l_hi)
+                               : columns_between(l_lo, l_hi) & rows_between(a_lo, a_hi);
           }
           int enter = pending == 0 ? 0
                       : l_first == m_in
@@ -120,13 +127,12 @@ struct BlockWalk {
               leave -= kSa;
             }
             if (!empty) {
-              const int a = enter & 7, z = leave & 7;
-              const int low = a < z ? a : z, n = a < z ? z - a : a - z;
+              const int lo = (kSa > 0 ? enter : leave) & 7, hi = (kSa > 0 ? leave : enter) & 7;
               const int line = l & 7;
-              visited += static_cast<std::size_t>(n + 1);
-              const std::uint64_t run =
-                  kXMajor ? ((0xffull >> (7 - n)) << low) << (8 * line)
-                          : ((~0ull >> (8 * (7 - n))) << (8 * low)) & (kRowRepeat << line);
+              visited += static_cast<std::size_t>(hi - lo + 1);
+              const std::uint64_t run = kXMajor
+                                            ? columns_between(lo, hi) & rows_between(line, line)
+                                            : columns_between(line, line) & rows_between(lo, hi);
               std::uint64_t todo = run & pending;
               if (todo != 0) {
                 pending &= ~todo;
