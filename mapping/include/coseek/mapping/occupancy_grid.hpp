@@ -20,12 +20,15 @@
 // A miss leaves a cell at the lower clamp as it is, and within one scan only a hit (applied
 // first) lifts a cell off it. So the grid keeps, per block of 8 x 8 cells, a mask of the cells not
 // at the lower clamp and a mask of those updated in the current scan; a block where no cell is in
-// the first and not the second (or none in the box between the beam's cell and the end cell) has
-// nothing a miss would change. Beams cross such blocks as a traversal of the block grid (block
-// boundaries are cell boundaries, with the same parameter t computed from their coordinates, so
-// it takes the blocks in the cells' order); entering a block with work, the beam's cell is found
-// from the entry t, and the beam steps cell by cell, touching only the cells whose bit is set.
-// The misses are listed during the traversal and applied after it, in the same order.
+// the first and not the second (or none in the box of the beam's cells there) has nothing a miss
+// would change. A beam's cells are not stepped one by one: with the parameter t of every cell
+// boundary computed from its coordinate, step k along x comes before step j along y exactly when
+// t_x(k) <= t_y(j), so the beam's cell at any boundary is a count of the other axis's boundaries
+// before it: the line's cell, with the exact comparison of the two t only within 1e-6 cells of a
+// boundary. The beam goes through the 8-cell columns of its major axis (one count each gives the
+// blocks it crosses there); in a block with work, each of its minor lines gives the run of cells
+// the beam holds (one count each), and only the cells of those runs with their bit set are listed,
+// in beam order. The misses are applied after the traversal, in the same order.
 
 #include <cstdint>
 #include <limits>
@@ -92,9 +95,10 @@ struct ScanUpdate {
   // Cells given a hit or a miss (misses on cells at the lower clamp, which change nothing, are
   // skipped and not counted).
   std::size_t cells_updated = 0;
-  // Cells stepped one by one (in blocks with a cell a miss would still change this scan).
+  // Cells of the beams' runs computed in blocks with a cell a miss would still change this scan.
   std::size_t cells_visited = 0;
-  // Block crossings skipped (every cell at the lower clamp or updated already this scan).
+  // Block crossings with nothing listed (every cell of the beam's box there at the lower clamp or
+  // updated already this scan).
   std::size_t blocks_skipped = 0;
 };
 
