@@ -104,6 +104,31 @@ void BM_LaserScanFirstVisit(benchmark::State& state) {
 }
 BENCHMARK(BM_LaserScanFirstVisit)->Unit(benchmark::kMicrosecond);
 
+// A young map (five scans of the walk, as `coseek bench mapping`'s timed scans) with cold caches:
+// each iteration integrates the sixth scan into a copy of it after 64 MB of other memory traffic.
+void BM_LaserScanYoungMapColdCache(benchmark::State& state) {
+  const World& w = world();
+  mapping::OccupancyGridOptions o;
+  o.grow_on_demand = false;
+  mapping::OccupancyGrid base(w.grid, o);
+  for (std::size_t k = 0; k < 5; ++k) (void)base.integrate(w.scans[k]);
+  std::vector<unsigned char> traffic(std::size_t{64} << 20, 1);
+  std::size_t updated = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mapping::OccupancyGrid grid = base;
+    for (std::size_t i = 0; i < traffic.size(); i += 64) ++traffic[i];
+    benchmark::DoNotOptimize(traffic.data());
+    state.ResumeTiming();
+    const mapping::ScanUpdate u = grid.integrate(w.scans[5]);
+    updated += u.cells_updated;
+    benchmark::DoNotOptimize(u);
+  }
+  state.counters["cells_updated"] =
+      benchmark::Counter(static_cast<double>(updated), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_LaserScanYoungMapColdCache)->Unit(benchmark::kMicrosecond)->Iterations(60);
+
 // Frontier update after one scan, incremental (arg 1) or full recomputation (arg 0).
 void BM_FrontierUpdate(benchmark::State& state) {
   const World& w = world();
