@@ -47,8 +47,8 @@ struct BeamAxis {
   // The beam's cell along this axis at parameter t of a boundary of the other axis: the
   // boundaries of this axis crossed by then are those with t_b < t (kStrict: this is y, as x
   // steps first on ties) or t_b <= t (this is x), clamped to the beam's cells. Away from a
-  // boundary it is the line's cell: the rounding of t and of the line's coordinate is below
-  // 1e-12 cells for coordinates up to 2^20 cells, far inside the margin.
+  // boundary it is the line's cell: the rounding of t and of the line's coordinate (a few ulps of
+  // coordinates below 2^26 cells) stays below 1e-7 cells, inside the margin.
   template <bool kStrict>
   [[nodiscard]] int cell_at(double t) const {
     const double p = u + t * d;
