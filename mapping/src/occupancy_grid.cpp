@@ -33,24 +33,6 @@ inline std::uint64_t columns_between(int lo, int hi) {
 inline std::uint64_t rows_between(int lo, int hi) {
   return (~std::uint64_t{0} << (8 * lo)) & (~std::uint64_t{0} >> (8 * (7 - hi)));
 }
-// The cells lo .. hi (0 <= lo <= hi <= 7) of row `line` / of column `line` of a block's mask.
-inline std::uint64_t row_run(int lo, int hi, int line) {
-  return ((std::uint64_t{2} << hi) - (std::uint64_t{1} << lo)) << (8 * line);
-}
-inline std::uint64_t column_run(int lo, int hi, int line) {
-  return (kRowRepeat >> (8 * (7 - (hi - lo)))) << (8 * lo + line);
-}
-
-// A block's mask with rows and columns swapped: bit 8 r + c moves to 8 c + r.
-inline std::uint64_t transposed(std::uint64_t x) {
-  std::uint64_t t = 0x0f0f0f0f00000000ull & (x ^ (x << 28));
-  x ^= t ^ (t >> 28);
-  t = 0x3333000033330000ull & (x ^ (x << 14));
-  x ^= t ^ (t >> 14);
-  t = 0x5500550055005500ull & (x ^ (x << 7));
-  x ^= t ^ (t >> 7);
-  return x;
-}
 
 // One axis of a beam in cell units: from cell f to cell e in direction kS (+1 / -1), the origin
 // u, the extent d and 1 / d (0 when f == e) as in traverse_ray.
@@ -68,7 +50,7 @@ struct BeamAxis {
   // boundary it is the line's cell: the rounding of t and of the line's coordinate (a few ulps of
   // coordinates below 2^26 cells) stays below 1e-7 cells, inside the margin.
   template <bool kStrict>
-  [[nodiscard]] __attribute__((always_inline)) int cell_at(double t) const {
+  [[nodiscard]] int cell_at(double t) const {
     const double p = u + t * d;
     const int ip = static_cast<int>(p);
     const double frac = p - ip;
@@ -120,7 +102,6 @@ struct BlockWalk {
         } else {
           const std::uint64_t done_before = blocks[b].done;
           std::uint64_t done = done_before;
-          std::uint64_t listed = 0;  // the cells of the beam's runs here with their bit pending
           // The beam's minor lines in this block, each with its run of major cells.
           const int l_first = cb == (m_in >> 3) ? m_in : (kSb > 0 ? cb << 3 : (cb << 3) + 7);
           const int l_last = cb == cb_end ? m_out : (kSb > 0 ? (cb << 3) + 7 : cb << 3);
@@ -133,10 +114,6 @@ struct BlockWalk {
             pending &= kXMajor ? columns_between(a_lo, a_hi) & rows_between(l_lo, l_hi)
                                : columns_between(l_lo, l_hi) & rows_between(a_lo, a_hi);
           }
-          if (miss_count + 64 > list->size()) list->resize(2 * list->size() + 1024);
-          Entry* const out = list->data();
-          const unsigned bx = kXMajor ? c : cb, by = kXMajor ? cb : c;
-          const std::uint32_t base_idx = (by << 3) * w + (bx << 3);
           int enter = pending == 0 ? 0
                       : l_first == m_in
                           ? a_first
@@ -153,31 +130,28 @@ struct BlockWalk {
               const int lo = (kSa > 0 ? enter : leave) & 7, hi = (kSa > 0 ? leave : enter) & 7;
               const int line = l & 7;
               visited += static_cast<std::size_t>(hi - lo + 1);
-              const std::uint64_t run = kXMajor ? row_run(lo, hi, line) : column_run(lo, hi, line);
-              const std::uint64_t todo = run & pending;
-              pending &= ~todo;
-              listed |= todo;
+              const std::uint64_t run = kXMajor
+                                            ? columns_between(lo, hi) & rows_between(line, line)
+                                            : columns_between(line, line) & rows_between(lo, hi);
+              std::uint64_t todo = run & pending;
+              if (todo != 0) {
+                pending &= ~todo;
+                done |= todo;
+                if (miss_count + 8 > list->size()) list->resize(2 * list->size() + 1024);
+                Entry* const out = list->data();
+                const unsigned bx = kXMajor ? c : cb, by = kXMajor ? cb : c;
+                const std::uint32_t base_idx = (by << 3) * w + (bx << 3);
+                do {
+                  const int bit = kSa > 0 ? __builtin_ctzll(todo) : 63 - __builtin_clzll(todo);
+                  todo &= ~(std::uint64_t{1} << bit);
+                  const std::uint32_t idx = base_idx + (bit >> 3) * w + (bit & 7);
+                  __builtin_prefetch(cells + idx, 1);  // applied after the traversal
+                  out[miss_count++] = {idx, static_cast<std::uint32_t>(b << 6 | bit)};
+                } while (todo != 0);
+              }
             }
             if (l == l_last || pending == 0) break;
             enter = next_enter;
-          }
-          if (listed != 0) {
-            done |= listed;
-            // In beam order: the lines in order, each run in the beam's direction. With one row
-            // of `m` per line (lines in the beam's order when read in the runs' direction), that
-            // is the order of m's bits, upwards (kSa > 0) or downwards.
-            constexpr bool kFlipLines = kSa > 0 ? kSb < 0 : kSb > 0;
-            std::uint64_t m = kXMajor ? listed : transposed(listed);
-            if (kFlipLines) m = __builtin_bswap64(m);
-            do {
-              const int tb = kSa > 0 ? __builtin_ctzll(m) : 63 - __builtin_clzll(m);
-              m &= ~(std::uint64_t{1} << tb);
-              const int line = kFlipLines ? 7 - (tb >> 3) : tb >> 3, major = tb & 7;
-              const int bit = kXMajor ? (line << 3) | major : (major << 3) | line;
-              const std::uint32_t idx = base_idx + (bit >> 3) * w + (bit & 7);
-              __builtin_prefetch(cells + idx, 1);  // applied after the traversal
-              out[miss_count++] = {idx, static_cast<std::uint32_t>(b << 6 | bit)};
-            } while (m != 0);
           }
           if (done != done_before) {
             if (done_before == 0) touched->push_back(static_cast<std::uint32_t>(b));
