@@ -141,8 +141,9 @@ nlohmann::json bench_grid_section(const sim::Scene& scene, int repetitions) {
   if (incremental.frontiers().size() != full.frontiers().size()) {
     throw std::runtime_error("bench mapping: incremental and full frontiers differ");
   }
-  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: cells stepped one by one per scan;
-  // laser_blocks_skipped: 8 x 8 blocks with nothing to update crossed in one step per scan;
+  // laser_scan_cpu_ms: thread CPU time; laser_cells_visited: cells of the beams' runs computed in
+  // blocks with work per scan; laser_blocks_skipped: 8 x 8 block crossings with nothing listed
+  // per scan;
   // laser_scan_steady_cpu_ms: the steady state above.
   return {{"laser_scan_ms", median(scan_ms)},
           {"laser_scan_cpu_ms", median(scan_cpu_ms)},
