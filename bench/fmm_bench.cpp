@@ -69,13 +69,10 @@ std::vector<g::Cell> block_outline(const g::Grid2& grid, std::vector<g::Occupanc
   return out;
 }
 
-void BM_FmmOfficeDeskField(benchmark::State& state) {
-  g::FmmIncrementalScenario s = office_map();
-  const g::Cell c = s.source;
-  const auto outline =
-      block_outline(s.grid, s.occupancy, {c.x + 10, c.y + 10}, {c.x + 33, c.y + 23});
+// Fresh solves of one field on the office map; range(0) != 0 crops the arrays to the passable box.
+void time_office_field(benchmark::State& state, const g::FmmIncrementalScenario& s,
+                       const g::FieldSources& src) {
   const g::SpeedMap speeds(s.grid, s.occupancy);
-  const g::FieldSources src{{}, outline};
   g::TravelTimeOptions to;
   to.crop_to_passable = state.range(0) != 0;
   for (auto _ : state) {
@@ -84,19 +81,19 @@ void BM_FmmOfficeDeskField(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
 }
+
+void BM_FmmOfficeDeskField(benchmark::State& state) {
+  g::FmmIncrementalScenario s = office_map();
+  const g::Cell c = s.source;
+  const auto outline =
+      block_outline(s.grid, s.occupancy, {c.x + 10, c.y + 10}, {c.x + 33, c.y + 23});
+  time_office_field(state, s, g::FieldSources{{}, outline});
+}
 BENCHMARK(BM_FmmOfficeDeskField)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_FmmOfficePointField(benchmark::State& state) {
   const g::FmmIncrementalScenario s = office_map();
-  const g::SpeedMap speeds(s.grid, s.occupancy);
-  const g::FieldSources src{{s.grid.center_of(s.source)}, {}};
-  g::TravelTimeOptions to;
-  to.crop_to_passable = state.range(0) != 0;
-  for (auto _ : state) {
-    g::TravelTimeField f(speeds, src, to);
-    benchmark::DoNotOptimize(f.reachable_cells());
-  }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.grid.size()));
+  time_office_field(state, s, g::FieldSources{{s.grid.center_of(s.source)}, {}});
 }
 BENCHMARK(BM_FmmOfficePointField)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
