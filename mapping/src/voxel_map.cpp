@@ -33,10 +33,11 @@ struct Endpoint {
   bool truncated;
 };
 
-// Voxel flags of one frame over the key box the frame can touch (dense, byte per voxel).
+// Voxel flags of one frame over the key box the frame can touch, one bit per voxel and flag (so
+// that the flags of a 3.5 m range, about 147^3 voxels, fit in a core's cache): `done` (flagged
+// occupied by an endpoint, or free by a ray) and `truncated` (an endpoint cut at max range).
 class FrameGrid {
  public:
-  static constexpr std::uint8_t kOccupied = 1, kFree = 2, kTruncated = 4;
   static constexpr std::size_t kMaxCells = std::size_t{48} << 20;
 
   // Covers keys [lo, hi]; false when that box is too large for a dense grid.
@@ -48,7 +49,11 @@ class FrameGrid {
     const std::size_t cells =
         static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * n_[2];
     if (cells > kMaxCells) return false;
-    if (cells_.size() < cells) cells_.assign(cells, 0);
+    const std::size_t words = (cells + 63) / 64;
+    if (done_.size() < words) {
+      done_.assign(words, 0);
+      truncated_.assign(words, 0);
+    }
     return true;
   }
   [[nodiscard]] bool contains(const octomap::OcTreeKey& k) const {
@@ -58,20 +63,11 @@ class FrameGrid {
     }
     return true;
   }
-  std::uint8_t& at(const octomap::OcTreeKey& k) {
-    const std::size_t i =
-        static_cast<std::size_t>(k[0] - lo_[0]) +
-        static_cast<std::size_t>(n_[0]) * (static_cast<std::size_t>(k[1] - lo_[1]) +
-                                           static_cast<std::size_t>(n_[1]) * (k[2] - lo_[2]));
-    std::uint8_t& c = cells_[i];
-    if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
-    return c;
+  // Linear index of a key inside the box, and of per-axis offsets from its low corner.
+  [[nodiscard]] std::size_t index_of(const octomap::OcTreeKey& k) const {
+    const int d[3] = {k[0] - lo_[0], k[1] - lo_[1], k[2] - lo_[2]};
+    return index_of(d);
   }
-  void clear() {
-    for (std::uint32_t i : touched_) cells_[i] = 0;
-    touched_.clear();
-  }
-  // Linear index and per-axis offsets of a key inside the box.
   [[nodiscard]] std::size_t index_of(const int d[3]) const {
     return static_cast<std::size_t>(d[0]) +
            static_cast<std::size_t>(n_[0]) *
@@ -79,18 +75,30 @@ class FrameGrid {
   }
   [[nodiscard]] int lo(int axis) const { return lo_[axis]; }
   [[nodiscard]] int n(int axis) const { return n_[axis]; }
-  // Flags the voxel at a linear index free unless it is flagged occupied or free already; true
-  // when it was flagged now. Only a cell that becomes non-zero is recorded for clear().
-  bool mark_free(std::size_t i) {
-    std::uint8_t& c = cells_[i];
-    if (c & (kOccupied | kFree)) return false;
-    if (c == 0) touched_.push_back(static_cast<std::uint32_t>(i));
-    c |= kFree;
-    return true;
+  [[nodiscard]] const std::uint64_t* done_words() const { return done_.data(); }
+  // Each flags the voxel at a linear index; true when it was not flagged so before. An endpoint
+  // in range marks `done` before any ray is cast, so there it means occupied; a ray's mark_free
+  // then flags free every voxel not flagged occupied or free already.
+  bool mark_occupied(std::size_t i) { return set(done_, i); }
+  bool mark_truncated(std::size_t i) { return set(truncated_, i); }
+  bool mark_free(std::size_t i) { return set(done_, i); }
+  void clear() {
+    for (std::uint32_t w : touched_) done_[w] = truncated_[w] = 0;
+    touched_.clear();
   }
 
  private:
-  std::vector<std::uint8_t> cells_;
+  bool set(std::vector<std::uint64_t>& bits, std::size_t i) {
+    std::uint64_t& w = bits[i >> 6];
+    const std::uint64_t b = std::uint64_t{1} << (i & 63);
+    if (w & b) return false;
+    // Only a word that becomes non-zero is recorded for clear() (at most once per bit set).
+    if (w == 0) touched_.push_back(static_cast<std::uint32_t>(i >> 6));
+    w |= b;
+    return true;
+  }
+
+  std::vector<std::uint64_t> done_, truncated_;
   std::vector<std::uint32_t> touched_;
   int lo_[3] = {0, 0, 0};
   int n_[3] = {0, 0, 0};
@@ -410,10 +418,8 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   auto mark = [&](const Endpoint& e) __attribute__((always_inline)) {
     bool first;
     if (dense) {
-      std::uint8_t& f = s.grid.at(e.key);
-      const std::uint8_t bit = e.truncated ? FrameGrid::kTruncated : FrameGrid::kOccupied;
-      first = (f & bit) == 0;
-      f |= bit;
+      const std::size_t i = s.grid.index_of(e.key);
+      first = e.truncated ? s.grid.mark_truncated(i) : s.grid.mark_occupied(i);
     } else {
       first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
     }
@@ -467,11 +473,12 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
 
   // Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
   if (origin_ok) {
-    for (const Endpoint& e : s.rays) {
-      ++stats.rays_cast;
-      if (dense) {
+    stats.rays_cast = s.rays.size();
+    if (dense) {
+      for (const Endpoint& e : s.rays)
         cast_ray_dense(*tree_, origin, key_origin, e.target, e.key, s.grid, s.free_keys);
-      } else {
+    } else {
+      for (const Endpoint& e : s.rays) {
         cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
           const std::uint64_t packed = detail::pack(k);
           if (!s.occupied.contains(packed) && s.free.insert(packed)) s.free_keys.push_back(k);
