@@ -88,7 +88,7 @@ class FrameGrid {
   }
 
  private:
-  bool set(std::vector<std::uint64_t>& bits, std::size_t i) {
+  __attribute__((always_inline)) bool set(std::vector<std::uint64_t>& bits, std::size_t i) {
     std::uint64_t& w = bits[i >> 6];
     const std::uint64_t b = std::uint64_t{1} << (i & 63);
     if (w & b) return false;
@@ -302,22 +302,23 @@ class BatchUpdater {
         min_(tree.getClampingThresMinLog()),
         max_(tree.getClampingThresMaxLog()) {}
 
-  void apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const Code* begin,
+  // Applies the sorted updates [begin, end) below `node`; true when some leaf value changed (as
+  // updateNode(), which returns before touching the path when the leaf is already clamped: inner
+  // nodes above unchanged leaves keep their value and pruning, so they are not recomputed).
+  bool apply(octomap::OcTreeNode* node, bool just_created, unsigned depth, const Code* begin,
              const Code* end) {
-    if (depth == kTreeDepth) {
-      apply_leaf(node, just_created, *begin);
-      return;
-    }
+    if (depth == kTreeDepth) return apply_leaf(node, just_created, *begin);
     if (!just_created && !tree_.nodeHasChildren(node)) {
       // A pruned leaf covering all these keys: updateNode() returns early for keys already
       // clamped in the update's direction; expand only if some key changes.
       const float v = node->getLogOdds();
       const bool any_change =
           std::any_of(begin, end, [&](Code c) { return (c & 1) ? v < max_ : v > min_; });
-      if (!any_change) return;
+      if (!any_change) return false;
       tree_.expandNode(node);
     }
     const unsigned shift = 1 + 3 * (kTreeDepth - 1 - depth);
+    bool changed = false;
     const Code* it = begin;
     while (it != end) {
       const unsigned pos = static_cast<unsigned>((*it >> shift) & 7);
@@ -328,23 +329,26 @@ class BatchUpdater {
         tree_.createNodeChild(node, pos);
         created = true;
       }
-      apply(tree_.getNodeChild(node, pos), created, depth + 1, it, group_end);
+      changed = apply(tree_.getNodeChild(node, pos), created, depth + 1, it, group_end) || changed;
       it = group_end;
     }
-    if (!tree_.pruneNode(node)) node->updateOccupancyChildren();
+    if (changed && !tree_.pruneNode(node)) node->updateOccupancyChildren();
+    return changed;
   }
 
  private:
-  void apply_leaf(octomap::OcTreeNode* leaf, bool just_created, Code c) {
+  // True when the leaf's value changed.
+  bool apply_leaf(octomap::OcTreeNode* leaf, bool just_created, Code c) {
     const bool hit = (c & 1) != 0;
     const VoxelState before = just_created ? VoxelState::kUnknown : classify(tree_, leaf);
     if (!just_created) {
       const float v = leaf->getLogOdds();
-      if (hit ? v >= max_ : v <= min_) return;  // updateNode's early abort
+      if (hit ? v >= max_ : v <= min_) return false;  // updateNode's early abort
     }
     tree_.updateNodeLogOdds(leaf, hit ? hit_ : miss_);
     const VoxelState after = classify(tree_, leaf);
     if (after != before) changes_.push_back({detail::unmorton(c >> 1), before, after});
+    return true;
   }
 
   octomap::OcTree& tree_;
