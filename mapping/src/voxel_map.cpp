@@ -75,7 +75,10 @@ class FrameGrid {
   }
   [[nodiscard]] int lo(int axis) const { return lo_[axis]; }
   [[nodiscard]] int n(int axis) const { return n_[axis]; }
-  [[nodiscard]] const std::uint64_t* done_words() const { return done_.data(); }
+  // The `done` bits (bit i & 63 of word i >> 6); a word set non-zero through them must be passed
+  // to note_touched() for clear().
+  [[nodiscard]] std::uint64_t* done_bits() { return done_.data(); }
+  void note_touched(std::size_t word) { touched_.push_back(static_cast<std::uint32_t>(word)); }
   // Each flags the voxel at a linear index; true when it was not flagged so before. An endpoint
   // in range marks `done` before any ray is cast, so there it means occupied; a ray's mark_free
   // then flags free every voxel not flagged occupied or free already.
@@ -148,6 +151,47 @@ void cast_ray(const octomap::OcTree& tree, const octomap::point3d& origin,
   }
 }
 
+// The loop of cast_ray_dense for a ray that stays inside the grid's box (see there), with the
+// set-up of cast_ray: each axis in its own scalars, the key tracked as offsets `d` from the box's
+// low corner and as the linear index. Not inlined: the loop keeps its state in registers.
+__attribute__((noinline)) void cast_inside(const double t_max[3], const double t_delta[3],
+                                           const int step[3], float length, const int d[3],
+                                           std::ptrdiff_t end_index, std::ptrdiff_t index,
+                                           FrameGrid& grid,
+                                           std::vector<octomap::OcTreeKey>& free_keys) {
+  double t0 = t_max[0], t1 = t_max[1], t2 = t_max[2];
+  const double dt0 = t_delta[0], dt1 = t_delta[1], dt2 = t_delta[2];
+  const double len = length;
+  int d0 = d[0], d1 = d[1], d2 = d[2];
+  const int s0 = step[0], s1 = step[1], s2 = step[2];
+  const std::ptrdiff_t is1 = s1 * static_cast<std::ptrdiff_t>(grid.n(0)),
+                       is2 = s2 * static_cast<std::ptrdiff_t>(grid.n(0)) * grid.n(1);
+  std::uint64_t* const bits = grid.done_bits();
+  while (true) {
+    if (t0 < t1) {
+      if (t0 < t2) {
+        t0 += dt0, d0 += s0, index += s0;
+      } else {
+        t2 += dt2, d2 += s2, index += is2;
+      }
+    } else if (t1 < t2) {
+      t1 += dt1, d1 += s1, index += is1;
+    } else {
+      t2 += dt2, d2 += s2, index += is2;
+    }
+    if (index == end_index) return;
+    if (std::min(std::min(t0, t1), t2) > len) return;
+    std::uint64_t& w = bits[static_cast<std::size_t>(index) >> 6];
+    const std::uint64_t b = std::uint64_t{1} << (static_cast<std::size_t>(index) & 63);
+    if (w & b) continue;  // flagged occupied or free already
+    if (w == 0) grid.note_touched(static_cast<std::size_t>(index) >> 6);
+    w |= b;
+    free_keys.emplace_back(static_cast<octomap::key_type>(d0 + grid.lo(0)),
+                           static_cast<octomap::key_type>(d1 + grid.lo(1)),
+                           static_cast<octomap::key_type>(d2 + grid.lo(2)));
+  }
+}
+
 // cast_ray over a FrameGrid: the same keys in the same order, with the linear index stepped
 // along (one bounds test per step, on the axis that moved). Keys not yet flagged occupied or free
 // are flagged free and appended to `free_keys`; keys outside the box are skipped.
@@ -198,6 +242,21 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
       t_max[i] = std::numeric_limits<double>::max();
       t_delta[i] = std::numeric_limits<double>::max();
     }
+  }
+  // A ray whose key box (the origin's and the end's keys, two keys of margin for rounding) lies
+  // inside the grid's box stays inside it: every key it visits is entered at t <= length, so it
+  // holds a point of the segment up to rounding. Its loop needs no bounds tests, and the end's
+  // voxel is met exactly where the linear index reaches the end's (one index per key in the box).
+  bool ray_inside = true;
+  for (int i = 0; i < 3; ++i) {
+    const int e = static_cast<int>(key_end[i]) - grid.lo(i);
+    ray_inside = ray_inside && std::min(d[i], e) >= 2 && std::max(d[i], e) + 2 < grid.n(i);
+  }
+  if (ray_inside) {
+    const int e[3] = {key_end[0] - grid.lo(0), key_end[1] - grid.lo(1), key_end[2] - grid.lo(2)};
+    cast_inside(t_max, t_delta, step, length, d, static_cast<std::ptrdiff_t>(grid.index_of(e)),
+                index, grid, free_keys);
+    return;
   }
   // The loop of cast_ray with each axis in its own scalars (no per-step indexing by axis): keys
   // as ints (a ray between two keys of the map never wraps a 16-bit key), the same comparisons in
