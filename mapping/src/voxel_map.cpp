@@ -12,6 +12,14 @@
 #include "coseek/geometry/error.hpp"
 #include "voxel_map_keys.hpp"
 
+// The endpoint tests of a frame also have an AVX2 kernel, picked at run time (x86-64, GCC/Clang).
+#if defined(__x86_64__) && defined(__GNUC__)
+#define COSEEK_VOXEL_AVX2 1
+#include <immintrin.h>
+#else
+#define COSEEK_VOXEL_AVX2 0
+#endif
+
 namespace coseek::mapping {
 
 using detail::FlatKeySet;
@@ -306,6 +314,64 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
   }
 }
 
+#if COSEEK_VOXEL_AVX2
+// The tests of the endpoint pass for points [0, 4 * (n / 4)), four at a time, with the float and
+// double arithmetic of the scalar pass (octomath's float norm, checked against the range in
+// double; OcTree::coordToKeyChecked's floor(resolution_factor * coordinate) + 32768): per point a
+// PointClass and, for kInRange, its packed key (detail::pack).
+enum PointClass : std::uint8_t { kInRange = 0, kNonFinite = 1, kBeyondRange = 2, kOffMap = 3 };
+__attribute__((target("avx2"))) std::size_t classify_points_avx2(
+    const Eigen::Vector3f* points, std::size_t n, const octomap::point3d& origin, double max_range,
+    double resolution_factor, std::uint8_t* classes, std::uint64_t* keys) {
+  const std::size_t blocks = n / 4;
+  const __m128 ox = _mm_set1_ps(origin.x()), oy = _mm_set1_ps(origin.y()),
+               oz = _mm_set1_ps(origin.z());
+  const __m128 zero = _mm_setzero_ps();
+  const __m256d range = _mm256_set1_pd(max_range), factor = _mm256_set1_pd(resolution_factor);
+  const __m128i half = _mm_set1_epi32(32768), limit = _mm_set1_epi32(65536),
+                minus_one = _mm_set1_epi32(-1);
+  alignas(16) std::int32_t k[3][4];
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const Eigen::Vector3f* p = points + 4 * b;
+    const __m128 x = _mm_setr_ps(p[0].x(), p[1].x(), p[2].x(), p[3].x());
+    const __m128 y = _mm_setr_ps(p[0].y(), p[1].y(), p[2].y(), p[3].y());
+    const __m128 z = _mm_setr_ps(p[0].z(), p[1].z(), p[2].z(), p[3].z());
+    // Finite: v - v is 0 (NaN for inf and NaN).
+    const __m128 finite = _mm_and_ps(_mm_and_ps(_mm_cmp_ps(_mm_sub_ps(x, x), zero, _CMP_EQ_OQ),
+                                                _mm_cmp_ps(_mm_sub_ps(y, y), zero, _CMP_EQ_OQ)),
+                                     _mm_cmp_ps(_mm_sub_ps(z, z), zero, _CMP_EQ_OQ));
+    const __m128 dx = _mm_sub_ps(x, ox), dy = _mm_sub_ps(y, oy), dz = _mm_sub_ps(z, oz);
+    const __m128 n2 =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+    const __m256d in_range = _mm256_cmp_pd(_mm256_sqrt_pd(_mm256_cvtps_pd(n2)), range, _CMP_LE_OQ);
+    __m128i on_map = minus_one;
+    const __m128 axes[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+      const __m256d scaled = _mm256_mul_pd(_mm256_cvtps_pd(axes[a]), factor);
+      const __m128i key = _mm_add_epi32(_mm256_cvttpd_epi32(_mm256_floor_pd(scaled)), half);
+      on_map = _mm_and_si128(
+          on_map, _mm_and_si128(_mm_cmpgt_epi32(key, minus_one), _mm_cmplt_epi32(key, limit)));
+      _mm_store_si128(reinterpret_cast<__m128i*>(k[a]), key);
+    }
+    const int f = _mm_movemask_ps(finite);
+    const int r = _mm256_movemask_pd(in_range);
+    const int m = _mm_movemask_ps(_mm_castsi128_ps(on_map));
+    for (int l = 0; l < 4; ++l) {
+      const std::size_t i = 4 * b + static_cast<std::size_t>(l);
+      const int bit = 1 << l;
+      classes[i] = !(f & bit)   ? kNonFinite
+                   : !(r & bit) ? kBeyondRange
+                   : !(m & bit) ? kOffMap
+                                : kInRange;
+      keys[i] = static_cast<std::uint64_t>(k[0][l] & 0xFFFF) |
+                (static_cast<std::uint64_t>(k[1][l] & 0xFFFF) << 16) |
+                (static_cast<std::uint64_t>(k[2][l] & 0xFFFF) << 32);
+    }
+  }
+  return 4 * blocks;
+}
+#endif
+
 // Sorts codes by their value (LSD radix sort over the bits in which they differ).
 void radix_sort(std::vector<Code>& codes, std::vector<Code>& buffer) {
   if (codes.size() < 2) return;
@@ -340,7 +406,9 @@ struct VoxelMap::Scratch {
   FlatKeySet truncated;
   std::vector<octomap::OcTreeKey> occupied_keys;
   std::vector<octomap::OcTreeKey> free_keys;
-  std::vector<Endpoint> rays;  // the endpoints to cast a ray to
+  std::vector<Endpoint> rays;         // the endpoints to cast a ray to
+  std::vector<std::uint8_t> classes;  // per point, of the vectorised endpoint tests
+  std::vector<std::uint64_t> keys;
   std::vector<Code> codes;
   std::vector<Code> buffer;
 };
@@ -493,10 +561,10 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
   for (int i = 0; i < 3; ++i) lo[i] = hi[i] = origin_ok ? key_origin[i] : 0;
   octomap::OcTreeKey key;
-  for (const Eigen::Vector3f& q : points_world) {
+  auto add_point = [&](const Eigen::Vector3f& q) {
     if (!q.allFinite()) {
       ++stats.dropped_nonfinite;
-      continue;
+      return;
     }
     const octomap::point3d p(q.x(), q.y(), q.z());
     Endpoint e{p, {}, false};
@@ -507,19 +575,55 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
     }
     if (!tree_->coordToKeyChecked(e.target, key) || (single_pass && !s.grid.contains(key))) {
       ++stats.dropped_outside_map;
-      continue;
+      return;
     }
     e.key = key;
     if (single_pass) {
       mark(e);
-      continue;
+      return;
     }
     for (int i = 0; i < 3; ++i) {
       lo[i] = std::min(lo[i], static_cast<int>(key[i]));
       hi[i] = std::max(hi[i], static_cast<int>(key[i]));
     }
     s.endpoints.push_back(e);
+  };
+  std::size_t first_scalar = 0;
+#if COSEEK_VOXEL_AVX2
+  static const bool kAvx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
+  if (single_pass && kAvx2) {
+    // The same tests four points at a time; points beyond the range take add_point.
+    const std::size_t n = points_world.size();
+    s.classes.resize(n);
+    s.keys.resize(n);
+    first_scalar =
+        classify_points_avx2(points_world.data(), n, origin, max_range,
+                             1.0 / tree_->getResolution(), s.classes.data(), s.keys.data());
+    for (std::size_t i = 0; i < first_scalar; ++i) {
+      const Eigen::Vector3f& q = points_world[i];
+      switch (s.classes[i]) {
+        case kNonFinite:
+          ++stats.dropped_nonfinite;
+          continue;
+        case kOffMap:
+          ++stats.dropped_outside_map;
+          continue;
+        case kBeyondRange:
+          add_point(q);
+          continue;
+        default:
+          break;
+      }
+      const octomap::OcTreeKey k = detail::unpack(s.keys[i]);
+      if (!s.grid.contains(k)) {
+        ++stats.dropped_outside_map;
+        continue;
+      }
+      mark(Endpoint{octomap::point3d(q.x(), q.y(), q.z()), k, false});
+    }
   }
+#endif
+  for (std::size_t i = first_scalar; i < points_world.size(); ++i) add_point(points_world[i]);
   if (!single_pass) {
     for (int i = 0; i < 3; ++i) {
       lo[i] -= 2;
