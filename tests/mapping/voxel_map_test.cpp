@@ -71,6 +71,45 @@ TEST(VoxelMap, PerPointCastingEqualsInsertPointCloudExactly) {
   EXPECT_EQ(a, b);
 }
 
+TEST(VoxelMap, PerPointCastingEqualsPlainOnVoxelBordersAndAtTheRangeLimit) {
+  // Points exactly on voxel borders (float multiples of the resolution, both signs, and one ulp
+  // either side), at exactly max range and just beyond it, in counts that are not multiples of
+  // four: the endpoint tests (vectorised where the CPU has AVX2) must give the keys and range
+  // decisions of OcTree::computeUpdate.
+  VoxelMapOptions options;
+  options.ray_casting = RayCasting::kPerPoint;
+  const Eigen::Vector3d origin(0.0, 0.0, 1.0);
+  std::vector<Eigen::Vector3f> points;
+  for (int i = -30; i <= 30; i += 3) {
+    for (int j = -30; j <= 30; j += 5) {
+      const float x = static_cast<float>(i) * 0.05f, y = static_cast<float>(j) * 0.05f;
+      points.emplace_back(x, y, 0.35f);
+      points.emplace_back(std::nextafter(x, 10.0f), std::nextafter(y, -10.0f), 1.6f);
+      points.emplace_back(std::nextafter(x, -10.0f), y, std::nextafter(0.05f, 1.0f));
+    }
+  }
+  for (const float r : {3.5f, std::nextafter(3.5f, 10.0f), 3.45f, 3.55f}) {
+    points.emplace_back(r, 0.0f, 1.0f);
+    points.emplace_back(0.0f, -r, 1.0f);
+    points.emplace_back(0.0f, 0.0f, 1.0f + r);
+  }
+  points.emplace_back(-1.0f, 2.0f, 0.2f);
+  points.emplace_back(1.25f, -0.75f, 0.6f);
+  ASSERT_NE(points.size() % 4, 0u);
+  VoxelMap ours(options);
+  octomap::OcTree plain(options.resolution_m);
+  const IntegrationStats stats = ours.integrate(points, origin);
+  plain.insertPointCloud(to_octomap(points), to_point3d(origin), options.max_range_m);
+  // Beyond the range by octomath's float norm, as computeUpdate tests it (1 + the float above 3.5
+  // rounds back to 4.5: at the limit, not beyond).
+  std::size_t beyond = 0;
+  for (const auto& q : points)
+    beyond += (octomap::point3d(q.x(), q.y(), q.z()) - to_point3d(origin)).norm() > 3.5 ? 1 : 0;
+  EXPECT_EQ(beyond, 5u);
+  EXPECT_EQ(stats.beyond_max_range, beyond);
+  EXPECT_EQ(test::leaf_values(ours.tree()), test::leaf_values(plain));
+}
+
 TEST(VoxelMap, UnlimitedRangeWithFarPointsEqualsPlainExactly) {
   // A point 400 m away makes the frame's key box too large for dense flags (hash sets instead).
   VoxelMapOptions options;
