@@ -23,6 +23,10 @@
 #include "coseek/geometry/travel_time_field.hpp"
 #include "fmm_uniform_march.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace coseek::geometry {
 namespace {
 constexpr double kInf = kInfiniteTime;
@@ -84,6 +88,56 @@ class ArrayPool {
   std::size_t bytes_ = 0;
 };
 
+// The heap-ordered march's queue storage (the ring's lists and the current heap) of released
+// fields, per thread, kept with its capacity: a field's lists otherwise grow from nothing, one
+// reallocation after another, on every solve.
+template <class E>
+class HeapStoragePool {
+ public:
+  HeapStoragePool() = default;
+  HeapStoragePool(const HeapStoragePool&) = delete;
+  HeapStoragePool& operator=(const HeapStoragePool&) = delete;
+  ~HeapStoragePool() { destroyed() = true; }
+  static bool& destroyed() {
+    thread_local bool gone = false;
+    return gone;
+  }
+  static HeapStoragePool& of_thread() {
+    thread_local HeapStoragePool pool;
+    return pool;
+  }
+
+  // Empty lists (n of them) and an empty heap, with the capacity of a released field's if any.
+  void take(std::size_t n, std::vector<std::vector<E>>* lists, std::vector<E>* heap) {
+    if (!stores_.empty()) {
+      *lists = std::move(stores_.back().lists);
+      *heap = std::move(stores_.back().heap);
+      stores_.pop_back();
+    }
+    lists->resize(n);
+  }
+  void give(std::vector<std::vector<E>>& lists, std::vector<E>& heap) {
+    if (lists.empty() || stores_.size() >= kMaxStores) return;
+    std::size_t entries = heap.capacity();
+    for (auto& l : lists) {
+      l.clear();
+      entries += l.capacity();
+    }
+    if (entries > kMaxEntries) return;
+    heap.clear();
+    stores_.push_back({std::move(lists), std::move(heap)});
+  }
+
+ private:
+  struct Store {
+    std::vector<std::vector<E>> lists;
+    std::vector<E> heap;
+  };
+  static constexpr std::size_t kMaxStores = 16;
+  static constexpr std::size_t kMaxEntries = std::size_t{1} << 20;
+  std::vector<Store> stores_;
+};
+
 template <class V>
 ArrayPool<V>& pool_of() {
   thread_local ArrayPool<V> pool;
@@ -128,6 +182,9 @@ TravelTimeField::~TravelTimeField() {
   release_pooled(state_);
   release_pooled(speed_class_);
   release_pooled(target_flag_);
+  if (!HeapStoragePool<HeapEntry>::destroyed()) {
+    HeapStoragePool<HeapEntry>::of_thread().give(buckets_, current_);
+  }
 }
 
 void TravelTimeField::allocate(const SpeedMap& speeds) {
@@ -198,13 +255,48 @@ void TravelTimeField::allocate(const SpeedMap& speeds) {
   std::uint64_t inf_bits;
   std::memcpy(&inf_bits, &kInf, sizeof inf_bits);
   bool mixed = false;
+#if defined(__SSE2__)
+  // Four cells at a time: the pass masks as two SSE2 pairs, the class and state bytes from a
+  // table of the four pass bits (the same values as the scalar loop below).
+  std::uint32_t cls_of[16], st_of[16];
+  for (unsigned m = 0; m < 16; ++m) {
+    std::uint8_t c[4], b[4];
+    for (unsigned q = 0; q < 4; ++q) {
+      const bool pass = (m >> q) & 1u;
+      c[q] = pass ? first_class : std::uint8_t{0};
+      b[q] = pass ? std::uint8_t{kUnknown} : std::uint8_t{kBlocked};
+    }
+    std::memcpy(&cls_of[m], c, 4);
+    std::memcpy(&st_of[m], b, 4);
+  }
+  const __m128d vzero = _mm_setzero_pd();
+  const __m128d vfirst = _mm_set1_pd(first_speed);
+  const __m128d vinf = _mm_set1_pd(kInf);
+  const __m128d vsign = _mm_set1_pd(-0.0);
+  __m128d vmixed = _mm_setzero_pd();
+#endif
   for (int y = y0; y < y0 + box_height_; ++y) {
     const double* row = speed_row(y);
     const std::size_t p0 = static_cast<std::size_t>(padded({x0, y}));
     std::uint8_t* cls = speed_class_.data() + p0;
     std::uint8_t* st = state_.data() + p0;
     double* t = t_.data() + p0;
-    for (int x = 0; x < box_width_; ++x) {
+    int x = 0;
+#if defined(__SSE2__)
+    for (; x + 4 <= box_width_; x += 4) {
+      const __m128d s0 = _mm_loadu_pd(row + x), s1 = _mm_loadu_pd(row + x + 2);
+      const __m128d p0m = _mm_cmpgt_pd(s0, vzero), p1m = _mm_cmpgt_pd(s1, vzero);
+      vmixed = _mm_or_pd(vmixed, _mm_and_pd(p0m, _mm_cmpneq_pd(s0, vfirst)));
+      vmixed = _mm_or_pd(vmixed, _mm_and_pd(p1m, _mm_cmpneq_pd(s1, vfirst)));
+      // +inf where passable, -inf where not.
+      _mm_storeu_pd(t + x, _mm_or_pd(vinf, _mm_andnot_pd(p0m, vsign)));
+      _mm_storeu_pd(t + x + 2, _mm_or_pd(vinf, _mm_andnot_pd(p1m, vsign)));
+      const unsigned m = static_cast<unsigned>(_mm_movemask_pd(p0m) | (_mm_movemask_pd(p1m) << 2));
+      std::memcpy(cls + x, &cls_of[m], 4);
+      std::memcpy(st + x, &st_of[m], 4);
+    }
+#endif
+    for (; x < box_width_; ++x) {
       const bool pass = row[x] > 0.0;
       mixed |= pass & (row[x] != first_speed);
       const auto mask = static_cast<std::uint8_t>(-static_cast<int>(pass));
@@ -214,6 +306,9 @@ void TravelTimeField::allocate(const SpeedMap& speeds) {
       std::memcpy(t + x, &bits, sizeof bits);
     }
   }
+#if defined(__SSE2__)
+  mixed |= _mm_movemask_pd(vmixed) != 0;
+#endif
   if (mixed) {
     for (int y = y0; y < y0 + box_height_; ++y) {
       const double* row = speed_row(y);
@@ -357,7 +452,39 @@ void TravelTimeField::initialise() {
     return;
   }
   // Back to +inf at blocked cells (reached times are >= 0); reached cells are frozen.
-  for (std::size_t k = 0; k < n; ++k) {
+  std::size_t k0 = 0;
+#if defined(__SSE2__)
+  {
+    // Four cells at a time: |t| as two SSE2 pairs, the state bytes blended through a table of
+    // the four "reached" bits (the same values as the scalar loop below).
+    std::uint32_t keep_of[16], frozen_of[16];
+    for (unsigned m = 0; m < 16; ++m) {
+      std::uint8_t keep[4], fz[4];
+      for (unsigned q = 0; q < 4; ++q) {
+        const bool reached = (m >> q) & 1u;
+        keep[q] = reached ? std::uint8_t{0} : std::uint8_t{0xff};
+        fz[q] = reached ? std::uint8_t{kFrozen} : std::uint8_t{0};
+      }
+      std::memcpy(&keep_of[m], keep, 4);
+      std::memcpy(&frozen_of[m], fz, 4);
+    }
+    const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+    const __m128d vinf = _mm_set1_pd(kInf);
+    for (; k0 + 4 <= n; k0 += 4) {
+      const __m128d v0 = _mm_and_pd(_mm_loadu_pd(t + k0), abs_mask);
+      const __m128d v1 = _mm_and_pd(_mm_loadu_pd(t + k0 + 2), abs_mask);
+      _mm_storeu_pd(t + k0, v0);
+      _mm_storeu_pd(t + k0 + 2, v1);
+      const unsigned m = static_cast<unsigned>(_mm_movemask_pd(_mm_cmplt_pd(v0, vinf)) |
+                                               (_mm_movemask_pd(_mm_cmplt_pd(v1, vinf)) << 2));
+      std::uint32_t st;
+      std::memcpy(&st, state + k0, 4);
+      st = (st & keep_of[m]) | frozen_of[m];
+      std::memcpy(state + k0, &st, 4);
+    }
+  }
+#endif
+  for (std::size_t k = k0; k < n; ++k) {
     const double v = std::fabs(t[k]);
     t[k] = v;
     const auto reached = static_cast<std::uint8_t>(-static_cast<int>(v < kInf));
@@ -471,6 +598,9 @@ void TravelTimeField::heap_reset_bucket_width() {
   for (std::size_t k = 1; k < palette_.size(); ++k) min_slow = std::min(min_slow, palette_[k]);
   if (!std::isfinite(min_slow)) min_slow = grid_.resolution;
   bucket_s_ = min_slow / 256.0;
+  if (buckets_.empty() && current_.empty() && !HeapStoragePool<HeapEntry>::destroyed()) {
+    HeapStoragePool<HeapEntry>::of_thread().take(kBuckets, &buckets_, &current_);
+  }
   buckets_.resize(kBuckets);
 }
 
@@ -549,13 +679,15 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     if (state_[i] == kUnknown || state_[i] == kBand) ++targets_left_;
   }
   const std::int32_t off[4] = {1, -1, stride_, -stride_};
-  // One passable speed (the common case, and the benchmarks'): a specialised fresh march.
-  bool uniform = !reopen && options_.order == 1 && palette_.size() == 2;
-  for (const auto& s : source_list_) uniform = uniform && speed_class_[s.first] != 0;
+  // One passable speed (the common case, and the benchmarks'): a specialised fresh march, also
+  // from sources on impassable cells (a desk's outline): solve_cell() never lowers a class-0
+  // cell (its slowness is inf), so the loop below skips them by class, sources included.
+  const bool uniform = !reopen && options_.order == 1 && palette_.size() == 2;
   const double h = palette_.size() > 1 ? palette_[1] : kInf;
   const double two_h2 = 2.0 * h * h;
   double* t = t_.data();
   std::uint8_t* state = state_.data();
+  const std::uint8_t* cls = speed_class_.data();
   const std::int32_t stride = stride_;
   HeapEntry top;
   while (heap_top(&top)) {
@@ -569,12 +701,12 @@ void TravelTimeField::march(bool reopen, double floor_s) {
     if (!target_flag_.empty() && target_flag_[i] && targets_left_ > 0) --targets_left_;
     if (uniform) {
       // Fresh march with one passable speed and order 1: the upwind solve of solve_cell()
-      // inlined with a constant slowness (the same arithmetic, so the same bits); blocked cells
-      // are told by their state, sources are all passable here.
+      // inlined with a constant slowness (the same arithmetic, so the same bits); impassable
+      // cells, sources among them, are told by their speed class (solve_cell() gives them inf).
       for (std::int32_t o : off) {
         const std::int32_t n = i + o;
         const double tn = t[n];
-        if (tn <= ti || state[n] == kBlocked) continue;
+        if (tn <= ti || cls[n] == 0) continue;
         const double ax = std::min(t[n - 1], t[n + 1]);
         const double ay = std::min(t[n - stride], t[n + stride]);
         const double a = std::min(ax, ay), b = std::max(ax, ay);
