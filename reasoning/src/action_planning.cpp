@@ -69,10 +69,15 @@ std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map)
   std::map<int, std::vector<Cell>> out;
   const auto& ids = map.desk_ids();
   const auto& cov = map.coverage_layer();
+  int last_id = 0;
+  std::vector<Cell>* last = nullptr;  // the entry of last_id (a desk's cells come in runs)
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (ids[i] == 0) continue;
-    auto& v = out[ids[i]];  // every detected desk gets an entry
-    if ((cov[i] & kCovered) == 0) v.push_back(map.grid().cell_at(i));
+    if (ids[i] != last_id) {
+      last_id = ids[i];
+      last = &out[last_id];  // every detected desk gets an entry
+    }
+    if ((cov[i] & kCovered) == 0) last->push_back(map.grid().cell_at(i));
   }
   return out;
 }
@@ -418,6 +423,8 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
 
   // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered.
   const auto unseen = unseen_desk_cells(map);
+  std::optional<std::map<int, std::vector<Eigen::Vector2d>>> surfaces;  // desk id -> cell centres
+  const std::vector<Eigen::Vector2d> no_surface;
   double best_gain = 0.0;
   for (const auto& [desk_id, cells] : unseen) {
     if (cells.empty()) continue;
@@ -428,11 +435,24 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
       lo = lo.cwiseMin(g.center_of(c));
       hi = hi.cwiseMax(g.center_of(c));
     }
-    // All the desk's cells (seen ones too) measure the distance to its surface.
-    std::vector<Eigen::Vector2d> surface;
-    for (std::size_t i = 0; i < map.desk_ids().size(); ++i) {
-      if (map.desk_ids()[i] == desk_id) surface.push_back(g.center_of(g.cell_at(i)));
+    // All the desk's cells (seen ones too) measure the distance to its surface: every desk's
+    // cells, in row-major order, from one pass over the map.
+    if (!surfaces) {
+      surfaces.emplace();
+      const auto& ids = map.desk_ids();
+      int last_id = 0;
+      std::vector<Eigen::Vector2d>* last = nullptr;
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        if (ids[i] == 0) continue;
+        if (ids[i] != last_id) {
+          last_id = ids[i];
+          last = &(*surfaces)[last_id];
+        }
+        last->push_back(g.center_of(g.cell_at(i)));
+      }
     }
+    const auto sit = surfaces->find(desk_id);
+    const std::vector<Eigen::Vector2d>& surface = sit != surfaces->end() ? sit->second : no_surface;
     // The voxel states around the desk, once for all its candidates.
     const auto slab = slab_for(input.voxels, g, cells, o.max_desk_distance_m, o);
     const Sight sight{&map, slab.get(),
@@ -529,32 +549,31 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   }
 
   // thesis 3.4: Frontier Exploration, the nearest reachable frontier outside the person's area.
-  std::vector<std::uint8_t> person_area(g.size(), 0);
-  {
-    const int r = static_cast<int>(std::ceil(o.person_area_radius_m / g.resolution));
-    std::vector<Cell> disk;  // offsets within the radius
-    for (int dy = -r; dy <= r; ++dy) {
-      for (int dx = -r; dx <= r; ++dx) {
-        if (std::hypot(dx, dy) * g.resolution <= o.person_area_radius_m) disk.push_back({dx, dy});
-      }
-    }
-    const auto& cov = map.coverage_layer();
-    for (std::size_t i = 0; i < cov.size(); ++i) {
-      if ((cov[i] & kPersonArea) == 0) continue;
-      const Cell c = g.cell_at(i);
-      for (const Cell& d : disk) {
-        const Cell n{c.x + d.x, c.y + d.y};
-        if (g.contains(n)) person_area[g.index(n)] = 1;
-      }
+  // A cell is in the person's area when a flagged cell lies within the radius: the disk of
+  // offsets is symmetric, so that is looked up around the frontier cells only (the same cells as
+  // growing every flagged cell by the disk).
+  const int r = static_cast<int>(std::ceil(o.person_area_radius_m / g.resolution));
+  std::vector<Cell> disk;  // offsets within the radius
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      if (std::hypot(dx, dy) * g.resolution <= o.person_area_radius_m) disk.push_back({dx, dy});
     }
   }
+  const auto& cov = map.coverage_layer();
+  const auto in_person_area = [&](const Cell& c) {
+    for (const Cell& d : disk) {
+      const Cell n{c.x + d.x, c.y + d.y};
+      if (g.contains(n) && (cov[g.index(n)] & kPersonArea) != 0) return true;
+    }
+    return false;
+  };
   std::vector<std::size_t> looked;
   double best_t = geometry::kInfiniteTime;
   for (std::size_t k = 0; k < input.frontiers.size(); ++k) {
     const auto& f = input.frontiers[k];
     if (f.cells.empty()) continue;
     std::size_t inside = 0;
-    for (const Cell& c : f.cells) inside += g.contains(c) && person_area[g.index(c)] ? 1 : 0;
+    for (const Cell& c : f.cells) inside += g.contains(c) && in_person_area(c) ? 1 : 0;
     if (static_cast<double>(inside) >= o.person_area_fraction * f.cells.size()) {
       ++st.frontiers_excluded;
       continue;
