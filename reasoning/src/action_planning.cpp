@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <memory>
@@ -71,7 +72,14 @@ std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map)
   const auto& cov = map.coverage_layer();
   int last_id = 0;
   std::vector<Cell>* last = nullptr;  // the entry of last_id (a desk's cells come in runs)
-  for (std::size_t i = 0; i < ids.size(); ++i) {
+  const std::size_t n = ids.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    // Most cells are no desk's: four ids at a time through one 64-bit word while they are 0.
+    for (std::uint64_t w = 0; i + 4 <= n; i += 4) {
+      std::memcpy(&w, ids.data() + i, sizeof w);
+      if (w != 0) break;
+    }
+    if (i >= n) break;
     if (ids[i] == 0) continue;
     if (ids[i] != last_id) {
       last_id = ids[i];
