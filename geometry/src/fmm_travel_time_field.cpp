@@ -133,8 +133,8 @@ class HeapStoragePool {
     std::vector<std::vector<E>> lists;
     std::vector<E> heap;
   };
-  static constexpr std::size_t kMaxStores = 16;
-  static constexpr std::size_t kMaxEntries = std::size_t{1} << 20;
+  static constexpr std::size_t kMaxStores = 8;
+  static constexpr std::size_t kMaxEntries = std::size_t{1} << 18;  // 4 MiB of entries
   std::vector<Store> stores_;
 };
 
