@@ -172,7 +172,7 @@ struct SimulatedPerson::Impl {
 
   // ---- helpers ----
   void emit(double t, const char* type, const Json& fields) const {
-    if (log != nullptr) log->add(std::round(t * 1000.0) / 1000.0, "person", type, fields.dump());
+    if (log != nullptr) log->add(std::round(t * 1000.0) / 1000.0, "person", type, fields);
   }
   [[nodiscard]] int desk_id(int index) const { return scene.desks[index].id; }
   [[nodiscard]] bool all_found() const {

@@ -64,7 +64,7 @@ RobotAgent::Impl::Impl(const geometry::Pose2& start, Condition condition_in,
 }
 
 void RobotAgent::Impl::event(double t, const std::string& type, const nlohmann::json& fields) {
-  if (log != nullptr) log->add(t, "robot", type, fields.dump());
+  if (log != nullptr) log->add(t, "robot", type, fields);
 }
 
 RobotAgent::RobotAgent(const geometry::Pose2& start, Condition condition,
