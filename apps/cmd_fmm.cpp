@@ -18,6 +18,7 @@
 #include "coseek/geometry/error.hpp"
 #include "coseek/geometry/npy.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
+#include "coseek/mapping/cell_occupancy.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/sim/scene_render.hpp"
 
@@ -119,18 +120,8 @@ int run(const FmmArgs& a) {
     }
   }
   std::vector<g::Occupancy> occ(grid.size());
-  for (std::size_t i = 0; i < occ.size(); ++i) {
-    switch (map.states[i]) {
-      case coseek::mapping::CellState::kFree:
-        occ[i] = g::Occupancy::kFree;
-        break;
-      case coseek::mapping::CellState::kOccupied:
-        occ[i] = g::Occupancy::kOccupied;
-        break;
-      default:
-        occ[i] = g::Occupancy::kUnknown;
-    }
-  }
+  for (std::size_t i = 0; i < occ.size(); ++i)
+    occ[i] = coseek::mapping::occupancy_of(map.states[i]);
   g::SpeedOptions so;
   so.nominal_speed_mps = a.speed_mps;
   const g::SpeedMap speeds(grid, occ, so);

@@ -13,6 +13,7 @@
 #include "coseek/geometry/error.hpp"
 #include "coseek/geometry/grid_ray.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
+#include "coseek/mapping/cell_occupancy.hpp"
 #include "coseek/mapping/cell_state.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 
@@ -37,23 +38,6 @@ namespace {
 constexpr std::uint8_t kCovered = mapping::kSeenByRobot | mapping::kSearchedByPerson;
 constexpr std::uint8_t kPersonArea =
     mapping::kSearchedByPerson | mapping::kPredictedForPerson | mapping::kPersonPath;
-
-std::vector<geometry::Occupancy> occupancy_of(const mapping::LabelMap& map) {
-  std::vector<geometry::Occupancy> occ(map.states().size());
-  for (std::size_t i = 0; i < occ.size(); ++i) {
-    switch (static_cast<mapping::CellState>(map.states()[i])) {
-      case mapping::CellState::kFree:
-        occ[i] = geometry::Occupancy::kFree;
-        break;
-      case mapping::CellState::kOccupied:
-        occ[i] = geometry::Occupancy::kOccupied;
-        break;
-      default:
-        occ[i] = geometry::Occupancy::kUnknown;
-    }
-  }
-  return occ;
-}
 
 // The caller's speed map is the one plan_action would build: same grid and speed options (its
 // occupancy follows the label map's states by contract).
@@ -410,7 +394,8 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   so.nominal_speed_mps = o.robot_speed_mps;
   so.inflation_radius_m = o.robot_radius_m;
   std::optional<geometry::SpeedMap> own_speeds;
-  if (!usable_speeds(input.speeds, g, so)) own_speeds.emplace(g, occupancy_of(map), so);
+  if (!usable_speeds(input.speeds, g, so))
+    own_speeds.emplace(g, mapping::occupancy_of(map.states()), so);
   const geometry::SpeedMap& speeds = own_speeds ? *own_speeds : *input.speeds;
   geometry::FieldSources src;
   src.points.push_back(input.robot_m);

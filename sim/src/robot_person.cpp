@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "coseek/geometry/pointing.hpp"
+#include "coseek/mapping/cell_occupancy.hpp"
 #include "coseek/reasoning/from_mapping.hpp"
 #include "coseek/reasoning/label_map_update.hpp"
 #include "coseek/reasoning/route_estimation.hpp"
@@ -70,23 +71,6 @@ json answer_json(const reasoning::Answer& a) {
   json j = {{"text", reasoning::text_of(a)}};
   if (const auto* p = std::get_if<reasoning::PointedDirection>(&a)) j["yaw_rad"] = p->yaw_rad;
   return j;
-}
-
-std::vector<geometry::Occupancy> occupancy_of(const std::vector<std::uint8_t>& states) {
-  std::vector<geometry::Occupancy> occ(states.size());
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    switch (static_cast<mapping::CellState>(states[i])) {
-      case mapping::CellState::kFree:
-        occ[i] = geometry::Occupancy::kFree;
-        break;
-      case mapping::CellState::kOccupied:
-        occ[i] = geometry::Occupancy::kOccupied;
-        break;
-      default:
-        occ[i] = geometry::Occupancy::kUnknown;
-    }
-  }
-  return occ;
 }
 
 Eigen::Vector2d polygon_centre(const std::vector<Eigen::Vector2d>& poly) {
@@ -253,9 +237,10 @@ void RobotAgent::Impl::ensure_person_travel() {
   // cells instead of being built again (reset() equals a new FmmTravelTimes).
   if (rebuild_travel || !person_travel || !pending_person_changes.empty()) forget_kept_travel();
   if (rebuild_travel || !person_travel) {
-    person_travel = std::make_unique<reasoning::FmmTravelTimes>(grid, occupancy_of(nav_states));
+    person_travel =
+        std::make_unique<reasoning::FmmTravelTimes>(grid, mapping::occupancy_of(nav_states));
   } else if (!pending_person_changes.empty()) {
-    person_travel->reset(occupancy_of(nav_states));
+    person_travel->reset(mapping::occupancy_of(nav_states));
   }
   rebuild_travel = false;
   pending_person_changes.clear();

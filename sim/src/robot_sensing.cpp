@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "coseek/geometry/pointing.hpp"
+#include "coseek/mapping/cell_occupancy.hpp"
 #include "robot_agent_impl.hpp"
 
 namespace coseek::sim {
@@ -19,14 +20,7 @@ double seconds_since(Clock::time_point t0) {
 }
 
 geometry::Occupancy to_occupancy(std::uint8_t state) {
-  switch (static_cast<mapping::CellState>(state)) {
-    case mapping::CellState::kFree:
-      return geometry::Occupancy::kFree;
-    case mapping::CellState::kOccupied:
-      return geometry::Occupancy::kOccupied;
-    default:
-      return geometry::Occupancy::kUnknown;
-  }
+  return mapping::occupancy_of(static_cast<mapping::CellState>(state));
 }
 
 // Signed area test: p left of (or on) every edge of a counter-clockwise convex polygon, within
