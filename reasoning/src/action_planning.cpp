@@ -35,7 +35,12 @@ const char* to_string(ActionKind k) {
 
 namespace {
 
-constexpr std::uint8_t kCovered = mapping::kSeenByRobot | mapping::kSearchedByPerson;
+// Desk cells that need no view (thesis 3.4 and 4.1.1): seen by the robot, searched by the person
+// and, unless the option says otherwise, predicted for the person.
+std::uint8_t covered_mask(const ActionPlanningOptions& o) {
+  return mapping::kSeenByRobot | mapping::kSearchedByPerson |
+         (o.leave_predicted_desks ? mapping::kPredictedForPerson : std::uint8_t{0});
+}
 constexpr std::uint8_t kPersonArea =
     mapping::kSearchedByPerson | mapping::kPredictedForPerson | mapping::kPersonPath;
 
@@ -50,7 +55,8 @@ bool usable_speeds(const geometry::SpeedMap* speeds, const geometry::Grid2& g,
 }
 
 // Unseen cells of each desk (desk id -> cells), ids ascending.
-std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map) {
+std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map,
+                                                   std::uint8_t covered) {
   std::map<int, std::vector<Cell>> out;
   const auto& ids = map.desk_ids();
   const auto& cov = map.coverage_layer();
@@ -69,7 +75,7 @@ std::map<int, std::vector<Cell>> unseen_desk_cells(const mapping::LabelMap& map)
       last_id = ids[i];
       last = &out[last_id];  // every detected desk gets an entry
     }
-    if ((cov[i] & kCovered) == 0) last->push_back(map.grid().cell_at(i));
+    if ((cov[i] & covered) == 0) last->push_back(map.grid().cell_at(i));
   }
   return out;
 }
@@ -297,7 +303,8 @@ bool same_view_options(const ActionPlanningOptions& a, const ActionPlanningOptio
          a.max_desk_distance_m == b.max_desk_distance_m && a.yaw_step_rad == b.yaw_step_rad &&
          a.tilts_rad == b.tilts_rad && a.horizontal_fov_rad == b.horizontal_fov_rad &&
          a.vertical_fov_rad == b.vertical_fov_rad && a.camera_height_m == b.camera_height_m &&
-         a.desk_height_m == b.desk_height_m && a.max_view_range_m == b.max_view_range_m;
+         a.desk_height_m == b.desk_height_m && a.max_view_range_m == b.max_view_range_m &&
+         a.leave_predicted_desks == b.leave_predicted_desks;
 }
 
 }  // namespace
@@ -367,7 +374,7 @@ std::size_t visible_unseen_cells(const mapping::LabelMap& map, const Eigen::Vect
                                  double yaw_rad, double tilt_rad, int desk_id,
                                  const ActionPlanningOptions& options,
                                  const mapping::VoxelMap* voxels) {
-  const auto unseen = unseen_desk_cells(map);
+  const auto unseen = unseen_desk_cells(map, covered_mask(options));
   auto it = unseen.find(desk_id);
   if (it == unseen.end() || it->second.empty()) return 0;
   std::vector<Cell> box = it->second;
@@ -415,7 +422,7 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
   }
 
   // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered.
-  const auto unseen = unseen_desk_cells(map);
+  const auto unseen = unseen_desk_cells(map, covered_mask(o));
   std::optional<std::map<int, std::vector<Eigen::Vector2d>>> surfaces;  // desk id -> cell centres
   const std::vector<Eigen::Vector2d> no_surface;
   double best_gain = 0.0;

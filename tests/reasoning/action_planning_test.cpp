@@ -102,6 +102,34 @@ TEST(ActionPlanning, FrontierExplorationWhenDeskCovered) {
   EXPECT_NEAR(a.travel_time_s, 6.55 / 0.5, 0.3);  // 6.55 m up to the cell (2.05, 8.55) at 0.5 m/s
 }
 
+TEST(ActionPlanning, DeskPredictedForThePersonIsLeftToIt) {
+  Office o;
+  // West half seen by the robot; the east half lies on the person's predicted route.
+  o.flag_desk(mapping::kSeenByRobot, 5.0);
+  for (std::size_t i = 0; i < o.grid.size(); ++i) {
+    const Cell c = o.grid.cell_at(i);
+    if (o.map.desk_id(c) == 1 && o.grid.center_of(c).x() > 5.0)
+      o.map.add_coverage(c, mapping::kPredictedForPerson);
+  }
+  const auto a = plan_action(o.input({2.0, 2.0}));
+  EXPECT_EQ(a.kind, ActionKind::kFrontierExploration);
+  EXPECT_EQ(a.stats.desks_with_unseen_surface, 0u);
+  // With the option off the predicted half is still the robot's to see, and only it counts.
+  ActionPlanningOptions keep;
+  keep.leave_predicted_desks = false;
+  const auto b = plan_action(o.input({2.0, 2.0}), keep);
+  ASSERT_EQ(b.kind, ActionKind::kObjectExploration);
+  EXPECT_EQ(b.target_id, 1);
+  EXPECT_GT(b.visible_cells, 0u);
+  EXPECT_EQ(b.visible_cells,
+            visible_unseen_cells(o.map, b.position_m, b.yaw_rad, b.tilt_rad, 1, keep));
+  EXPECT_EQ(visible_unseen_cells(o.map, b.position_m, b.yaw_rad, b.tilt_rad, 1), 0u);
+  // The prediction cleared (a new one replaces it): the east half is open again.
+  o.map.clear_coverage(mapping::kPredictedForPerson);
+  const auto c = plan_action(o.input({2.0, 2.0}));
+  EXPECT_EQ(c.kind, ActionKind::kObjectExploration);
+}
+
 TEST(ActionPlanning, NeverAFrontierInsideThePersonsArea) {
   Office o;
   o.flag_desk(mapping::kSeenByRobot);

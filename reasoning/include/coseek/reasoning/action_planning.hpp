@@ -56,6 +56,10 @@ struct ActionPlanningOptions {
   // cells lie within person_area_radius_m of a cell flagged searched / predicted / person path.
   double person_area_radius_m = 0.5;
   double person_area_fraction = 0.5;
+  // thesis 4.1.1 and 3.4: a prediction written into the LabelMap takes its desks out of the
+  // robot's exploration destinations, as an estimation does (cells flagged predicted for the
+  // person need no view). Off: only the robot's and the person's searches count.
+  bool leave_predicted_desks = true;
 };
 
 enum class ActionKind { kObjectExploration, kFrontierExploration, kNone };
