@@ -543,7 +543,7 @@ void read_planning(const Reader& r, const YAML::Node& n, ActionPlanningOptions& 
               {"robot_speed_mps", "robot_radius_m", "candidate_spacing_m", "min_desk_distance_m",
                "max_desk_distance_m", "camera_height_m", "desk_height_m", "max_view_range_m",
                "travel_decay_per_s", "voxel_clearance_m", "unknown_voxels_block",
-               "person_area_radius_m", "person_area_fraction"},
+               "person_area_radius_m", "person_area_fraction", "leave_predicted_desks"},
               "planning");
   auto pos = [&](const char* key, double& v) {
     if (n[key]) v = r.positive(n[key], key);
@@ -565,6 +565,8 @@ void read_planning(const Reader& r, const YAML::Node& n, ActionPlanningOptions& 
     o.unknown_voxels_block = r.boolean(n["unknown_voxels_block"], "unknown_voxels_block");
   nonneg("person_area_radius_m", o.person_area_radius_m);
   nonneg("person_area_fraction", o.person_area_fraction);
+  if (n["leave_predicted_desks"])
+    o.leave_predicted_desks = r.boolean(n["leave_predicted_desks"], "leave_predicted_desks");
   if (o.min_desk_distance_m > o.max_desk_distance_m)
     r.fail(n, "min_desk_distance_m must not exceed max_desk_distance_m");
 }
