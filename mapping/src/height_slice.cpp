@@ -4,13 +4,9 @@
 #include <cmath>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/mapping/octree_columns.hpp"
 
 namespace coseek::mapping {
-
-namespace {
-constexpr int kKeyOffset = 32768;  // OcTree key of the voxel whose lower corner is at 0 (depth 16)
-constexpr int kTreeDepth = 16;
-}  // namespace
 
 HeightSlice::HeightSlice(const geometry::Grid2& grid, double voxel_resolution_m,
                          const HeightSliceOptions& options)
@@ -20,19 +16,15 @@ HeightSlice::HeightSlice(const geometry::Grid2& grid, double voxel_resolution_m,
     throw Error("height slice: max_z_m must not be below min_z_m");
   }
   // Voxel centre height (k - offset + 0.5) * res within [min_z, max_z].
-  kz_min_ = static_cast<int>(std::ceil(options.min_z_m / res_ - 0.5 - 1e-9)) + kKeyOffset;
-  kz_max_ = static_cast<int>(std::floor(options.max_z_m / res_ - 0.5 + 1e-9)) + kKeyOffset;
+  kz_min_ = static_cast<int>(std::ceil(options.min_z_m / res_ - 0.5 - 1e-9)) + kOcTreeKeyOffset;
+  kz_max_ = static_cast<int>(std::floor(options.max_z_m / res_ - 0.5 + 1e-9)) + kOcTreeKeyOffset;
   occupied_.assign(grid_.size(), 0);
   observed_.assign(grid_.size(), 0);
   touched_.assign(grid_.size(), 0);
 }
 
 bool HeightSlice::cell_of_column(int kx, int ky, std::size_t& index) const {
-  const Eigen::Vector2d centre((kx - kKeyOffset + 0.5) * res_, (ky - kKeyOffset + 0.5) * res_);
-  const geometry::Cell c = grid_.cell_of(centre);
-  if (!grid_.contains(c)) return false;
-  index = grid_.index(c);
-  return true;
+  return column_cell(grid_, res_, kx, ky, index);
 }
 
 VoxelState HeightSlice::state(const geometry::Cell& c) const {
@@ -77,39 +69,12 @@ void HeightSlice::recompute(const octomap::OcTree& tree) {
   if (std::abs(tree.getResolution() - res_) > 1e-12) {
     throw Error("height slice: the tree's resolution differs from the slice's voxel resolution");
   }
-  const Eigen::Vector2d lo = grid_.min_corner();
-  const Eigen::Vector2d hi = grid_.max_corner();
-  const octomap::point3d bbx_min(static_cast<float>(lo.x()), static_cast<float>(lo.y()),
-                                 static_cast<float>((kz_min_ - kKeyOffset + 0.5) * res_));
-  const octomap::point3d bbx_max(static_cast<float>(hi.x()), static_cast<float>(hi.y()),
-                                 static_cast<float>((kz_max_ - kKeyOffset + 0.5) * res_));
-  const int kx_lo = tree.coordToKey(lo.x()) - 1, kx_hi = tree.coordToKey(hi.x()) + 1;
-  const int ky_lo = tree.coordToKey(lo.y()) - 1, ky_hi = tree.coordToKey(hi.y()) + 1;
-  for (auto it = tree.begin_leafs_bbx(bbx_min, bbx_max), end = tree.end_leafs_bbx(); it != end;
-       ++it) {
-    // The leaf covers 2^(16 - depth) keys per axis starting at its lowest key.
-    const int span = 1 << (kTreeDepth - static_cast<int>(it.getDepth()));
-    const double half = 0.5 * it.getSize();
-    const int kx0 = tree.coordToKey(it.getX() - half + 0.5 * res_);
-    const int ky0 = tree.coordToKey(it.getY() - half + 0.5 * res_);
-    const int kz0 = tree.coordToKey(it.getZ() - half + 0.5 * res_);
-    const int z_from = std::max(kz0, kz_min_);
-    const int z_to = std::min(kz0 + span - 1, kz_max_);
-    if (z_from > z_to) continue;
-    const int layers = z_to - z_from + 1;
-    const bool occ = tree.isNodeOccupied(*it);
-    // Columns beyond the grid (with one key of margin) cannot map into it.
-    const int kx_to = std::min(kx0 + span - 1, kx_hi);
-    const int ky_to = std::min(ky0 + span - 1, ky_hi);
-    for (int kx = std::max(kx0, kx_lo); kx <= kx_to; ++kx) {
-      for (int ky = std::max(ky0, ky_lo); ky <= ky_to; ++ky) {
-        std::size_t i = 0;
-        if (!cell_of_column(kx, ky, i)) continue;
-        observed_[i] += layers;
-        if (occ) occupied_[i] += layers;
-      }
-    }
-  }
+  for_each_leaf_column(tree, grid_, res_, kz_min_, kz_max_,
+                       [&](std::size_t i, int z_from, int z_to, bool occ) {
+                         const int layers = z_to - z_from + 1;
+                         observed_[i] += layers;
+                         if (occ) occupied_[i] += layers;
+                       });
 }
 
 void HeightSlice::set_grid(const geometry::Grid2& grid, const octomap::OcTree& tree) {

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "coseek/geometry/error.hpp"
+#include "coseek/mapping/octree_columns.hpp"
 #include "desk_polygon.hpp"
 
 namespace coseek::perception {
@@ -19,8 +20,7 @@ using geometry::Grid2;
 using mapping::VoxelChange;
 using mapping::VoxelState;
 
-constexpr int kKeyOffset = 32768;  // OcTree key of the voxel whose lower corner is at 0 (depth 16)
-constexpr int kTreeDepth = 16;
+constexpr int kKeyOffset = mapping::kOcTreeKeyOffset;
 
 // Key range of the voxels whose centre height lies in [min_z, max_z].
 int key_at_or_above(double z_m, double res) {
@@ -106,12 +106,7 @@ struct DeskTracker::Impl {
 
   // The grid cell of voxel column (kx, ky); false when outside the grid (as HeightSlice).
   bool cell_of_column(int kx, int ky, std::size_t& index) const {
-    const Eigen::Vector2d centre((kx - kKeyOffset + 0.5) * voxel_res,
-                                 (ky - kKeyOffset + 0.5) * voxel_res);
-    const Cell c = grid.cell_of(centre);
-    if (!grid.contains(c)) return false;
-    index = grid.index(c);
-    return true;
+    return mapping::column_cell(grid, voxel_res, kx, ky, index);
   }
 
   void setup(const mapping::HeightSlice& slice, const octomap::OcTree& tree) {
@@ -147,40 +142,15 @@ struct DeskTracker::Impl {
     std::fill(layer_occupied.begin(), layer_occupied.end(), 0);
     std::fill(column_occupied.begin(), column_occupied.end(), 0);
     std::fill(column_observed.begin(), column_observed.end(), 0);
-    if (tree.getRoot() == nullptr) return;
     const int kz_lo = std::min(kz_col_min, kz_band_min);
     const int kz_hi = std::max(kz_col_max, kz_top_max);
-    if (kz_hi < kz_lo) return;
-    const Eigen::Vector2d lo = grid.min_corner();
-    const Eigen::Vector2d hi = grid.max_corner();
-    const double res = voxel_res;
-    const octomap::point3d bbx_min(static_cast<float>(lo.x()), static_cast<float>(lo.y()),
-                                   static_cast<float>((kz_lo - kKeyOffset + 0.5) * res));
-    const octomap::point3d bbx_max(static_cast<float>(hi.x()), static_cast<float>(hi.y()),
-                                   static_cast<float>((kz_hi - kKeyOffset + 0.5) * res));
-    const int kx_lo = tree.coordToKey(lo.x()) - 1, kx_hi = tree.coordToKey(hi.x()) + 1;
-    const int ky_lo = tree.coordToKey(lo.y()) - 1, ky_hi = tree.coordToKey(hi.y()) + 1;
-    for (auto it = tree.begin_leafs_bbx(bbx_min, bbx_max), end = tree.end_leafs_bbx(); it != end;
-         ++it) {
-      const int span = 1 << (kTreeDepth - static_cast<int>(it.getDepth()));
-      const double half = 0.5 * it.getSize();
-      const int kx0 = tree.coordToKey(it.getX() - half + 0.5 * res);
-      const int ky0 = tree.coordToKey(it.getY() - half + 0.5 * res);
-      const int kz0 = tree.coordToKey(it.getZ() - half + 0.5 * res);
-      const bool occ = tree.isNodeOccupied(*it);
-      const int kx_to = std::min(kx0 + span - 1, kx_hi);
-      const int ky_to = std::min(ky0 + span - 1, ky_hi);
-      for (int kx = std::max(kx0, kx_lo); kx <= kx_to; ++kx) {
-        for (int ky = std::max(ky0, ky_lo); ky <= ky_to; ++ky) {
-          std::size_t i = 0;
-          if (!cell_of_column(kx, ky, i)) continue;
-          for (int kz = std::max(kz0, kz_lo); kz <= std::min(kz0 + span - 1, kz_hi); ++kz) {
+    mapping::for_each_leaf_column(
+        tree, grid, voxel_res, kz_lo, kz_hi, [&](std::size_t i, int z_from, int z_to, bool occ) {
+          for (int kz = z_from; kz <= z_to; ++kz) {
             apply_voxel(i, kz, VoxelState::kUnknown,
                         occ ? VoxelState::kOccupied : VoxelState::kFree);
           }
-        }
-      }
-    }
+        });
   }
 
   // Applies one voxel's state change to the counts of cell i.
