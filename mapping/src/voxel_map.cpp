@@ -115,6 +115,40 @@ class FrameGrid {
   int n_[3] = {0, 0, 0};
 };
 
+// The start of OcTree::computeRayKeys's DDA from `origin` (in voxel `key_origin`) towards `end`,
+// in its arithmetic: the ray's length (float, as the unit direction), and per axis the step, the
+// parameter of the first voxel border and the parameter between borders.
+struct RayStart {
+  float length = 0.0f;
+  int step[3] = {0, 0, 0};
+  double t_max[3] = {0.0, 0.0, 0.0};
+  double t_delta[3] = {0.0, 0.0, 0.0};
+};
+
+__attribute__((always_inline)) inline RayStart ray_start(const octomap::OcTree& tree,
+                                                         const octomap::point3d& origin,
+                                                         const octomap::OcTreeKey& key_origin,
+                                                         const octomap::point3d& end,
+                                                         double resolution) {
+  RayStart r;
+  octomap::point3d direction = end - origin;
+  r.length = static_cast<float>(direction.norm());
+  direction /= r.length;
+  for (unsigned i = 0; i < 3; ++i) {
+    r.step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+    if (r.step[i] != 0) {
+      double border = tree.keyToCoord(key_origin[i]);
+      border += static_cast<float>(r.step[i] * resolution * 0.5);
+      r.t_max[i] = (border - origin(i)) / direction(i);
+      r.t_delta[i] = resolution / std::fabs(direction(i));
+    } else {
+      r.t_max[i] = std::numeric_limits<double>::max();
+      r.t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  return r;
+}
+
 // The keys of OcTree::computeRayKeys(origin, end) (Amanatides & Woo DDA, same arithmetic, so the
 // same keys): the origin's voxel up to, excluding, the end's voxel. `visit` gets each key.
 template <class Visit>
@@ -124,25 +158,12 @@ void cast_ray(const octomap::OcTree& tree, const octomap::point3d& origin,
   if (key_origin == key_end) return;
   visit(key_origin);
   const double resolution = tree.getResolution();
-  octomap::point3d direction = end - origin;
-  const float length = static_cast<float>(direction.norm());
-  direction /= length;
-  int step[3];
-  double t_max[3];
-  double t_delta[3];
+  RayStart r = ray_start(tree, origin, key_origin, end, resolution);
+  const float length = r.length;
+  int* const step = r.step;
+  double* const t_max = r.t_max;
+  double* const t_delta = r.t_delta;
   octomap::OcTreeKey current = key_origin;
-  for (unsigned i = 0; i < 3; ++i) {
-    step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
-    if (step[i] != 0) {
-      double border = tree.keyToCoord(current[i]);
-      border += static_cast<float>(step[i] * resolution * 0.5);
-      t_max[i] = (border - origin(i)) / direction(i);
-      t_delta[i] = resolution / std::fabs(direction(i));
-    } else {
-      t_max[i] = std::numeric_limits<double>::max();
-      t_delta[i] = std::numeric_limits<double>::max();
-    }
-  }
   while (true) {
     unsigned dim;
     if (t_max[0] < t_max[1]) {
@@ -233,24 +254,11 @@ void cast_ray_dense(const octomap::OcTree& tree, const octomap::point3d& origin,
   }
   visit(key_origin);
   const double resolution = tree.getResolution();
-  octomap::point3d direction = end - origin;
-  const float length = static_cast<float>(direction.norm());
-  direction /= length;
-  int step[3];
-  double t_max[3];
-  double t_delta[3];
-  for (unsigned i = 0; i < 3; ++i) {
-    step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
-    if (step[i] != 0) {
-      double border = tree.keyToCoord(key_origin[i]);
-      border += static_cast<float>(step[i] * resolution * 0.5);
-      t_max[i] = (border - origin(i)) / direction(i);
-      t_delta[i] = resolution / std::fabs(direction(i));
-    } else {
-      t_max[i] = std::numeric_limits<double>::max();
-      t_delta[i] = std::numeric_limits<double>::max();
-    }
-  }
+  RayStart r = ray_start(tree, origin, key_origin, end, resolution);
+  const float length = r.length;
+  int* const step = r.step;
+  double* const t_max = r.t_max;
+  double* const t_delta = r.t_delta;
   // A ray whose key box (the origin's and the end's keys, two keys of margin for rounding) lies
   // inside the grid's box stays inside it: every key it visits is entered at t <= length, so it
   // holds a point of the segment up to rounding. Its loop needs no bounds tests, and the end's
