@@ -7,6 +7,7 @@
 #include <CGAL/convex_hull_2.h>
 #include <CGAL/min_quadrilateral_2.h>
 
+#include "coseek/geometry/pointing.hpp"
 #include "desk_polygon.hpp"
 
 namespace coseek::perception {
@@ -16,22 +17,9 @@ using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_2;
 }  // namespace
 
-bool inside_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& c) {
-  bool inside = false;
-  for (std::size_t i = 0, n = polygon.size(), j = n - 1; i < n; j = i++) {
-    const Eigen::Vector2d& p = polygon[i];
-    const Eigen::Vector2d& q = polygon[j];
-    if ((p.y() > c.y()) != (q.y() > c.y()) &&
-        c.x() < (q.x() - p.x()) * (c.y() - p.y()) / (q.y() - p.y()) + p.x()) {
-      inside = !inside;
-    }
-  }
-  return inside;
-}
-
 bool near_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p,
                   double distance_m) {
-  if (inside_polygon(polygon, p)) return true;
+  if (geometry::point_in_polygon(polygon, p)) return true;
   for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
     const Eigen::Vector2d& a = polygon[i];
     const Eigen::Vector2d ab = polygon[(i + 1) % n] - a;
@@ -126,7 +114,7 @@ void rasterize_polygon(const geometry::Grid2& grid, const std::vector<Eigen::Vec
   const int x1 = std::min(grid.width - 1, b.x), y1 = std::min(grid.height - 1, b.y);
   for (int y = y0; y <= y1; ++y) {
     for (int x = x0; x <= x1; ++x) {
-      if (inside_polygon(polygon, grid.center_of({x, y}))) fn({x, y});
+      if (geometry::point_in_polygon(polygon, grid.center_of({x, y}))) fn({x, y});
     }
   }
 }

@@ -30,10 +30,6 @@ struct RegionPolygon {
 void rasterize_polygon(const geometry::Grid2& grid, const std::vector<Eigen::Vector2d>& polygon,
                        const std::function<void(const geometry::Cell&)>& fn);
 
-// True when p lies inside the polygon (crossing number).
-[[nodiscard]] bool inside_polygon(const std::vector<Eigen::Vector2d>& polygon,
-                                  const Eigen::Vector2d& p);
-
 // True when p lies inside the polygon or within distance_m of its boundary.
 [[nodiscard]] bool near_polygon(const std::vector<Eigen::Vector2d>& polygon,
                                 const Eigen::Vector2d& p, double distance_m);
