@@ -33,24 +33,33 @@ constexpr double kInf = kInfiniteTime;
 // Relative margin below which a re-solve is not a lowering (floating-point noise).
 constexpr double kReopenTolerance = 1e-12;
 
-// Arrays of released fields, per thread, for the next fields to take: a fresh array of a few
-// megabytes costs a page fault per page and the kernel's zeroing, more than the march over it on
-// the robot's maps. Bounded in count and bytes; arrays below kMinPooledBytes go back to malloc.
-template <class V>
-class ArrayPool {
-  using T = typename V::value_type;
-
+// One Pool per thread, made on first use, and whether this thread's one is already destroyed
+// (fields destroyed after it, at thread exit, free their storage themselves).
+template <class Pool>
+class PerThread {
  public:
-  ArrayPool() = default;
-  ArrayPool(const ArrayPool&) = delete;
-  ArrayPool& operator=(const ArrayPool&) = delete;
-  ~ArrayPool() { destroyed() = true; }
-  // Set once this thread's pool is gone (fields destroyed later free their arrays themselves).
+  PerThread() = default;
+  PerThread(const PerThread&) = delete;
+  PerThread& operator=(const PerThread&) = delete;
+  ~PerThread() { destroyed() = true; }
   static bool& destroyed() {
     thread_local bool gone = false;
     return gone;
   }
+  static Pool& of_thread() {
+    thread_local Pool pool;
+    return pool;
+  }
+};
 
+// Arrays of released fields, per thread, for the next fields to take: a fresh array of a few
+// megabytes costs a page fault per page and the kernel's zeroing, more than the march over it on
+// the robot's maps. Bounded in count and bytes; arrays below kMinPooledBytes go back to malloc.
+template <class V>
+class ArrayPool : public PerThread<ArrayPool<V>> {
+  using T = typename V::value_type;
+
+ public:
   // An empty array with capacity >= n when one is pooled (the smallest such), else an empty one.
   V take(std::size_t n) {
     std::size_t best = arrays_.size();
@@ -92,21 +101,8 @@ class ArrayPool {
 // fields, per thread, kept with its capacity: a field's lists otherwise grow from nothing, one
 // reallocation after another, on every solve.
 template <class E>
-class HeapStoragePool {
+class HeapStoragePool : public PerThread<HeapStoragePool<E>> {
  public:
-  HeapStoragePool() = default;
-  HeapStoragePool(const HeapStoragePool&) = delete;
-  HeapStoragePool& operator=(const HeapStoragePool&) = delete;
-  ~HeapStoragePool() { destroyed() = true; }
-  static bool& destroyed() {
-    thread_local bool gone = false;
-    return gone;
-  }
-  static HeapStoragePool& of_thread() {
-    thread_local HeapStoragePool pool;
-    return pool;
-  }
-
   // Empty lists (n of them) and an empty heap, with the capacity of a released field's if any.
   void take(std::size_t n, std::vector<std::vector<E>>* lists, std::vector<E>* heap) {
     if (!stores_.empty()) {
@@ -138,16 +134,10 @@ class HeapStoragePool {
   std::vector<Store> stores_;
 };
 
-template <class V>
-ArrayPool<V>& pool_of() {
-  thread_local ArrayPool<V> pool;
-  return pool;
-}
-
 // v resized to n copies of value, taking a pooled array when v has no room.
 template <class V>
 void assign_pooled(V& v, std::size_t n, typename V::value_type value) {
-  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = pool_of<V>().take(n);
+  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = ArrayPool<V>::of_thread().take(n);
   v.assign(n, value);
 }
 
@@ -155,14 +145,14 @@ void assign_pooled(V& v, std::size_t n, typename V::value_type value) {
 // room.
 template <class V>
 void resize_pooled(V& v, std::size_t n) {
-  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = pool_of<V>().take(n);
+  if (v.capacity() < n && !ArrayPool<V>::destroyed()) v = ArrayPool<V>::of_thread().take(n);
   v.clear();
   v.resize(n);
 }
 
 template <class V>
 void release_pooled(V& v) {
-  if (!ArrayPool<V>::destroyed()) pool_of<V>().give(v);
+  if (!ArrayPool<V>::destroyed()) ArrayPool<V>::of_thread().give(v);
 }
 }  // namespace
 
