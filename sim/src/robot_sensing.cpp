@@ -19,10 +19,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-geometry::Occupancy to_occupancy(std::uint8_t state) {
-  return mapping::occupancy_of(static_cast<mapping::CellState>(state));
-}
-
 // Signed area test: p left of (or on) every edge of a counter-clockwise convex polygon, within
 // `tolerance_m`.
 bool inside_convex(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p,
@@ -171,17 +167,15 @@ bool RobotAgent::Impl::sync_grid() {
   plane_in_view.follow(g);
   const auto& states = pipeline.occupancy().states();
   nav_states.assign(g.size(), 0);
-  std::vector<geometry::Occupancy> occ(g.size());
   for (std::size_t i = 0; i < g.size(); ++i) {
     const bool band_occupied = obstacle_band->occupied(g.cell_at(i));
     nav_states[i] =
         band_occupied ? static_cast<std::uint8_t>(mapping::CellState::kOccupied) : states[i];
-    occ[i] = to_occupancy(nav_states[i]);
   }
   geometry::SpeedOptions so;
   so.nominal_speed_mps = options.speed_mps;
   so.inflation_radius_m = options.radius_m;
-  robot_speeds = geometry::SpeedMap(g, std::move(occ), so);
+  robot_speeds = geometry::SpeedMap(g, mapping::occupancy_of(nav_states), so);
   pending_person_changes.clear();
   rebuild_travel = true;
   labels_dirty = true;
@@ -196,7 +190,7 @@ void RobotAgent::Impl::update_nav_state(std::size_t index,
                              : pipeline.occupancy().states()[index];
   if (s == nav_states[index]) return;
   nav_states[index] = s;
-  changes.push_back({c, to_occupancy(s)});
+  changes.push_back({c, mapping::occupancy_of(static_cast<mapping::CellState>(s))});
 }
 
 void RobotAgent::Impl::sense_laser(double t, RobotSensors& sensors) {
