@@ -41,6 +41,7 @@
 // The per-pixel kernels are also built for AVX2 (x86-64 with GCC or Clang) and picked at run time.
 #if defined(__x86_64__) && defined(__GNUC__)
 #define COSEEK_RENDER_AVX2 1
+#include <immintrin.h>
 #else
 #define COSEEK_RENDER_AVX2 0
 #endif
@@ -77,12 +78,12 @@ struct Surface {
   Label label = 0;
 };
 
-// The box faces' shaded colours and labels, one array per channel for the per-pixel lookup of
-// shade(), then one entry for "nothing hit" (black, label 0).
-struct FaceShades {
-  std::vector<float> red{0.0f}, green{0.0f}, blue{0.0f};
-  std::vector<std::uint32_t> label{0u};
+// A box face's shaded colour and label for the per-pixel lookup of shade(): 16 bytes, one load.
+struct FaceShade {
+  float red = 0.0f, green = 0.0f, blue = 0.0f;
+  std::uint32_t label = 0;
 };
+static_assert(sizeof(FaceShade) == 16, "one 16-byte load per pixel");
 
 // The pixel's colour with the distance falloff at depth `t_m`, rounded, as R | G << 8 | B << 16.
 // One definition for the box faces and the curved surfaces, so both get the same arithmetic.
@@ -96,6 +97,88 @@ __attribute__((always_inline)) inline std::uint32_t pack_colour(float red, float
          (static_cast<std::uint32_t>(static_cast<std::int32_t>(g)) << 8) |
          (static_cast<std::uint32_t>(static_cast<std::int32_t>(b)) << 16);
 }
+
+#if COSEEK_RENDER_AVX2
+// The table entries of faces `lo` and `hi` (four floats each) in the low and high lanes.
+__attribute__((target("avx2"), always_inline)) inline __m256 face_pair_avx2(const float* table,
+                                                                            std::uint32_t lo,
+                                                                            std::uint32_t hi) {
+  return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(table + 4 * std::size_t{lo})),
+                              _mm_loadu_ps(table + 4 * std::size_t{hi}), 1);
+}
+
+// One row of shade() in the AVX2 build, eight pixels at a time: each pixel's box face (or
+// "nothing") from its id and 1 / z, the face's shaded colour and label loaded from the table,
+// the depth t (0 where nothing is hit) and the colour packed as pack_colour does it, with the
+// same IEEE operations in the same order (no FMA in this target). Curved surfaces are written over
+// afterwards by the caller.
+__attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
+                                                          const std::uint32_t* ids, int width,
+                                                          std::uint32_t n_faces,
+                                                          const FaceShade* faces, float* t,
+                                                          std::uint32_t* packed, Label* labels) {
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 falloff_per_m = _mm256_set1_ps(kFalloffPerM);
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 top = _mm256_set1_ps(255.0f);
+  // Unsigned id < n_faces as a signed compare of both shifted by 2^31.
+  const __m256i bias = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i none = _mm256_set1_epi32(static_cast<int>(n_faces));
+  const __m256i none_biased = _mm256_xor_si256(none, bias);
+  const float* const table = &faces[0].red;
+  alignas(32) std::uint32_t face[8];
+  int u = 0;
+  for (; u + 8 <= width; u += 8) {
+    const __m256 inv = _mm256_loadu_ps(depth + u);
+    const __m256i id = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ids + u));
+    const __m256 hit_mask = _mm256_cmp_ps(inv, zero, _CMP_GT_OQ);
+    const __m256i face_mask = _mm256_and_si256(
+        _mm256_castps_si256(hit_mask), _mm256_cmpgt_epi32(none_biased, _mm256_xor_si256(id, bias)));
+    const __m256i f = _mm256_blendv_epi8(none, id, face_mask);
+    // The eight table entries (pixel k in the low lane, k + 4 in the high one), transposed to
+    // one register per channel.
+    _mm256_store_si256(reinterpret_cast<__m256i*>(face), f);
+    const __m256 e0 = face_pair_avx2(table, face[0], face[4]);
+    const __m256 e1 = face_pair_avx2(table, face[1], face[5]);
+    const __m256 e2 = face_pair_avx2(table, face[2], face[6]);
+    const __m256 e3 = face_pair_avx2(table, face[3], face[7]);
+    const __m256d rg01 = _mm256_castps_pd(_mm256_unpacklo_ps(e0, e1));
+    const __m256d bl01 = _mm256_castps_pd(_mm256_unpackhi_ps(e0, e1));
+    const __m256d rg23 = _mm256_castps_pd(_mm256_unpacklo_ps(e2, e3));
+    const __m256d bl23 = _mm256_castps_pd(_mm256_unpackhi_ps(e2, e3));
+    const __m256 red = _mm256_castpd_ps(_mm256_unpacklo_pd(rg01, rg23));
+    const __m256 green = _mm256_castpd_ps(_mm256_unpackhi_pd(rg01, rg23));
+    const __m256 blue = _mm256_castpd_ps(_mm256_unpacklo_pd(bl01, bl23));
+    const __m256i label = _mm256_castpd_si256(_mm256_unpackhi_pd(bl01, bl23));
+    _mm_storeu_si128(
+        reinterpret_cast<__m128i*>(labels + u),
+        _mm_packus_epi32(_mm256_castsi256_si128(label), _mm256_extracti128_si256(label, 1)));
+    const __m256 hit = _mm256_and_ps(hit_mask, one);
+    const __m256 tu = _mm256_div_ps(hit, _mm256_add_ps(inv, _mm256_sub_ps(one, hit)));
+    _mm256_storeu_ps(t + u, tu);
+    const __m256 falloff = _mm256_div_ps(one, _mm256_add_ps(one, _mm256_mul_ps(falloff_per_m, tu)));
+    const __m256i r =
+        _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(red, falloff), half), top));
+    const __m256i g =
+        _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(green, falloff), half), top));
+    const __m256i b =
+        _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(blue, falloff), half), top));
+    const __m256i rgb =
+        _mm256_or_si256(r, _mm256_or_si256(_mm256_slli_epi32(g, 8), _mm256_slli_epi32(b, 16)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(packed + u), rgb);
+  }
+  for (; u < width; ++u) {
+    const float inv = depth[u];
+    const std::uint32_t f = ((inv > 0.0f) & (ids[u] < n_faces)) ? ids[u] : n_faces;
+    labels[u] = static_cast<Label>(faces[f].label);
+    const float hit = static_cast<float>(inv > 0.0f);
+    const float tu = hit / (inv + (1.0f - hit));
+    t[u] = tu;
+    packed[u] = pack_colour(faces[f].red, faces[f].green, faces[f].blue, tu);
+  }
+}
+#endif
 
 Surface surface_of(const Rgb& color, Label label) {
   Surface s;
@@ -480,7 +563,8 @@ struct Renderer::Impl {
   // primitives, then the person's body and head.
   std::vector<RasterBox> boxes;
   std::vector<Surface> face_surfaces;
-  FaceShades face_shades;  // face_surfaces' shaded colours and labels, then "nothing hit"
+  // face_surfaces' shaded colours and labels, then "nothing hit" (black, label 0).
+  std::vector<FaceShade> face_shades{FaceShade{}};
   std::vector<Analytic> static_analytic;  // spheres and cylinders of the static scene
   std::vector<Surface> analytic_surfaces;
   std::vector<Analytic> person_analytic;  // body cylinder and head sphere
@@ -550,17 +634,11 @@ struct Renderer::Impl {
       }
       boxes.push_back(raster);
     }
-    face_shades = FaceShades{{}, {}, {}, {}};
+    face_shades.clear();
     for (const Surface& f : face_surfaces) {
-      face_shades.red.push_back(f.shaded[0]);
-      face_shades.green.push_back(f.shaded[1]);
-      face_shades.blue.push_back(f.shaded[2]);
-      face_shades.label.push_back(f.label);
+      face_shades.push_back({f.shaded[0], f.shaded[1], f.shaded[2], f.label});
     }
-    face_shades.red.push_back(0.0f);
-    face_shades.green.push_back(0.0f);
-    face_shades.blue.push_back(0.0f);
-    face_shades.label.push_back(0u);
+    face_shades.push_back(FaceShade{});
     rtcSetGeometryBuildQuality(g, RTC_BUILD_QUALITY_HIGH);
     rtcCommitGeometry(g);
     rtcAttachGeometry(static_scene, g);
@@ -616,7 +694,8 @@ struct Renderer::Impl {
   void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
               perception::RgbdFrame& frame) const;
   // The per-pixel work of render(): rasterise, cast the curved surfaces, shade. Inlined into
-  // draw_baseline (x86-64 baseline, SSE2) and draw_avx2; render() picks one per CPU.
+  // draw_baseline (x86-64 baseline, SSE2) and draw_avx2 (kAvx2); render() picks one per CPU.
+  template <bool kAvx2>
   __attribute__((always_inline)) inline void draw(const Eigen::Isometry3d& world_T_camera,
                                                   std::uint64_t noise_seed,
                                                   const RasterTarget& target, CameraScratch& s,
@@ -636,6 +715,7 @@ struct Renderer::Impl {
                                                            const Eigen::Isometry3d& world_T_camera,
                                                            const RasterTarget& target,
                                                            CameraScratch& scratch) const;
+  template <bool kAvx2>
   __attribute__((always_inline)) inline void shade(std::uint64_t noise_seed, CameraScratch& scratch,
                                                    perception::RgbdFrame& frame) const;
 };
@@ -770,6 +850,7 @@ void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double time
   draw_baseline(world_T_camera, noise_seed, target, s, frame);
 }
 
+template <bool kAvx2>
 void Renderer::Impl::draw(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
                           const RasterTarget& target, CameraScratch& s,
                           perception::RgbdFrame& frame) const {
@@ -779,20 +860,20 @@ void Renderer::Impl::draw(const Eigen::Isometry3d& world_T_camera, std::uint64_t
   if (person_enabled) {
     for (const Analytic& a : person_analytic) cast_analytic(a, id++, world_T_camera, target, s);
   }
-  shade(noise_seed, s, frame);
+  shade<kAvx2>(noise_seed, s, frame);
 }
 
 void Renderer::Impl::draw_baseline(const Eigen::Isometry3d& world_T_camera,
                                    std::uint64_t noise_seed, const RasterTarget& target,
                                    CameraScratch& s, perception::RgbdFrame& frame) const {
-  draw(world_T_camera, noise_seed, target, s, frame);
+  draw<false>(world_T_camera, noise_seed, target, s, frame);
 }
 
 #if COSEEK_RENDER_AVX2
 void Renderer::Impl::draw_avx2(const Eigen::Isometry3d& world_T_camera, std::uint64_t noise_seed,
                                const RasterTarget& target, CameraScratch& s,
                                perception::RgbdFrame& frame) const {
-  draw(world_T_camera, noise_seed, target, s, frame);
+  draw<true>(world_T_camera, noise_seed, target, s, frame);
 }
 #endif
 
@@ -886,6 +967,7 @@ void Renderer::Impl::cast_analytic(const Analytic& a, std::uint32_t id,
   }
 }
 
+template <bool kAvx2>
 void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
                            perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
@@ -900,10 +982,7 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
   const float* const levels = normal->levels();
   const auto n_faces = static_cast<std::uint32_t>(face_surfaces.size());
   const std::size_t n_static = static_analytic.size();
-  const float* const face_red = face_shades.red.data();
-  const float* const face_green = face_shades.green.data();
-  const float* const face_blue = face_shades.blue.data();
-  const std::uint32_t* const face_label = face_shades.label.data();
+  const FaceShade* const faces = face_shades.data();
   const std::size_t groups = (static_cast<std::size_t>(width) + 3) / 4;
   float* const t = scratch.t.data();
   float* const red = scratch.red.data();
@@ -916,21 +995,10 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
     float* const depth = frame.depth_m.data() + p0;  // holds 1 / z until overwritten below
     const std::uint32_t* const ids = scratch.ids.data() + p0;
     std::uint16_t* const labels = frame.labels.data() + p0;
-    // Surface and colour of each pixel as if it showed a box face or nothing (black, label 0, no
-    // depth): one lookup without branches.
-    for (int u = 0; u < width; ++u) {
-      const std::uint32_t id = ids[u];
-      const std::uint32_t f = ((depth[u] > 0.0f) & (id < n_faces)) ? id : n_faces;
-      red[u] = face_red[f];
-      green[u] = face_green[f];
-      blue[u] = face_blue[f];
-      labels[u] = static_cast<Label>(face_label[f]);
-    }
-    // Curved surfaces (only in the columns cast_analytic drew on this row): the normal its hit
-    // left there, Lambertian with the normal turned towards the camera.
-    for (int u = scratch.analytic_lo[v], last = scratch.analytic_hi[v]; u <= last; ++u) {
-      const std::uint32_t id = ids[u];
-      if (!(depth[u] > 0.0f) || id < n_faces) continue;
+    // The shaded colour of the curved surface at pixel u of this row (only in the columns
+    // cast_analytic drew on): the normal its hit left there, Lambertian with the normal turned
+    // towards the camera.
+    auto curved = [&](int u, std::uint32_t id, float colour[3]) -> Label {
       const std::size_t i = id - n_faces;
       const Surface& s = i < n_static ? analytic_surfaces[i] : person_surfaces[i - n_static];
       const Eigen::Vector3d d = scratch.col_dir[u] + scratch.row_dir[v];
@@ -941,20 +1009,51 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
       n = norm > 0.0f ? Eigen::Vector3f(n / norm) : Eigen::Vector3f(-df.normalized());
       if (n.dot(df) > 0.0f) n = -n;
       const float shade = lambert_shade(n);
-      red[u] = s.albedo[0] * shade;
-      green[u] = s.albedo[1] * shade;
-      blue[u] = s.albedo[2] * shade;
-      labels[u] = s.label;
-    }
-    // Depth (the ray parameter, 0 where nothing is hit) and the shaded colour with falloff,
-    // packed as R | G << 8 | B << 16. This and the depth loops below are branch-free (selects
-    // as products with 0 / 1) so that the compiler vectorises them.
-    for (int u = 0; u < width; ++u) {
-      const float inv = depth[u];
-      const float hit = static_cast<float>(inv > 0.0f);
-      const float tu = hit / (inv + (1.0f - hit));
-      t[u] = tu;
-      packed[u] = pack_colour(red[u], green[u], blue[u], tu);
+      for (int ch = 0; ch < 3; ++ch) colour[ch] = s.albedo[ch] * shade;
+      return s.label;
+    };
+    if constexpr (kAvx2) {
+#if COSEEK_RENDER_AVX2
+      // Box faces and empty pixels in one pass, then the curved surfaces written over.
+      shade_faces_row_avx2(depth, ids, width, n_faces, faces, t, packed, labels);
+      for (int u = scratch.analytic_lo[v], last = scratch.analytic_hi[v]; u <= last; ++u) {
+        const std::uint32_t id = ids[u];
+        if (!(depth[u] > 0.0f) || id < n_faces) continue;
+        float colour[3];
+        labels[u] = curved(u, id, colour);
+        packed[u] = pack_colour(colour[0], colour[1], colour[2], t[u]);
+      }
+#endif
+    } else {
+      // Surface and colour of each pixel as if it showed a box face or nothing (black, label 0,
+      // no depth): one lookup without branches.
+      for (int u = 0; u < width; ++u) {
+        const std::uint32_t id = ids[u];
+        const std::uint32_t f = ((depth[u] > 0.0f) & (id < n_faces)) ? id : n_faces;
+        red[u] = faces[f].red;
+        green[u] = faces[f].green;
+        blue[u] = faces[f].blue;
+        labels[u] = static_cast<Label>(faces[f].label);
+      }
+      for (int u = scratch.analytic_lo[v], last = scratch.analytic_hi[v]; u <= last; ++u) {
+        const std::uint32_t id = ids[u];
+        if (!(depth[u] > 0.0f) || id < n_faces) continue;
+        float colour[3];
+        labels[u] = curved(u, id, colour);
+        red[u] = colour[0];
+        green[u] = colour[1];
+        blue[u] = colour[2];
+      }
+      // Depth (the ray parameter, 0 where nothing is hit) and the shaded colour with falloff,
+      // packed as R | G << 8 | B << 16. This and the depth loops below are branch-free (selects
+      // as products with 0 / 1) so that the compiler vectorises them.
+      for (int u = 0; u < width; ++u) {
+        const float inv = depth[u];
+        const float hit = static_cast<float>(inv > 0.0f);
+        const float tu = hit / (inv + (1.0f - hit));
+        t[u] = tu;
+        packed[u] = pack_colour(red[u], green[u], blue[u], tu);
+      }
     }
     // Three bytes per pixel: eight pixels as three 8-byte words (little-endian: R first), the
     // rest byte by byte.
