@@ -448,10 +448,17 @@ bool projected_rect(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
   double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
   double u_max = -u_min, v_max = -u_min;
   int behind = 0;
+  // The four side planes of the view frustum with two pixels of margin, through the camera
+  // centre: a_min z <= x <= a_max z, b_min z <= y <= b_max z.
+  const double a_min = (-2.0 - t.cx) / t.fx, a_max = (t.width + 1.0 - t.cx) / t.fx;
+  const double b_min = (-2.0 - t.cy) / t.fy, b_max = (t.height + 1.0 - t.cy) / t.fy;
+  unsigned outside_all = 0xfu;
   for (int corner = 0; corner < 8; ++corner) {
     const Eigen::Vector3d w((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
                             (corner & 4) ? hi.z() : lo.z());
     const Eigen::Vector3d c = camera_T_world * w;
+    outside_all &= (c.x() < a_min * c.z() ? 1u : 0u) | (c.x() > a_max * c.z() ? 2u : 0u) |
+                   (c.y() < b_min * c.z() ? 4u : 0u) | (c.y() > b_max * c.z() ? 8u : 0u);
     if (c.z() <= kNearM) {
       ++behind;
       continue;
@@ -462,6 +469,9 @@ bool projected_rect(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
     v_max = std::max(v_max, t.cy + t.fy * c.y() / c.z());
   }
   if (behind == 8) return false;
+  // Wholly beyond one side plane (which passes through the camera centre, so this holds for a
+  // box straddling the camera plane too): no pixel's ray can reach it.
+  if (outside_all != 0u) return false;
   if (behind > 0) {  // straddles the camera plane: the whole image
     rect = {0, t.width - 1, 0, t.height - 1};
     return true;
