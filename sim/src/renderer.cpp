@@ -178,6 +178,51 @@ __attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
     packed[u] = pack_colour(faces[f].red, faces[f].green, faces[f].blue, tu);
   }
 }
+
+// The depth of one row with noise in the AVX2 build, eight pixels at a time: the noise samples
+// straight from the counter-based words of shade() (group g of the row is mix64(row_seed + g)),
+// then the same IEEE operations as shade()'s loop, in the same order.
+__attribute__((target("avx2"))) void noisy_depth_row_avx2(
+    const float* t, int width, std::uint64_t row_seed, const float* levels, float min_depth,
+    float max_depth, float noise_a, float noise_b, float noise_c, float* depth) {
+  constexpr int kBits = detail::QuantileNormal::kBits;
+  constexpr std::uint64_t kMask = detail::QuantileNormal::kLevels - 1;
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 lo = _mm256_set1_ps(min_depth), hi = _mm256_set1_ps(max_depth);
+  const __m256 a = _mm256_set1_ps(noise_a), b = _mm256_set1_ps(noise_b);
+  const __m256 c = _mm256_set1_ps(noise_c);
+  int u = 0;
+  for (; u + 8 <= width; u += 8) {
+    const std::uint64_t g = static_cast<std::uint64_t>(u / 4);
+    const std::uint64_t w0 = geometry::mix64(row_seed + g);
+    const std::uint64_t w1 = geometry::mix64(row_seed + g + 1);
+    const __m256 gauss = _mm256_setr_ps(
+        levels[w0 & kMask], levels[(w0 >> kBits) & kMask], levels[(w0 >> (2 * kBits)) & kMask],
+        levels[(w0 >> (3 * kBits)) & kMask], levels[w1 & kMask], levels[(w1 >> kBits) & kMask],
+        levels[(w1 >> (2 * kBits)) & kMask], levels[(w1 >> (3 * kBits)) & kMask]);
+    const __m256 tu = _mm256_loadu_ps(t + u);
+    const __m256 in_range =
+        _mm256_and_ps(_mm256_cmp_ps(tu, lo, _CMP_GE_OQ), _mm256_cmp_ps(tu, hi, _CMP_LE_OQ));
+    const __m256 z = _mm256_mul_ps(tu, _mm256_and_ps(in_range, one));
+    const __m256 dz = _mm256_sub_ps(z, c);
+    const __m256 sigma = _mm256_add_ps(a, _mm256_mul_ps(_mm256_mul_ps(b, dz), dz));
+    const __m256 noisy = _mm256_add_ps(z, _mm256_mul_ps(sigma, gauss));
+    const __m256 valid = _mm256_and_ps(
+        _mm256_cmp_ps(z, zero, _CMP_NEQ_UQ),
+        _mm256_and_ps(_mm256_cmp_ps(noisy, lo, _CMP_GE_OQ), _mm256_cmp_ps(noisy, hi, _CMP_LE_OQ)));
+    _mm256_storeu_ps(depth + u, _mm256_mul_ps(noisy, _mm256_and_ps(valid, one)));
+  }
+  for (; u < width; ++u) {
+    const std::uint64_t w = geometry::mix64(row_seed + static_cast<std::uint64_t>(u / 4));
+    const float gauss = levels[(w >> (kBits * (u % 4))) & kMask];
+    const float z = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
+    const float dz = z - noise_c;
+    const float noisy = z + (noise_a + noise_b * dz * dz) * gauss;
+    depth[u] =
+        noisy * static_cast<float>((z != 0.0f) & (noisy >= min_depth) & (noisy <= max_depth));
+  }
+}
 #endif
 
 Surface surface_of(const Rgb& color, Label label) {
@@ -1094,6 +1139,13 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
     // Counter-based noise: pixel u of row v takes the 12-bit field u % 4 of
     // mix64(noise_seed + v * groups + u / 4), so every pixel's sample depends only on the frame's
     // seed and the pixel, not on the order pixels are visited.
+    if constexpr (kAvx2) {
+#if COSEEK_RENDER_AVX2
+      noisy_depth_row_avx2(t, width, noise_seed + static_cast<std::uint64_t>(v) * groups, levels,
+                           min_depth, max_depth, noise_a, noise_b, noise_c, depth);
+#endif
+      continue;
+    }
     for (std::size_t g = 0; g < groups; ++g) {
       const std::uint64_t bits =
           geometry::mix64(noise_seed + static_cast<std::uint64_t>(v) * groups + g);

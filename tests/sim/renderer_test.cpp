@@ -665,6 +665,38 @@ TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytes) {
   EXPECT_GT(curved, 1000u);
 }
 
+// The same with image widths that are not a multiple of the AVX2 build's eight pixels (its
+// scalar tail at the end of each row) and of the noise's four-pixel groups, noise on and off.
+TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytesAtOddWidths) {
+  const ScenePrimitives primitives = build_primitives(small_office(), {});
+  for (const int width : {637, 85, 7}) {
+    for (const bool noise : {true, false}) {
+      CameraOptions cam;
+      cam.depth_noise = noise;
+      cam.intrinsics = perception::CameraIntrinsics::from_fov(width, 61, 58.0, 45.0);
+      ASSERT_EQ(setenv("COSEEK_RENDER_KERNELS", "baseline", 1), 0);
+      Renderer baseline(primitives, cam);
+      ASSERT_EQ(unsetenv("COSEEK_RENDER_KERNELS"), 0);
+      Renderer fast(primitives, cam);
+      for (Renderer* r : {&baseline, &fast}) r->set_person(Eigen::Vector2d(3.0, 2.2));
+      const Eigen::Isometry3d pose = camera_pose(Pose2{2.5, 2.0, 0.3}, 0.2, -0.1);
+      geometry::Rng ra(5), rb(5);
+      const perception::RgbdFrame a = baseline.render_rgbd(pose, 0.0, ra);
+      const perception::RgbdFrame b = fast.render_rgbd(pose, 0.0, rb);
+      ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
+      EXPECT_EQ(std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)),
+                0)
+          << width << " " << noise;
+      EXPECT_EQ(a.rgb, b.rgb) << width << " " << noise;
+      EXPECT_EQ(a.labels, b.labels) << width << " " << noise;
+      // The view shows the person and the room: not an empty frame.
+      EXPECT_GT(std::count_if(a.labels.begin(), a.labels.end(),
+                              [](Label l) { return label_kind(l) == ElementKind::kPerson; }),
+                width / 4);
+    }
+  }
+}
+
 // Scans reuse the beam directions of the previous scan on the same thread while the heading is the
 // same: a sequence of headings and positions gives the scans a fresh thread computes for each.
 TEST(Laser, KeptBeamDirectionsGiveTheScansOfAFreshThread) {
