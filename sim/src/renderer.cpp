@@ -116,7 +116,7 @@ __attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
                                                           const std::uint32_t* ids, int width,
                                                           std::uint32_t n_faces,
                                                           const FaceShade* faces, float* t,
-                                                          std::uint32_t* packed, Label* labels) {
+                                                          std::uint8_t* rgb, Label* labels) {
   const __m256 zero = _mm256_setzero_ps();
   const __m256 one = _mm256_set1_ps(1.0f);
   const __m256 falloff_per_m = _mm256_set1_ps(kFalloffPerM);
@@ -127,6 +127,9 @@ __attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
   const __m256i none = _mm256_set1_epi32(static_cast<int>(n_faces));
   const __m256i none_biased = _mm256_xor_si256(none, bias);
   const float* const table = &faces[0].red;
+  // R, G, B of each 32-bit R | G << 8 | B << 16: twelve bytes per lane, then four zeros.
+  const __m256i to_rgb = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0,
+                                          1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
   alignas(32) std::uint32_t face[8];
   int u = 0;
   for (; u + 8 <= width; u += 8) {
@@ -164,9 +167,15 @@ __attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
         _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(green, falloff), half), top));
     const __m256i b =
         _mm256_cvttps_epi32(_mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(blue, falloff), half), top));
-    const __m256i rgb =
+    const __m256i colour =
         _mm256_or_si256(r, _mm256_or_si256(_mm256_slli_epi32(g, 8), _mm256_slli_epi32(b, 16)));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(packed + u), rgb);
+    // 24 bytes: the low lane's twelve (its four zeros are written over by the high lane's).
+    const __m256i bytes = _mm256_shuffle_epi8(colour, to_rgb);
+    const __m128i high = _mm256_extracti128_si256(bytes, 1);
+    const auto last = static_cast<std::uint32_t>(_mm_extract_epi32(high, 2));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(rgb + 3 * u), _mm256_castsi256_si128(bytes));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(rgb + 3 * u + 12), high);
+    std::memcpy(rgb + 3 * u + 20, &last, 4);
   }
   for (; u < width; ++u) {
     const float inv = depth[u];
@@ -175,7 +184,8 @@ __attribute__((target("avx2"))) void shade_faces_row_avx2(const float* depth,
     const float hit = static_cast<float>(inv > 0.0f);
     const float tu = hit / (inv + (1.0f - hit));
     t[u] = tu;
-    packed[u] = pack_colour(faces[f].red, faces[f].green, faces[f].blue, tu);
+    const std::uint32_t colour = pack_colour(faces[f].red, faces[f].green, faces[f].blue, tu);
+    for (int ch = 0; ch < 3; ++ch) rgb[3 * u + ch] = static_cast<std::uint8_t>(colour >> (8 * ch));
   }
 }
 
@@ -1050,6 +1060,7 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
     float* const depth = frame.depth_m.data() + p0;  // holds 1 / z until overwritten below
     const std::uint32_t* const ids = scratch.ids.data() + p0;
     std::uint16_t* const labels = frame.labels.data() + p0;
+    std::uint8_t* const rgb = frame.rgb.data() + 3 * p0;
     // The shaded colour of the curved surface at pixel u of this row (only in the columns
     // cast_analytic drew on): the normal its hit left there, Lambertian with the normal turned
     // towards the camera.
@@ -1070,13 +1081,14 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
     if constexpr (kAvx2) {
 #if COSEEK_RENDER_AVX2
       // Box faces and empty pixels in one pass, then the curved surfaces written over.
-      shade_faces_row_avx2(depth, ids, width, n_faces, faces, t, packed, labels);
+      shade_faces_row_avx2(depth, ids, width, n_faces, faces, t, rgb, labels);
       for (int u = scratch.analytic_lo[v], last = scratch.analytic_hi[v]; u <= last; ++u) {
         const std::uint32_t id = ids[u];
         if (!(depth[u] > 0.0f) || id < n_faces) continue;
         float colour[3];
         labels[u] = curved(u, id, colour);
-        packed[u] = pack_colour(colour[0], colour[1], colour[2], t[u]);
+        const std::uint32_t c = pack_colour(colour[0], colour[1], colour[2], t[u]);
+        for (int ch = 0; ch < 3; ++ch) rgb[3 * u + ch] = static_cast<std::uint8_t>(c >> (8 * ch));
       }
 #endif
     } else {
@@ -1109,26 +1121,25 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
         t[u] = tu;
         packed[u] = pack_colour(red[u], green[u], blue[u], tu);
       }
-    }
-    // Three bytes per pixel: eight pixels as three 8-byte words (little-endian: R first), the
-    // rest byte by byte.
-    std::uint8_t* const rgb = frame.rgb.data() + 3 * p0;
-    int u = 0;
-    for (; u + 8 <= width; u += 8) {
-      const std::uint32_t* const c = packed + u;
-      const std::uint64_t w0 =
-          std::uint64_t{c[0]} | (std::uint64_t{c[1]} << 24) | (std::uint64_t{c[2]} << 48);
-      const std::uint64_t w1 = (std::uint64_t{c[2]} >> 16) | (std::uint64_t{c[3]} << 8) |
-                               (std::uint64_t{c[4]} << 32) | (std::uint64_t{c[5]} << 56);
-      const std::uint64_t w2 =
-          (std::uint64_t{c[5]} >> 8) | (std::uint64_t{c[6]} << 16) | (std::uint64_t{c[7]} << 40);
-      std::memcpy(rgb + 3 * u, &w0, 8);
-      std::memcpy(rgb + 3 * u + 8, &w1, 8);
-      std::memcpy(rgb + 3 * u + 16, &w2, 8);
-    }
-    for (; u < width; ++u) {
-      for (int ch = 0; ch < 3; ++ch)
-        rgb[3 * u + ch] = static_cast<std::uint8_t>(packed[u] >> (8 * ch));
+      // Three bytes per pixel: eight pixels as three 8-byte words (little-endian: R first), the
+      // rest byte by byte.
+      int u = 0;
+      for (; u + 8 <= width; u += 8) {
+        const std::uint32_t* const c = packed + u;
+        const std::uint64_t w0 =
+            std::uint64_t{c[0]} | (std::uint64_t{c[1]} << 24) | (std::uint64_t{c[2]} << 48);
+        const std::uint64_t w1 = (std::uint64_t{c[2]} >> 16) | (std::uint64_t{c[3]} << 8) |
+                                 (std::uint64_t{c[4]} << 32) | (std::uint64_t{c[5]} << 56);
+        const std::uint64_t w2 =
+            (std::uint64_t{c[5]} >> 8) | (std::uint64_t{c[6]} << 16) | (std::uint64_t{c[7]} << 40);
+        std::memcpy(rgb + 3 * u, &w0, 8);
+        std::memcpy(rgb + 3 * u + 8, &w1, 8);
+        std::memcpy(rgb + 3 * u + 16, &w2, 8);
+      }
+      for (; u < width; ++u) {
+        for (int ch = 0; ch < 3; ++ch)
+          rgb[3 * u + ch] = static_cast<std::uint8_t>(packed[u] >> (8 * ch));
+      }
     }
     if (!noise) {
       for (int x = 0; x < width; ++x) {
