@@ -144,13 +144,13 @@ struct DeskTracker::Impl {
     std::fill(column_observed.begin(), column_observed.end(), 0);
     const int kz_lo = std::min(kz_col_min, kz_band_min);
     const int kz_hi = std::max(kz_col_max, kz_top_max);
-    mapping::for_each_leaf_column(
-        tree, grid, voxel_res, kz_lo, kz_hi, [&](std::size_t i, int z_from, int z_to, bool occ) {
-          for (int kz = z_from; kz <= z_to; ++kz) {
-            apply_voxel(i, kz, VoxelState::kUnknown,
-                        occ ? VoxelState::kOccupied : VoxelState::kFree);
-          }
-        });
+    mapping::for_each_leaf_column(tree, grid, voxel_res, kz_lo, kz_hi,
+                                  [&](std::size_t i, int z_from, int z_to, bool occ) {
+                                    for (int kz = z_from; kz <= z_to; ++kz) {
+                                      apply_voxel(i, kz, VoxelState::kUnknown,
+                                                  occ ? VoxelState::kOccupied : VoxelState::kFree);
+                                    }
+                                  });
   }
 
   // Applies one voxel's state change to the counts of cell i.
