@@ -421,7 +421,8 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
     }
   }
 
-  // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered.
+  // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered (nor,
+  // by default, predicted for the person: 4.1.1).
   const auto unseen = unseen_desk_cells(map, covered_mask(o));
   std::optional<std::map<int, std::vector<Eigen::Vector2d>>> surfaces;  // desk id -> cell centres
   const std::vector<Eigen::Vector2d> no_surface;
