@@ -397,6 +397,22 @@ struct RasterTarget {
   std::uint32_t* ids = nullptr;  // which surface (valid where inv_depth > 0)
 };
 
+// The view frustum's four side planes with two pixels of margin, through the camera centre:
+// a_min z <= x <= a_max z, b_min z <= y <= b_max z (camera frame).
+struct SidePlanes {
+  double a_min, a_max, b_min, b_max;
+  SidePlanes(int width, int height, double fx, double fy, double cx, double cy)
+      : a_min((-2.0 - cx) / fx),
+        a_max((width + 1.0 - cx) / fx),
+        b_min((-2.0 - cy) / fy),
+        b_max((height + 1.0 - cy) / fy) {}
+  // The planes camera-frame point p lies beyond: bit 0 left (x), 1 right, 2 top (y), 3 bottom.
+  [[nodiscard]] unsigned outside(const Eigen::Vector3d& p) const {
+    return (p.x() < a_min * p.z() ? 1u : 0u) | (p.x() > a_max * p.z() ? 2u : 0u) |
+           (p.y() < b_min * p.z() ? 4u : 0u) | (p.y() > b_max * p.z() ? 8u : 0u);
+  }
+};
+
 // Keeps the part of the polygon `in` (n vertices, camera frame) with z >= kNearM; returns the
 // number of vertices written to `out` (room for 2 n).
 int clip_near(const Eigen::Vector3d* in, int n, Eigen::Vector3d* out) {
@@ -503,17 +519,13 @@ bool projected_rect(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
   double u_min = std::numeric_limits<double>::infinity(), v_min = u_min;
   double u_max = -u_min, v_max = -u_min;
   int behind = 0;
-  // The four side planes of the view frustum with two pixels of margin, through the camera
-  // centre: a_min z <= x <= a_max z, b_min z <= y <= b_max z.
-  const double a_min = (-2.0 - t.cx) / t.fx, a_max = (t.width + 1.0 - t.cx) / t.fx;
-  const double b_min = (-2.0 - t.cy) / t.fy, b_max = (t.height + 1.0 - t.cy) / t.fy;
+  const SidePlanes planes(t.width, t.height, t.fx, t.fy, t.cx, t.cy);
   unsigned outside_all = 0xfu;
   for (int corner = 0; corner < 8; ++corner) {
     const Eigen::Vector3d w((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
                             (corner & 4) ? hi.z() : lo.z());
     const Eigen::Vector3d c = camera_T_world * w;
-    outside_all &= (c.x() < a_min * c.z() ? 1u : 0u) | (c.x() > a_max * c.z() ? 2u : 0u) |
-                   (c.y() < b_min * c.z() ? 4u : 0u) | (c.y() > b_max * c.z() ? 8u : 0u);
+    outside_all &= planes.outside(c);
     if (c.z() <= kNearM) {
       ++behind;
       continue;
@@ -948,9 +960,7 @@ void Renderer::Impl::rasterize_boxes(const Eigen::Isometry3d& world_T_camera,
   const Eigen::Isometry3d camera_T_world = world_T_camera.inverse();
   const Eigen::Matrix3d camera_R_world = camera_T_world.linear();
   const Eigen::Vector3d origin = world_T_camera.translation();
-  // The view frustum with two pixels of margin: a_min z <= x <= a_max z, b_min z <= y <= b_max z.
-  const double a_min = (-2.0 - k.cx) / k.fx, a_max = (k.width + 1.0 - k.cx) / k.fx;
-  const double b_min = (-2.0 - k.cy) / k.fy, b_max = (k.height + 1.0 - k.cy) / k.fy;
+  const SidePlanes planes(k.width, k.height, k.fx, k.fy, k.cx, k.cy);
   std::array<Eigen::Vector3d, 8> corners;
   std::array<Eigen::Vector3d, 4> quad;
   std::array<Eigen::Vector3d, 8> poly;
@@ -960,10 +970,7 @@ void Renderer::Impl::rasterize_boxes(const Eigen::Isometry3d& world_T_camera,
     unsigned outside_all = 0x1fu;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d& p = corners[c] = camera_T_world * box.corners[c];
-      const unsigned outside = (p.z() < kNearM ? 1u : 0u) | (p.x() < a_min * p.z() ? 2u : 0u) |
-                               (p.x() > a_max * p.z() ? 4u : 0u) |
-                               (p.y() < b_min * p.z() ? 8u : 0u) |
-                               (p.y() > b_max * p.z() ? 16u : 0u);
+      const unsigned outside = (p.z() < kNearM ? 1u : 0u) | (planes.outside(p) << 1);
       outside_all &= outside;
     }
     if (outside_all != 0u) continue;
