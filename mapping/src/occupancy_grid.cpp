@@ -2,10 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <string>
 
 #include "coseek/geometry/error.hpp"
 #include "coseek/mapping/ray_traversal.hpp"
+
+// integrate() is also built for AVX2 with BMI (x86-64 with GCC or Clang) and picked at run time:
+// the same operations (no FMA), so the same grid bit for bit, in fewer instructions.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define COSEEK_GRID_AVX2 1
+#else
+#define COSEEK_GRID_AVX2 0
+#endif
 
 namespace coseek::mapping {
 namespace {
@@ -13,6 +23,7 @@ namespace {
 float logit(double p) { return static_cast<float>(std::log(p / (1.0 - p))); }
 
 constexpr std::uint8_t kBeamIgnored = 0, kBeamHit = 1, kBeamClear = 2;
+constexpr std::uint8_t kPlanNone = 0, kPlanClipped = 1, kPlanWalk = 2;
 constexpr std::uint8_t kUnknownByte = static_cast<std::uint8_t>(CellState::kUnknown);
 constexpr std::uint8_t kFreeByte = static_cast<std::uint8_t>(CellState::kFree);
 constexpr std::uint8_t kOccupiedByte = static_cast<std::uint8_t>(CellState::kOccupied);
@@ -83,7 +94,7 @@ struct BlockWalk {
 
   // kXMajor: `ma` is x (the axis with more steps) and `mi` is y; else the other way round.
   template <bool kXMajor, int kSa, int kSb>
-  void run(const BeamAxis<kSa>& ma, const BeamAxis<kSb>& mi) {
+  __attribute__((always_inline)) inline void run(const BeamAxis<kSa>& ma, const BeamAxis<kSb>& mi) {
     constexpr bool kMajorStrict = !kXMajor, kMinorStrict = kXMajor;  // y boundaries are strict
     const int c_end = ma.e >> 3;
     int m_in = mi.f;  // the minor cell where the beam enters the current block column
@@ -180,6 +191,15 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options) : options_(opt
   min_ = logit(options.clamp_min);
   max_ = logit(options.clamp_max);
   occupied_ = logit(options.occupied_prob);
+#if COSEEK_GRID_AVX2
+  // COSEEK_GRID_KERNELS=baseline keeps the baseline build (to compare the two: same grid).
+  __builtin_cpu_init();
+  const char* kernels = std::getenv("COSEEK_GRID_KERNELS");
+  avx2_kernels_ = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+                  __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("lzcnt") &&
+                  __builtin_cpu_supports("popcnt") &&
+                  !(kernels != nullptr && std::string(kernels) == "baseline");
+#endif
 }
 
 OccupancyGrid::OccupancyGrid(const geometry::Grid2& grid, const OccupancyGridOptions& options)
@@ -298,6 +318,21 @@ void OccupancyGrid::record_change(std::uint32_t index) {
 }
 
 ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
+#if COSEEK_GRID_AVX2
+  if (avx2_kernels_) return integrate_avx2(scan);
+#endif
+  return integrate_scan(scan);
+}
+
+#if COSEEK_GRID_AVX2
+__attribute__((target("avx2,bmi,bmi2,lzcnt,popcnt"))) ScanUpdate OccupancyGrid::integrate_avx2(
+    const LaserScan& scan) {
+  return integrate_scan(scan);
+}
+#endif
+
+__attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
+    const LaserScan& scan) {
   ScanUpdate result;
   changed_.clear();
   changed_box_ = CellBox{};
@@ -306,36 +341,45 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
   const geometry::Pose2& pose = scan.world_T_laser;
   const Eigen::Vector2d origin = pose.position();
   const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
-  end_scratch_.resize(n);
   kind_scratch_.resize(n);
   length_scratch_.resize(n);
-  Eigen::Vector2d lo = origin, hi = origin;
+  end_x_.resize(n);
+  end_y_.resize(n);
+  cell_scratch_.resize(n);
+  // Per beam, without branches: its kind, length (m) and end point. An ignored beam (NaN, or
+  // below range_min) gets length 0 and ends at the origin, which leaves the box as it is.
+  const double ox = origin.x(), oy = origin.y();
+  const double range_min = scan.range_min_m, range_max = scan.range_max_m;
+  const float* const ranges = scan.ranges_m.data();
+  std::uint8_t* const kind = kind_scratch_.data();
+  double* const length = length_scratch_.data();
+  double* const end_x = end_x_.data();
+  double* const end_y = end_y_.data();
+  const double* const cos_b = cos_.data();
+  const double* const sin_b = sin_.data();
+  double lo_x = ox, lo_y = oy, hi_x = ox, hi_y = oy;
+  std::size_t ignored = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const float r = scan.ranges_m[i];
-    double range = 0.0;
-    length_scratch_[i] = 0.0;
-    if (std::isnan(r) || r < scan.range_min_m) {
-      kind_scratch_[i] = kBeamIgnored;
-      ++result.beams_ignored;
-      continue;
-    }
-    if (r <= scan.range_max_m) {
-      kind_scratch_[i] = kBeamHit;
-      range = r;
-    } else {
-      kind_scratch_[i] = kBeamClear;
-      range = scan.range_max_m;
-    }
-    ++result.beams_used;
-    const double dx = cy * cos_[i] - sy * sin_[i], dy = sy * cos_[i] + cy * sin_[i];
-    const Eigen::Vector2d end(origin.x() + range * dx, origin.y() + range * dy);
-    end_scratch_[i] = end;
-    length_scratch_[i] = range;
-    lo = lo.cwiseMin(end);
-    hi = hi.cwiseMax(end);
+    const double r = ranges[i];
+    const bool used = r >= range_min;  // false for NaN
+    const bool hit = r <= range_max;   // else no return (+inf) or beyond range_max
+    const double range = used ? (hit ? r : range_max) : 0.0;
+    kind[i] = used ? (hit ? kBeamHit : kBeamClear) : kBeamIgnored;
+    ignored += used ? 0 : 1;
+    const double dx = cy * cos_b[i] - sy * sin_b[i], dy = sy * cos_b[i] + cy * sin_b[i];
+    const double x = ox + range * dx, y = oy + range * dy;
+    length[i] = range;
+    end_x[i] = x;
+    end_y[i] = y;
+    lo_x = std::min(lo_x, x);
+    lo_y = std::min(lo_y, y);
+    hi_x = std::max(hi_x, x);
+    hi_y = std::max(hi_y, y);
   }
+  result.beams_ignored = ignored;
+  result.beams_used = n - ignored;
   if (options_.grow_on_demand) {
-    result.grew = grow_to_cover(lo, hi, options_.grow_margin_m);
+    result.grew = grow_to_cover({lo_x, lo_y}, {hi_x, hi_y}, options_.grow_margin_m);
   } else if (grid_.width == 0) {
     throw Error("occupancy grid: no bounds and grow_on_demand is off");
   }
@@ -346,19 +390,35 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
   };
   BlockMasks* const blocks = blocks_.data();
+  // The block masks of the scan's box, loads issued ahead: between scans other work evicts them,
+  // and the traversal meets them one beam at a time (a small box: at most 4096 cache lines).
+  {
+    const geometry::Cell a = grid_.cell_of({lo_x, lo_y}), b = grid_.cell_of({hi_x, hi_y});
+    const int bw = static_cast<int>(blocks_w_), bh = static_cast<int>((h + 7) >> 3);
+    const int bx0 = std::clamp(a.x >> 3, 0, bw - 1), bx1 = std::clamp(b.x >> 3, 0, bw - 1);
+    const int by0 = std::clamp(a.y >> 3, 0, bh - 1), by1 = std::clamp(b.y >> 3, 0, bh - 1);
+    constexpr int kPerLine = 64 / sizeof(BlockMasks);
+    if (bw > 0 && bh > 0 && (by1 - by0 + 1) * ((bx1 - bx0) / kPerLine + 1) <= 4096) {
+      for (int by = by0; by <= by1; ++by) {
+        const BlockMasks* const row = blocks + static_cast<std::size_t>(by) * blocks_w_;
+        for (int bx = bx0; bx <= bx1 + kPerLine - 1; bx += kPerLine) {
+          __builtin_prefetch(row + std::min(bx, bx1), 1);
+        }
+      }
+    }
+  }
   // End cells (the hits' cells' loads issued ahead: they are far apart in memory).
-  cell_scratch_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (kind_scratch_[i] == kBeamIgnored) continue;
-    const geometry::Cell c = grid_.cell_of(end_scratch_[i]);
+    if (kind[i] == kBeamIgnored) continue;
+    const geometry::Cell c = grid_.cell_of({end_x[i], end_y[i]});
     cell_scratch_[i] = c;
-    if (kind_scratch_[i] == kBeamHit && inside(c)) {
+    if (kind[i] == kBeamHit && inside(c)) {
       __builtin_prefetch(cells_.data() + static_cast<std::size_t>(c.y) * w + c.x, 1);
     }
   }
   // Hits first: they take precedence over misses of the same scan.
   for (std::size_t i = 0; i < n; ++i) {
-    if (kind_scratch_[i] != kBeamHit) continue;
+    if (kind[i] != kBeamHit) continue;
     const geometry::Cell c = cell_scratch_[i];
     if (!inside(c)) continue;
     const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
@@ -389,46 +449,33 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     const std::size_t l = i - half, r = std::min(i + half, n - 1);
     const double gap_rad = static_cast<double>(r - l) * angle_step;
     const double angular_m = 0.999 * grid_.resolution / gap_rad;
-    const double neighbours_m =
-        std::min(length_scratch_[l], length_scratch_[r]) - 0.01 * grid_.resolution;
+    const double neighbours_m = std::min(length[l], length[r]) - 0.01 * grid_.resolution;
     return std::min(angular_m, neighbours_m);
   };
-  std::size_t visited = 0, skipped = 0;
-  // Cells a miss changes, collected first and updated after the traversal.
-  std::size_t miss_count = 0;
+  // Each beam's traversal planned first, in one pass (their divisions then overlap instead of
+  // waiting between the traversals' unpredictable branches).
+  plan_scratch_.resize(n);
+  BeamPlan* const plan = plan_scratch_.data();
+  const bool start_inside = inside(start);
   for (std::size_t i = 0; i < n; ++i) {
-    if (kind_scratch_[i] == kBeamIgnored) continue;
+    BeamPlan& p = plan[i];
+    p.how = kPlanNone;
+    if (kind[i] == kBeamIgnored) continue;
     const geometry::Cell end = cell_scratch_[i];
-    if (!inside(start) || !inside(end)) {
-      // Partly outside the grid: the general traversal with a bounds check per cell.
-      traverse_ray(grid_, origin, end_scratch_[i], [&](const geometry::Cell& c) {
-        if (c == end) return false;  // the end cell: a hit (done above) or the range limit
-        ++visited;
-        if (!inside(c)) return true;
-        const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
-        BlockMasks& b = blocks[block_of(x, y)];
-        const std::uint64_t bit = bit_of(x, y);
-        if (!(b.live & ~b.done & bit)) return true;  // at the lower clamp, or updated already
-        if (b.done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(&b - blocks));
-        b.done |= bit;
-        if (miss_count == misses_.size()) misses_.resize(2 * misses_.size() + 1024);
-        misses_[miss_count++] = {
-            y * w + x, static_cast<std::uint32_t>((&b - blocks) << 6 | ((y & 7) << 3) | (x & 7))};
-        return true;
-      });
+    if (!start_inside || !inside(end)) {
+      p.how = kPlanClipped;  // partly outside the grid
       continue;
     }
-    // Both end cells inside: so is every cell between them. The same stepping rule as
-    // traverse_ray (x first on ties), on cell indices, the end cell excluded.
-    const double vx = (end_scratch_[i].x() - grid_.origin_x) * inv_res;
-    const double vy = (end_scratch_[i].y() - grid_.origin_y) * inv_res;
+    // Both end cells inside: so is every cell between them.
+    const double vx = (end_x[i] - grid_.origin_x) * inv_res;
+    const double vy = (end_y[i] - grid_.origin_y) * inv_res;
     const double dx = vx - ux, dy = vy - uy;
     const int sx_sign = end.x > start.x ? 1 : -1, sy_sign = end.y > start.y ? 1 : -1;
-    // Start at the first cell that no coarser neighbour is sure to cross (see the header).
+    // Start at the first cell that no coarser neighbour is sure to cross (see above).
     geometry::Cell from = start;
     const double skip_m = covered_m(i) - 1.5 * grid_.resolution;
     if (skip_m > 0.0) {
-      const double length_m = length_scratch_[i];
+      const double length_m = length[i];
       if (skip_m >= length_m) continue;  // every cell before the end is covered
       const double f = skip_m / length_m;
       from.x = static_cast<int>(std::floor(ux + f * dx));
@@ -438,6 +485,41 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
       if ((from.x - start.x) * sx_sign < 0) from.x = start.x;
       if ((end.y - from.y) * sy_sign < 0) from.y = end.y;
       if ((from.y - start.y) * sy_sign < 0) from.y = start.y;
+    }
+    p.how = kPlanWalk;
+    p.from_x = from.x;
+    p.from_y = from.y;
+    p.dx = dx;
+    p.dy = dy;
+    p.inv_dx = end.x != from.x ? 1.0 / dx : 0.0;
+    p.inv_dy = end.y != from.y ? 1.0 / dy : 0.0;
+  }
+  std::size_t visited = 0, skipped = 0;
+  // Cells a miss changes, collected first and updated after the traversal.
+  std::size_t miss_count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const BeamPlan& p = plan[i];
+    if (p.how == kPlanNone) continue;
+    const geometry::Cell end = cell_scratch_[i];
+    if (p.how == kPlanClipped) {
+      // The general traversal with a bounds check per cell.
+      traverse_ray(
+          grid_, origin, Eigen::Vector2d(end_x[i], end_y[i]), [&](const geometry::Cell& c) {
+            if (c == end) return false;  // the end cell: a hit (done above) or the range limit
+            ++visited;
+            if (!inside(c)) return true;
+            const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
+            BlockMasks& b = blocks[block_of(x, y)];
+            const std::uint64_t bit = bit_of(x, y);
+            if (!(b.live & ~b.done & bit)) return true;  // at the lower clamp, or updated already
+            if (b.done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(&b - blocks));
+            b.done |= bit;
+            if (miss_count == misses_.size()) misses_.resize(2 * misses_.size() + 1024);
+            misses_[miss_count++] = {y * w + x, static_cast<std::uint32_t>(
+                                                    (&b - blocks) << 6 | ((y & 7) << 3) | (x & 7))};
+            return true;
+          });
+      continue;
     }
     // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
     // coordinate, never accumulated), the end cell excluded, computed per 8 x 8 block instead of
@@ -449,16 +531,14 @@ ScanUpdate OccupancyGrid::integrate(const LaserScan& scan) {
     // far boundary, and the blocks there are looked at; in a block with cells a miss would still
     // change, each of the beam's minor lines gives the run of major cells it holds (one more
     // count), and only the cells of those runs with their bit set are listed, in beam order.
-    const double inv_dx = end.x != from.x ? 1.0 / dx : 0.0;
-    const double inv_dy = end.y != from.y ? 1.0 / dy : 0.0;
     BlockWalk<BlockMasks, MissEntry, PackedCell> walk{
         blocks, blocks_w_, w, pc, &misses_, miss_count, visited, skipped, &touched_blocks_};
-    const BeamAxis<1> xp{from.x, end.x, ux, inv_dx, dx};
-    const BeamAxis<-1> xn{from.x, end.x, ux, inv_dx, dx};
-    const BeamAxis<1> yp{from.y, end.y, uy, inv_dy, dy};
-    const BeamAxis<-1> yn{from.y, end.y, uy, inv_dy, dy};
-    const int quadrant = (sx_sign > 0 ? 0 : 1) | (sy_sign > 0 ? 0 : 2);
-    if (std::abs(end.x - from.x) >= std::abs(end.y - from.y)) {
+    const BeamAxis<1> xp{p.from_x, end.x, ux, p.inv_dx, p.dx};
+    const BeamAxis<-1> xn{p.from_x, end.x, ux, p.inv_dx, p.dx};
+    const BeamAxis<1> yp{p.from_y, end.y, uy, p.inv_dy, p.dy};
+    const BeamAxis<-1> yn{p.from_y, end.y, uy, p.inv_dy, p.dy};
+    const int quadrant = (end.x > start.x ? 0 : 1) | (end.y > start.y ? 0 : 2);
+    if (std::abs(end.x - p.from_x) >= std::abs(end.y - p.from_y)) {
       switch (quadrant) {
         case 0:
           walk.run<true>(xp, yp);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <set>
@@ -825,6 +827,98 @@ TEST(OccupancyGrid, BeamsThroughAndNearCellCornersEqualThePlainModelInUpdateOrde
     changed_total += want.size();
   }
   EXPECT_GT(changed_total, 160u * 10u);
+}
+
+// integrate() has a baseline build and an AVX2 build picked at run time (COSEEK_GRID_KERNELS=
+// baseline forces the first): along the same scans both give the same grid bit for bit (states,
+// float log-odds, changed cells in order, every ScanUpdate field), on a fixed grid that clips
+// beams and on a growing one, with clutter, no-return beams, NaN and short beams.
+TEST(OccupancyGrid, BaselineAndAvx2BuildsGiveTheSameGridBitForBit) {
+#if defined(__x86_64__) && defined(__GNUC__)
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx2") || !__builtin_cpu_supports("bmi2")) {
+    GTEST_SKIP() << "this CPU has no AVX2 / BMI2: integrate() has only the baseline build here";
+  }
+#else
+  GTEST_SKIP() << "integrate() has only the baseline build on this platform";
+#endif
+  for (const bool grow : {false, true}) {
+    OccupancyGridOptions o;
+    o.grow_on_demand = grow;
+    Grid2 g = test_grid();
+    g.width = 150;  // odd block count: blocks cut by the edge
+    g.height = 123;
+    ASSERT_EQ(setenv("COSEEK_GRID_KERNELS", "baseline", 1), 0);
+    OccupancyGrid baseline = grow ? OccupancyGrid(o) : OccupancyGrid(g, o);
+    ASSERT_EQ(unsetenv("COSEEK_GRID_KERNELS"), 0);
+    OccupancyGrid fast = grow ? OccupancyGrid(o) : OccupancyGrid(g, o);
+    geometry::Rng rng(geometry::derive_seed(17, "grid-builds"));
+    auto u01 = [&] { return geometry::uniform01(rng); };
+    std::size_t changed_total = 0;
+    Eigen::Vector2d p(0.0, 0.0);
+    for (int k = 0; k < 60; ++k) {
+      LaserScan scan;
+      // A walk through a room, every fifth pose at a cell corner with axis-aligned yaw.
+      p += Eigen::Vector2d(0.4 * u01() - 0.2, 0.4 * u01() - 0.2);
+      scan.world_T_laser = {p.x(), p.y(), 6.283 * u01() - 3.1415};
+      if (k % 5 == 0)
+        scan.world_T_laser = {0.05 * std::round(p.x() / 0.05), 0.05 * std::round(p.y() / 0.05),
+                              1.5707963267948966 * static_cast<int>(4 * u01())};
+      scan.angle_min_rad = -0.75 * 3.141592653589793;
+      scan.angle_increment_rad = 1.5 * 3.141592653589793 / 1080;
+      scan.range_max_m = k % 4 == 1 ? 1.5 : 8.0;
+      scan.ranges_m.resize(1081);
+      const Eigen::Vector2d o2 = scan.world_T_laser.position();
+      const double x0 = -3.5 - 2.0 * u01(), x1 = 3.5 + 2.0 * u01();  // walls beyond the grid
+      const double y0 = -3.0 - 2.0 * u01(), y1 = 2.0 + 2.0 * u01();  // at times (clipped)
+      for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+        const double a = scan.world_T_laser.yaw + scan.bearing(i);
+        const double c = std::cos(a), s = std::sin(a);
+        double t = std::numeric_limits<double>::infinity();
+        if (c > 0) t = std::min(t, (x1 - o2.x()) / c);
+        if (c < 0) t = std::min(t, (x0 - o2.x()) / c);
+        if (s > 0) t = std::min(t, (y1 - o2.y()) / s);
+        if (s < 0) t = std::min(t, (y0 - o2.y()) / s);
+        scan.ranges_m[i] = static_cast<float>(t);
+      }
+      for (int run = 0; run < 6; ++run) {
+        const auto first = static_cast<std::size_t>(1070 * u01());
+        const float r = static_cast<float>(0.1 + 1.5 * u01());
+        for (std::size_t i = first; i < std::min<std::size_t>(first + 12, 1081); ++i) {
+          scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
+        }
+      }
+      const auto door = static_cast<std::size_t>(1000 * u01());
+      for (std::size_t i = door; i < door + 40; ++i) scan.ranges_m[i] = LaserScan::no_return();
+      for (int j = 0; j < 5; ++j) {
+        scan.ranges_m[static_cast<std::size_t>(1080 * u01())] =
+            std::numeric_limits<float>::quiet_NaN();
+        scan.ranges_m[static_cast<std::size_t>(1080 * u01())] = 0.01f;  // below range_min
+      }
+      const ScanUpdate a = baseline.integrate(scan);
+      const ScanUpdate b = fast.integrate(scan);
+      EXPECT_EQ(a.changed, b.changed) << "scan " << k;
+      EXPECT_EQ(a.cells_updated, b.cells_updated) << "scan " << k;
+      EXPECT_EQ(a.cells_visited, b.cells_visited) << "scan " << k;
+      EXPECT_EQ(a.blocks_skipped, b.blocks_skipped) << "scan " << k;
+      EXPECT_EQ(a.beams_used, b.beams_used) << "scan " << k;
+      EXPECT_EQ(a.beams_ignored, b.beams_ignored) << "scan " << k;
+      EXPECT_EQ(a.grew, b.grew) << "scan " << k;
+      ASSERT_EQ(baseline.grid().width, fast.grid().width);
+      ASSERT_EQ(baseline.grid().height, fast.grid().height);
+      ASSERT_EQ(baseline.changed_cells(), fast.changed_cells()) << "scan " << k;
+      ASSERT_EQ(baseline.states(), fast.states()) << "scan " << k;
+      for (int y = 0; y < fast.grid().height; ++y) {
+        for (int x = 0; x < fast.grid().width; ++x) {
+          const float la = baseline.log_odds({x, y}), lb = fast.log_odds({x, y});
+          ASSERT_EQ(std::memcmp(&la, &lb, sizeof la), 0)
+              << "scan " << k << " cell " << x << "," << y;
+        }
+      }
+      changed_total += fast.changed_cells().size();
+    }
+    EXPECT_GT(changed_total, 1000u);
+  }
 }
 
 }  // namespace

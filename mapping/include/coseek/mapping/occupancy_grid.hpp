@@ -146,6 +146,8 @@ class OccupancyGrid {
   [[nodiscard]] MapFile to_map_file(const MapFileOptions& options = {}) const;
 
  private:
+  ScanUpdate integrate_scan(const LaserScan& scan);  // integrate()'s body, in both builds
+  ScanUpdate integrate_avx2(const LaserScan& scan);  // the AVX2 build (x86-64)
   void update_cell(std::uint32_t index, float delta);
   void record_change(std::uint32_t index);
   void ensure_direction_table(const LaserScan& scan);
@@ -191,10 +193,19 @@ class OccupancyGrid {
   std::vector<double> cos_, sin_;
   double table_angle_min_ = std::numeric_limits<double>::quiet_NaN();
   double table_increment_ = std::numeric_limits<double>::quiet_NaN();
-  std::vector<Eigen::Vector2d> end_scratch_;
+  std::vector<double> end_x_, end_y_;  // beam end points (world)
   std::vector<std::uint8_t> kind_scratch_;
-  std::vector<double> length_scratch_;        // beam length in cells (0: ignored)
+  std::vector<double> length_scratch_;        // beam length in metres (0: ignored)
   std::vector<geometry::Cell> cell_scratch_;  // end cells
+  // How a beam is traversed: not at all, with bounds checks, or walked from cell (from_x, from_y)
+  // with extents dx, dy (cells) and their inverses (0 along an axis without steps).
+  struct BeamPlan {
+    std::uint8_t how;
+    int from_x, from_y;
+    double dx, dy, inv_dx, inv_dy;
+  };
+  std::vector<BeamPlan> plan_scratch_;
+  bool avx2_kernels_ = false;  // integrate() runs the AVX2 build
 };
 
 }  // namespace coseek::mapping
