@@ -161,6 +161,8 @@ struct BlockWalk {
                 } while (todo != 0);
               }
             }
+            // Later lines hold none of this line's cells: done when none of theirs is pending.
+            pending &= ~(kXMajor ? rows_between(l & 7, l & 7) : columns_between(l & 7, l & 7));
             if (l == l_last || pending == 0) break;
             enter = next_enter;
           }
