@@ -29,6 +29,9 @@
 // blocks it crosses there); in a block with work, each of its minor lines gives the run of cells
 // the beam holds (one count each), and only the cells of those runs with their bit set are listed,
 // in beam order. The misses are applied after the traversal, in the same order.
+//
+// integrate() is also built for AVX2 with BMI (x86-64, no FMA: the same operations, the same grid
+// bit for bit) and that build is picked at run time; COSEEK_GRID_KERNELS=baseline keeps the other.
 
 #include <cstdint>
 #include <limits>
