@@ -523,6 +523,37 @@ TEST(OccupancyGrid, GrowingGridEqualsThePlainModelCellForCell) {
 // from random poses and from cell centres with axis-aligned yaw (beams exactly along cell rows
 // and exactly through cell corners): one scan on an empty grid marks exactly the reference's
 // hits occupied and its other misses free, with far fewer visits than whole traversals.
+// Ranges from the sensor to the walls of the room [x0, x1] x [y0, y1] around it, with clutter:
+// runs of short beams (chair legs), a doorway without returns, a few NaN (u01: uniform [0, 1)).
+template <typename U01>
+void cluttered_room_ranges(LaserScan& scan, double x0, double x1, double y0, double y1, U01& u01) {
+  const Eigen::Vector2d o2 = scan.world_T_laser.position();
+  const std::size_t n = scan.ranges_m.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = scan.world_T_laser.yaw + scan.bearing(i);
+    const double c = std::cos(a), s = std::sin(a);
+    double t = std::numeric_limits<double>::infinity();
+    if (c > 0) t = std::min(t, (x1 - o2.x()) / c);
+    if (c < 0) t = std::min(t, (x0 - o2.x()) / c);
+    if (s > 0) t = std::min(t, (y1 - o2.y()) / s);
+    if (s < 0) t = std::min(t, (y0 - o2.y()) / s);
+    scan.ranges_m[i] = static_cast<float>(t);
+  }
+  for (int run = 0; run < 6; ++run) {
+    const auto first = static_cast<std::size_t>(static_cast<double>(n - 11) * u01());
+    const float r = static_cast<float>(0.1 + 1.5 * u01());
+    for (std::size_t i = first; i < std::min<std::size_t>(first + 12, n); ++i) {
+      scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
+    }
+  }
+  const auto door = static_cast<std::size_t>(static_cast<double>(n - 81) * u01());
+  for (std::size_t i = door; i < door + 40; ++i) scan.ranges_m[i] = LaserScan::no_return();
+  for (int j = 0; j < 5; ++j) {
+    scan.ranges_m[static_cast<std::size_t>(static_cast<double>(n - 1) * u01())] =
+        std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
 TEST(OccupancyGrid, DenseScansEqualWholeTraversalsWithFewerVisits) {
   const Grid2 g = test_grid();
   OccupancyGridOptions o;
@@ -547,30 +578,7 @@ TEST(OccupancyGrid, DenseScansEqualWholeTraversalsWithFewerVisits) {
     const Eigen::Vector2d o2 = scan.world_T_laser.position();
     const double x0 = o2.x() - 0.3 - 2.5 * u01(), x1 = o2.x() + 0.3 + 2.5 * u01();
     const double y0 = o2.y() - 0.3 - 2.5 * u01(), y1 = o2.y() + 0.3 + 2.5 * u01();
-    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
-      const double a = scan.world_T_laser.yaw + scan.bearing(i);
-      const double c = std::cos(a), s = std::sin(a);
-      double t = std::numeric_limits<double>::infinity();
-      if (c > 0) t = std::min(t, (x1 - o2.x()) / c);
-      if (c < 0) t = std::min(t, (x0 - o2.x()) / c);
-      if (s > 0) t = std::min(t, (y1 - o2.y()) / s);
-      if (s < 0) t = std::min(t, (y0 - o2.y()) / s);
-      scan.ranges_m[i] = static_cast<float>(t);
-    }
-    // Clutter: runs of short beams (chair legs), a doorway without returns, a few NaN.
-    for (int run = 0; run < 6; ++run) {
-      const auto first = static_cast<std::size_t>(1070 * u01());
-      const float r = static_cast<float>(0.1 + 1.5 * u01());
-      for (std::size_t i = first; i < std::min<std::size_t>(first + 12, 1081); ++i) {
-        scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
-      }
-    }
-    const auto door = static_cast<std::size_t>(1000 * u01());
-    for (std::size_t i = door; i < door + 40; ++i) scan.ranges_m[i] = LaserScan::no_return();
-    for (int j = 0; j < 5; ++j) {
-      scan.ranges_m[static_cast<std::size_t>(1080 * u01())] =
-          std::numeric_limits<float>::quiet_NaN();
-    }
+    cluttered_room_ranges(scan, x0, x1, y0, y1, u01);
 
     const ReferenceSets ref = reference_sets(g, scan);
     OccupancyGrid grid(g, o);
@@ -868,31 +876,10 @@ TEST(OccupancyGrid, BaselineAndAvx2BuildsGiveTheSameGridBitForBit) {
       scan.angle_increment_rad = 1.5 * 3.141592653589793 / 1080;
       scan.range_max_m = k % 4 == 1 ? 1.5 : 8.0;
       scan.ranges_m.resize(1081);
-      const Eigen::Vector2d o2 = scan.world_T_laser.position();
       const double x0 = -3.5 - 2.0 * u01(), x1 = 3.5 + 2.0 * u01();  // walls beyond the grid
       const double y0 = -3.0 - 2.0 * u01(), y1 = 2.0 + 2.0 * u01();  // at times (clipped)
-      for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
-        const double a = scan.world_T_laser.yaw + scan.bearing(i);
-        const double c = std::cos(a), s = std::sin(a);
-        double t = std::numeric_limits<double>::infinity();
-        if (c > 0) t = std::min(t, (x1 - o2.x()) / c);
-        if (c < 0) t = std::min(t, (x0 - o2.x()) / c);
-        if (s > 0) t = std::min(t, (y1 - o2.y()) / s);
-        if (s < 0) t = std::min(t, (y0 - o2.y()) / s);
-        scan.ranges_m[i] = static_cast<float>(t);
-      }
-      for (int run = 0; run < 6; ++run) {
-        const auto first = static_cast<std::size_t>(1070 * u01());
-        const float r = static_cast<float>(0.1 + 1.5 * u01());
-        for (std::size_t i = first; i < std::min<std::size_t>(first + 12, 1081); ++i) {
-          scan.ranges_m[i] = std::min(scan.ranges_m[i], r);
-        }
-      }
-      const auto door = static_cast<std::size_t>(1000 * u01());
-      for (std::size_t i = door; i < door + 40; ++i) scan.ranges_m[i] = LaserScan::no_return();
+      cluttered_room_ranges(scan, x0, x1, y0, y1, u01);
       for (int j = 0; j < 5; ++j) {
-        scan.ranges_m[static_cast<std::size_t>(1080 * u01())] =
-            std::numeric_limits<float>::quiet_NaN();
         scan.ranges_m[static_cast<std::size_t>(1080 * u01())] = 0.01f;  // below range_min
       }
       const ScanUpdate a = baseline.integrate(scan);
