@@ -392,8 +392,8 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
   };
   BlockMasks* const blocks = blocks_.data();
-  // The block masks of the scan's box, loads issued ahead: between scans other work evicts them,
-  // and the traversal meets them one beam at a time (a small box: at most 4096 cache lines).
+  // The block masks of the scan's box, loads issued ahead when they fill at most 4,096 cache
+  // lines: between scans other work evicts them, and the traversal meets them one beam at a time.
   {
     const geometry::Cell a = grid_.cell_of({lo_x, lo_y}), b = grid_.cell_of({hi_x, hi_y});
     const int bw = static_cast<int>(blocks_w_), bh = static_cast<int>((h + 7) >> 3);
