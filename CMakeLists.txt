@@ -25,11 +25,13 @@ include(CoseekDependencies)
 include(CoseekModule)
 
 # Modules, lowest first; dependencies point one way (docs/architecture.md).
+add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(mapping)
 add_subdirectory(perception)
 add_subdirectory(datasets)
 add_subdirectory(reasoning)
+add_subdirectory(robot)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -8,8 +8,9 @@
 #include <vector>
 
 #include "bench_mapping.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/mapping/raster_scan.hpp"
@@ -25,13 +26,6 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// CPU time of the calling thread (ms): steadier than wall time on a shared machine.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-
 double elapsed_ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -40,7 +34,7 @@ double elapsed_ms(std::chrono::steady_clock::time_point t0) {
 std::vector<geometry::Pose2> walk(const geometry::Grid2& grid,
                                   const std::vector<std::uint8_t>& inflated,
                                   const sim::Scene& scene, int count) {
-  geometry::Rng rng(geometry::derive_seed(0, "bench-grid-walk"));
+  coseek::Rng rng(coseek::derive_seed(0, "bench-grid-walk"));
   auto free_at = [&](const Eigen::Vector2d& p) {
     const geometry::Cell c = grid.cell_of(p);
     return grid.contains(c) && !inflated[grid.index(c)];
@@ -66,9 +60,9 @@ std::vector<geometry::Pose2> walk(const geometry::Grid2& grid,
         pose.y = next.y();
         break;
       }
-      pose.yaw = geometry::wrap_angle(pose.yaw + 0.5 + 2.0 * geometry::uniform01(rng));
+      pose.yaw = geometry::wrap_angle(pose.yaw + 0.5 + 2.0 * coseek::uniform01(rng));
     }
-    pose.yaw = geometry::wrap_angle(pose.yaw + 0.2 * (geometry::uniform01(rng) - 0.5));
+    pose.yaw = geometry::wrap_angle(pose.yaw + 0.2 * (coseek::uniform01(rng) - 0.5));
   }
   return poses;
 }

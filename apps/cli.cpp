@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::app {
 namespace {
@@ -67,6 +67,12 @@ Verbosity verbosity() { return g_verbosity; }
 std::string format_number(const char* fmt, double value) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), fmt, value);
+  return buf;
+}
+
+std::string format_fixed(double value, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, value);
   return buf;
 }
 

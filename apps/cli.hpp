@@ -38,6 +38,8 @@ void info(const std::string& line);
 void detail(const std::string& line);
 // One number formatted with a printf format ("%.1f s") for summary lines.
 [[nodiscard]] std::string format_number(const char* fmt, double value);
+// A number with a fixed count of decimals ("%.*f").
+[[nodiscard]] std::string format_fixed(double value, int decimals);
 
 // A progress bar on stderr when it is a terminal and not --quiet; silent otherwise.
 class Progress {

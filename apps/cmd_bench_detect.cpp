@@ -20,11 +20,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/datasets/detection_eval.hpp"
+#include "coseek/datasets/map_sequence.hpp"
 #include "coseek/datasets/sequence_detection.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/mapping/cell_state.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
@@ -36,12 +38,15 @@
 #include "coseek/sim/tour.hpp"
 
 namespace {
+using coseek::app::format_fixed;
 namespace fs = std::filesystem;
 namespace sim = coseek::sim;
 namespace datasets = coseek::datasets;
 namespace mapping = coseek::mapping;
 namespace geometry = coseek::geometry;
+namespace perception = coseek::perception;
 using coseek::Error;
+using coseek::thread_cpu_ms;
 using Clock = std::chrono::steady_clock;
 
 struct Args {
@@ -94,13 +99,6 @@ std::vector<SceneSpec> parse_scenes(const std::string& list) {
     if (comma == list.size()) break;
   }
   return out;
-}
-
-// CPU time of the calling thread (ms): less sensitive than wall time to other processes.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
 double median_of(std::vector<double> v) {
@@ -178,15 +176,15 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
   const datasets::SceneTruth truth = sim::make_scene_truth(job.scene, targets);
   const sim::ScenePrimitives primitives = sim::build_primitives(job.scene, targets);
   const sim::Renderer renderer(primitives);  // depth and laser noise on
-  geometry::Rng camera_rng(geometry::derive_seed(a.seed, "camera"));
-  geometry::Rng laser_rng(geometry::derive_seed(a.seed, "laser"));
+  coseek::Rng camera_rng(coseek::derive_seed(a.seed, "camera"));
+  coseek::Rng laser_rng(coseek::derive_seed(a.seed, "laser"));
   const sim::HeadOptions head;
   const sim::Trajectory& tr = job.plan.trajectory;
 
   datasets::SequenceDetectionOptions options;
   options.map.depth_stride = a.depth_stride;
   datasets::SequenceDetection detection(options);
-  detection.pipeline().set_bounds_from_truth(truth);
+  datasets::set_bounds_from_truth(detection.pipeline(), truth);
   datasets::DeskIdSwitchCounter switches(truth);
 
   // Reference frontiers: the known area of a noise-free laser run over the same scans, in
@@ -195,7 +193,7 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
   sim::LaserOptions clean_laser;
   clean_laser.noise = false;
   const sim::Renderer clean(primitives, {}, clean_laser);
-  geometry::Rng unused(0);
+  coseek::Rng unused(0);
   mapping::OccupancyGridOptions grid_options;
   grid_options.resolution_m = options.map.grid_resolution_m;
   grid_options.grow_margin_m = options.map.grow_margin_m;
@@ -217,7 +215,7 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
       if (blocked[i] && states[i] != static_cast<std::uint8_t>(mapping::CellState::kUnknown))
         states[i] = static_cast<std::uint8_t>(mapping::CellState::kOccupied);
     reference_frontiers.recompute(rg, states);
-    const datasets::MapPipeline& p = detection.pipeline();
+    const perception::MapPipeline& p = detection.pipeline();
     const datasets::FrontierEvaluation ev =
         datasets::evaluate_frontiers(p.occupancy().grid(), p.frontiers().frontiers(), rg,
                                      reference_frontiers.frontiers(), a.frontier_tolerance_m);
@@ -250,7 +248,7 @@ SceneResult run_scene(const SceneJob& job, const Args& a, const std::function<vo
   }
   while (next_scan < job.scan_times_s.size()) scan_at(job.scan_times_s[next_scan++]);
   detection.finish();
-  const datasets::MapPipeline& pipeline = detection.pipeline();
+  const perception::MapPipeline& pipeline = detection.pipeline();
   r.frames = pipeline.stats().frames;
   r.scans = pipeline.stats().scans;
   r.desks = datasets::evaluate_desks(detection.desks(), truth);
@@ -411,12 +409,6 @@ nlohmann::ordered_json overall_json(const std::vector<SceneResult>& results) {
   return j;
 }
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
 std::string markdown(const std::vector<std::string>& names,
                      const std::vector<nlohmann::ordered_json>& rows) {
   std::string s =
@@ -434,12 +426,13 @@ std::string markdown(const std::vector<std::string>& names,
          std::to_string(j["truth_desks"].get<std::size_t>()) + " / " +
          std::to_string(j["detected_desks"].get<std::size_t>()) + " / " +
          std::to_string(j["matched_desks"].get<std::size_t>()) + " | " +
-         fixed(j["desk_precision"], 3) + " | " + fixed(j["desk_recall"], 3) + " | " +
-         fixed(j["mean_iou"], 3) + " | " + fixed(j["centroid_error_m"], 3) + " | " +
-         fixed(j["height_error_m"], 3) + " | " +
+         format_fixed(j["desk_precision"], 3) + " | " + format_fixed(j["desk_recall"], 3) + " | " +
+         format_fixed(j["mean_iou"], 3) + " | " + format_fixed(j["centroid_error_m"], 3) + " | " +
+         format_fixed(j["height_error_m"], 3) + " | " +
          std::to_string(j["id_switches"].get<std::size_t>()) + " | " +
-         fixed(j["desk_update_ms"], 2) + " / " + fixed(j["desk_update_cpu_ms"], 2) + " | " +
-         fixed(j["frontier_precision"], 3) + " | " + fixed(j["frontier_recall"], 3) + " | " +
+         format_fixed(j["desk_update_ms"], 2) + " / " + format_fixed(j["desk_update_cpu_ms"], 2) +
+         " | " + format_fixed(j["frontier_precision"], 3) + " | " +
+         format_fixed(j["frontier_recall"], 3) + " | " +
          std::to_string(j["targets_found"].get<std::size_t>()) + " / " +
          std::to_string(j["targets"].get<std::size_t>()) + " |\n";
   }
@@ -512,12 +505,12 @@ int run(const Args& a) {
       "# Detection benchmark\n\nScenes `" + a.scenes + "`, seed " + std::to_string(a.seed) +
           ", frame stride " + std::to_string(a.frame_stride) + ", depth stride " +
           std::to_string(a.depth_stride) + "; desks matched at IoU >= 0.5, frontier cells within " +
-          fixed(a.frontier_tolerance_m, 2) + " m; wall " + fixed(wall_s, 1) + " s with " +
-          std::to_string(a.jobs) + " job(s).\n\n" + markdown(names, rows));
+          format_fixed(a.frontier_tolerance_m, 2) + " m; wall " + format_fixed(wall_s, 1) +
+          " s with " + std::to_string(a.jobs) + " job(s).\n\n" + markdown(names, rows));
   dir.commit();
   std::cout << json;
-  coseek::app::info("wrote detection.json and detection.md in " + a.out + " (" + fixed(wall_s, 1) +
-                    " s)");
+  coseek::app::info("wrote detection.json and detection.md in " + a.out + " (" +
+                    format_fixed(wall_s, 1) + " s)");
   return 0;
 }
 

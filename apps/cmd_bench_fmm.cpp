@@ -15,11 +15,12 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/fmm_benchmark.hpp"
-#include "coseek/geometry/npy.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/npy.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
+#include "fmm_grids.hpp"
 
 namespace {
 namespace g = coseek::geometry;
@@ -28,13 +29,6 @@ namespace fs = std::filesystem;
 double now_ms() {
   using namespace std::chrono;
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
-}
-
-// CPU time of the calling thread: robust on a shared, loaded machine.
-double cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 double median(std::vector<double> v) {
@@ -63,9 +57,9 @@ int run(const BenchArgs& a) {
     std::vector<double> ms, cpu;
     std::size_t reachable = 0;
     for (int r = 0; r < a.repetitions; ++r) {
-      const double t0 = now_ms(), c0 = cpu_ms();
+      const double t0 = now_ms(), c0 = coseek::thread_cpu_ms();
       const g::TravelTimeField f(speeds, src);
-      cpu.push_back(cpu_ms() - c0);
+      cpu.push_back(coseek::thread_cpu_ms() - c0);
       ms.push_back(now_ms() - t0);
       reachable = f.reachable_cells();
       if (r == 0 && !a.dump.empty()) {
@@ -76,10 +70,11 @@ int run(const BenchArgs& a) {
         const fs::path dir(a.dump);
         coseek::write_file_atomically(
             dir / (name + "_blocked.npy"),
-            [&](std::ostream& o) { g::write_npy(o, blocked, b.grid.height, b.grid.width); }, true);
+            [&](std::ostream& o) { coseek::write_npy(o, blocked, b.grid.height, b.grid.width); },
+            true);
         coseek::write_file_atomically(
             dir / (name + "_coseek.npy"),
-            [&](std::ostream& o) { g::write_npy(o, f.times(), b.grid.height, b.grid.width); },
+            [&](std::ostream& o) { coseek::write_npy(o, f.times(), b.grid.height, b.grid.width); },
             true);
         dump_info[name] = {{"source_row", b.source.y},
                            {"source_col", b.source.x},
@@ -103,15 +98,15 @@ int run(const BenchArgs& a) {
     for (int r = 0; r < a.repetitions; ++r) {
       g::SpeedMap speeds = before;  // copies outside the timed part
       g::TravelTimeField field = base;
-      const double t0 = now_ms(), c0 = cpu_ms();
+      const double t0 = now_ms(), c0 = coseek::thread_cpu_ms();
       const std::vector<std::size_t> changed = speeds.apply(s.reveal);
       field.update(speeds, changed);
-      update_cpu.push_back(cpu_ms() - c0);
+      update_cpu.push_back(coseek::thread_cpu_ms() - c0);
       update_ms.push_back(now_ms() - t0);
       changed_cells = changed.size();
-      const double t1 = now_ms(), c1 = cpu_ms();
+      const double t1 = now_ms(), c1 = coseek::thread_cpu_ms();
       const g::TravelTimeField fresh(speeds, src);
-      fresh_cpu.push_back(cpu_ms() - c1);
+      fresh_cpu.push_back(coseek::thread_cpu_ms() - c1);
       fresh_ms.push_back(now_ms() - t1);
       const std::vector<double> ti = field.times(), tf = fresh.times();
       for (std::size_t i = 0; i < ti.size(); ++i) {

@@ -14,8 +14,9 @@
 
 #include "bench_mapping.hpp"
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -33,6 +34,7 @@ namespace sim = coseek::sim;
 namespace mapping = coseek::mapping;
 namespace perception = coseek::perception;
 namespace geometry = coseek::geometry;
+using coseek::thread_cpu_ms;
 
 struct Frame {
   std::vector<Eigen::Vector3f> points;
@@ -43,13 +45,6 @@ double now_ms() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-// CPU time of this thread: what the work costs, without the waits of a shared machine.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
 double median(std::vector<double> v) {
@@ -93,7 +88,7 @@ std::vector<Eigen::Isometry3d> tour_poses(const sim::Scene& scene, int count) {
 
 std::vector<Frame> render_frames(const sim::Scene& scene, int count) {
   const sim::Renderer renderer(sim::build_primitives(scene, sim::place_targets(scene, 1)));
-  geometry::Rng rng(geometry::derive_seed(1, "bench-mapping-depth"));
+  coseek::Rng rng(coseek::derive_seed(1, "bench-mapping-depth"));
   std::vector<Frame> frames;
   double t = 0.0;
   for (const Eigen::Isometry3d& pose : tour_poses(scene, count)) {

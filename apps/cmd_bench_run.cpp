@@ -13,19 +13,16 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/search_run.hpp"
 
 namespace {
 namespace sim = coseek::sim;
+namespace robot = coseek::robot;
 using coseek::Error;
-
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+using coseek::thread_cpu_s;
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -64,7 +61,7 @@ const coseek::app::CommandRegistration kBenchRun{
         std::map<std::string, double> stage_total;
         double wall_total = 0.0;
         for (const std::string& name : a->conditions) {
-          const auto condition = sim::parse_condition(name);
+          const auto condition = robot::parse_condition(name);
           if (!condition) throw Error("--conditions: unknown condition '" + name + "'");
           for (int k = 0; k < a->seeds; ++k) {
             sim::RunOptions o = base;

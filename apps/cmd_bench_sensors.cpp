@@ -12,8 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/sensor_poses.hpp"
@@ -22,18 +23,9 @@
 namespace {
 namespace sim = coseek::sim;
 namespace geometry = coseek::geometry;
+using coseek::ms_since;
+using coseek::thread_cpu_ms;
 using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-// CPU time of the calling thread (ms): less sensitive than wall time to other processes.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
 
 double median_of(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -82,7 +74,7 @@ int run(const Args& a) {
   coseek::app::info("bench sensors: " + scene.name + ", " + std::to_string(poses.size()) +
                     " poses, " + std::to_string(a.frames) + " frames");
 
-  geometry::Rng rng(geometry::derive_seed(a.seed, "bench-sensors"));
+  coseek::Rng rng(coseek::derive_seed(a.seed, "bench-sensors"));
   Timings frame_ms, reused_ms, scan_ms, person_ms;
   std::size_t valid_depth = 0, pixels = 0, returns = 0, beams = 0;
   coseek::perception::RgbdFrame reused;

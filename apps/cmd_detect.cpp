@@ -10,24 +10,19 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/datasets/pcd_sequence.hpp"
 #include "coseek/datasets/sequence_detection.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/perception/tabletop.hpp"
 
 namespace {
 using coseek::Error;
+using coseek::app::format_number;
 namespace fs = std::filesystem;
 namespace perception = coseek::perception;
-
-std::string format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), fmt, v);
-  return buf;
-}
 
 int detect_cloud(const std::string& file, const std::string& out,
                  const perception::TabletopOptions& options) {
@@ -60,20 +55,22 @@ int detect_cloud(const std::string& file, const std::string& out,
                       std::to_string(result.points_used) + " after the voxel grid, " +
                       std::to_string(result.planes.size()) + " planes");
   if (result.floor_plane_sensor) {
-    coseek::app::info("floor: camera " + format("%.2f m", *result.camera_height_m) + " above it");
+    coseek::app::info("floor: camera " + format_number("%.2f m", *result.camera_height_m) +
+                      " above it");
   } else {
     coseek::app::info("floor: not visible (" + result.floor_reason + "); up from the " +
                       result.up_source);
   }
   for (const auto& t : result.tables) {
-    coseek::app::info(
-        "desk " + std::to_string(t.id) + ": " + format("%.2f m^2", t.area_m2) + ", top " +
-        (t.top_height_m ? format("%.3f m above the floor", *t.top_height_m) : "height unknown") +
-        ", " + std::to_string(t.objects.size()) + " object(s)");
+    coseek::app::info("desk " + std::to_string(t.id) + ": " + format_number("%.2f m^2", t.area_m2) +
+                      ", top " +
+                      (t.top_height_m ? format_number("%.3f m above the floor", *t.top_height_m)
+                                      : "height unknown") +
+                      ", " + std::to_string(t.objects.size()) + " object(s)");
   }
   for (const auto& reason : result.reasons) coseek::app::info(reason);
   coseek::app::info("wrote " + (fs::path(out) / "desks.json").string() + " and overlay.png in " +
-                    format("%.2f s", detect_s));
+                    format_number("%.2f s", detect_s));
   return 0;
 }
 
@@ -88,7 +85,7 @@ int detect_dataset(const std::string& dataset, const std::string& out,
     detection.run(dataset, bar.callback());
     bar.finish();
   }
-  const datasets::MapPipeline& pipeline = detection.pipeline();
+  const perception::MapPipeline& pipeline = detection.pipeline();
   if (pipeline.stats().frames == 0 || pipeline.slice() == nullptr)
     throw Error::in_file(dataset, "no RGB-D frame to detect in");
 
@@ -116,8 +113,8 @@ int detect_dataset(const std::string& dataset, const std::string& out,
                     std::to_string(pipeline.frontiers().frontiers().size()) + " frontiers, " +
                     std::to_string(detection.objects().objects().size()) + " targets (" +
                     std::to_string(on_desks) + " on desks); desk update " +
-                    format("%.2f ms", median_ms) + " median; wall " +
-                    format("%.1f s", pipeline.stats().wall_s));
+                    format_number("%.2f ms", median_ms) + " median; wall " +
+                    format_number("%.1f s", pipeline.stats().wall_s));
   coseek::app::info("wrote desks.json, timeline.jsonl, frontiers.json and overlay.png in " + out);
   return 0;
 }

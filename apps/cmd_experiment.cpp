@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/sim/conditions.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/robot/conditions.hpp"
 #include "coseek/sim/experiment.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/search_run.hpp"
@@ -16,25 +16,26 @@
 namespace {
 
 namespace sim = coseek::sim;
+namespace robot = coseek::robot;
 
 // "all" or a comma-separated list of condition names.
-std::vector<sim::Condition> parse_conditions(const std::string& text) {
-  if (text == "all") return sim::all_conditions();
-  std::vector<sim::Condition> out;
+std::vector<robot::Condition> parse_conditions(const std::string& text) {
+  if (text == "all") return robot::all_conditions();
+  std::vector<robot::Condition> out;
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = text.find(',', start);
     const std::string name = text.substr(start, comma - start);
-    const auto c = sim::parse_condition(name);
+    const auto c = robot::parse_condition(name);
     if (!c) {
       std::string known;
-      for (sim::Condition k : sim::all_conditions()) {
-        known += (known.empty() ? "" : ", ") + std::string(sim::to_string(k));
+      for (robot::Condition k : robot::all_conditions()) {
+        known += (known.empty() ? "" : ", ") + std::string(robot::to_string(k));
       }
       throw coseek::Error("--conditions: unknown condition '" + name + "' (known: all, " + known +
                           ")");
     }
-    for (sim::Condition seen : out) {
+    for (robot::Condition seen : out) {
       if (seen == *c) throw coseek::Error("--conditions: '" + name + "' given twice");
     }
     out.push_back(*c);

@@ -14,9 +14,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/npy.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/npy.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/mapping/cell_occupancy.hpp"
 #include "coseek/mapping/map_io.hpp"
@@ -133,7 +133,7 @@ int run(const FmmArgs& a) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const std::vector<double> img_t = image_order(field.times(), grid);
   coseek::write_file_atomically(
-      a.out, [&](std::ostream& o) { g::write_npy(o, img_t, grid.height, grid.width); }, true);
+      a.out, [&](std::ostream& o) { coseek::write_npy(o, img_t, grid.height, grid.width); }, true);
   if (!a.png.empty()) write_png(a.png, img_t, grid, occ);
   if (a.stats) {
     nlohmann::json j = {{"solve_ms", solve_ms},  {"reachable_cells", field.reachable_cells()},

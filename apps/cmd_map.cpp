@@ -12,17 +12,18 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/datasets/sequence_detection.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/desk_detector.hpp"
 #include "coseek/perception/filter_pipeline.hpp"
+#include "coseek/perception/map_pipeline.hpp"
 
 namespace {
+using coseek::app::format_fixed;
 namespace fs = std::filesystem;
 namespace datasets = coseek::datasets;
 namespace mapping = coseek::mapping;
@@ -60,13 +61,7 @@ std::string grouped(std::size_t n) {
   return s;
 }
 
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-std::string summary_line(const datasets::MapPipelineStats& s, const fs::path& out) {
+std::string summary_line(const perception::MapPipelineStats& s, const fs::path& out) {
   std::string line = "mapped " + grouped(s.frames) + " frames, " + grouped(s.scans) +
                      " scans: " + grouped(s.points_in) + " points in, " +
                      grouped(s.dropped_invalid) + " dropped as invalid (no reading, NaN), " +
@@ -75,10 +70,10 @@ std::string summary_line(const datasets::MapPipelineStats& s, const fs::path& ou
                      grouped(s.occupied_voxels) + " occupied / " + grouped(s.free_voxels) +
                      " free voxels, " + grouped(s.slice_cells) + " desk-height cells, " +
                      grouped(s.frontiers) + " frontiers; occupancy from " +
-                     (s.occupancy_source == datasets::OccupancySource::kLaserScans
+                     (s.occupancy_source == perception::OccupancySource::kLaserScans
                           ? "laser scans"
                           : "the voxel map projected (no scans)") +
-                     "; wall " + fixed(s.wall_s, 1) + " s -> " + out.string();
+                     "; wall " + format_fixed(s.wall_s, 1) + " s -> " + out.string();
   return line;
 }
 
@@ -92,7 +87,7 @@ const coseek::app::CommandRegistration kMap{
         std::string out;
         std::string filter;
         bool no_scans = false;
-        datasets::MapPipelineOptions options;
+        perception::MapPipelineOptions options;
       };
       auto a = std::make_shared<Args>();
       sub.add_option("--dataset,-d", a->dataset, "sequence directory (TUM RGB-D layout)");
@@ -133,7 +128,7 @@ const coseek::app::CommandRegistration kMap{
         detection_options.map = a->options;
         detection_options.track_desks = false;
         datasets::SequenceDetection detection(detection_options);
-        const datasets::MapPipeline& pipeline = detection.pipeline();
+        const perception::MapPipeline& pipeline = detection.pipeline();
         {
           coseek::app::Progress bar("map", 0);
           auto draw = bar.callback();
@@ -160,12 +155,12 @@ const coseek::app::CommandRegistration kMap{
         if (g_interrupted) throw std::runtime_error("interrupted; nothing was written");
         staged.commit();
 
-        const datasets::MapPipelineStats& s = pipeline.stats();
-        if (s.occupancy_source == datasets::OccupancySource::kProjectedVoxels)
+        const perception::MapPipelineStats& s = pipeline.stats();
+        if (s.occupancy_source == perception::OccupancySource::kProjectedVoxels)
           coseek::app::info(
               "note: no laser scans used; the occupancy grid is the voxel map projected over " +
-              fixed(a->options.projected_min_z_m, 2) + "-" +
-              fixed(a->options.projected_max_z_m, 2) + " m");
+              format_fixed(a->options.projected_min_z_m, 2) + "-" +
+              format_fixed(a->options.projected_max_z_m, 2) + " m");
         coseek::app::detail("filter: " + grouped(s.dropped_filter) + " dropped by range, " +
                             grouped(s.merged_voxel) + " merged by the voxel grid, " +
                             grouped(s.dropped_outliers) + " outliers; grid " +
@@ -186,10 +181,10 @@ std::string describe(const fs::path& path) {
     std::size_t counts[3] = {0, 0, 0};
     for (mapping::CellState s : m.states) ++counts[static_cast<int>(s)];
     return path.string() + ": map " + std::to_string(m.grid.width) + "x" +
-           std::to_string(m.grid.height) + " at " + fixed(m.grid.resolution, 3) + " m, origin (" +
-           fixed(m.grid.origin_x, 3) + ", " + fixed(m.grid.origin_y, 3) +
-           "): " + grouped(counts[1]) + " free, " + grouped(counts[2]) + " occupied, " +
-           grouped(counts[0]) + " unknown cells";
+           std::to_string(m.grid.height) + " at " + format_fixed(m.grid.resolution, 3) +
+           " m, origin (" + format_fixed(m.grid.origin_x, 3) + ", " +
+           format_fixed(m.grid.origin_y, 3) + "): " + grouped(counts[1]) + " free, " +
+           grouped(counts[2]) + " occupied, " + grouped(counts[0]) + " unknown cells";
   }
   if (ext == ".pgm") {
     const mapping::PgmImage img = mapping::read_pgm(path);
@@ -198,8 +193,8 @@ std::string describe(const fs::path& path) {
   if (ext == ".bt" || ext == ".ot") {
     const mapping::VoxelMap map = mapping::VoxelMap::load(path);
     std::size_t occupied = 0, free = 0;
-    datasets::count_voxels(map.tree(), occupied, free);
-    return path.string() + ": OcTree at " + fixed(map.resolution_m(), 3) + " m, " +
+    perception::count_voxels(map.tree(), occupied, free);
+    return path.string() + ": OcTree at " + format_fixed(map.resolution_m(), 3) + " m, " +
            grouped(occupied) + " occupied / " + grouped(free) + " free voxels";
   }
   if (ext == ".json") {
@@ -207,7 +202,7 @@ std::string describe(const fs::path& path) {
     double length_m = 0.0;
     for (const mapping::Frontier& fr : f.frontiers) length_m += fr.length_m;
     return path.string() + ": " + std::to_string(f.frontiers.size()) + " frontiers, " +
-           fixed(length_m, 2) + " m in all";
+           format_fixed(length_m, 2) + " m in all";
   }
   throw Error::in_file(path.string(),
                        "unknown map file type (expected .yaml, .pgm, .bt, .ot or frontiers .json)");

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli.hpp"
-#include "coseek/geometry/atomic_file.hpp"
+#include "coseek/core/atomic_file.hpp"
 #include "coseek/reasoning/scenario.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/recorder.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/tour.hpp"

@@ -9,18 +9,19 @@
 #include <vector>
 
 #include "cli.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/search_run.hpp"
 
 namespace {
 using coseek::Error;
 namespace sim = coseek::sim;
+namespace robot = coseek::robot;
 
 std::string condition_names() {
   std::string s;
-  for (const sim::Condition c : sim::all_conditions())
-    s += (s.empty() ? "" : ", ") + std::string(sim::to_string(c));
+  for (const robot::Condition c : robot::all_conditions())
+    s += (s.empty() ? "" : ", ") + std::string(robot::to_string(c));
   return s;
 }
 
@@ -49,7 +50,7 @@ const coseek::app::CommandRegistration kRun{
       sub.add_option("--time-cap", a->time_cap_s, "time cap in simulated seconds (default 900)")
           ->check(CLI::PositiveNumber);
       return [a] {
-        const auto condition = sim::parse_condition(a->condition);
+        const auto condition = robot::parse_condition(a->condition);
         if (!condition) {
           throw Error("--condition: unknown condition '" + a->condition + "' (expected " +
                       condition_names() + ")");
@@ -61,15 +62,15 @@ const coseek::app::CommandRegistration kRun{
         if (a->time_cap_s > 0.0) options.time_cap_s = a->time_cap_s;
 
         coseek::app::Progress bar("run", static_cast<std::size_t>(std::ceil(options.time_cap_s)));
-        std::unique_ptr<sim::RobotAgent> robot;
+        std::unique_ptr<robot::RobotAgent> agent;
         const sim::RunResult result = sim::run_search(
             scene, options, [&](double t, double) { bar.update(static_cast<std::size_t>(t)); },
-            &robot);
+            &agent);
         bar.finish();
-        sim::write_run_outputs(a->out, scene, options, result, robot.get());
+        sim::write_run_outputs(a->out, scene, options, result, agent.get());
         const sim::RunMetrics& m = result.metrics;
         coseek::app::info(
-            scene.name + ", " + sim::to_string(m.condition) + ", seed " + std::to_string(m.seed) +
+            scene.name + ", " + robot::to_string(m.condition) + ", seed " + std::to_string(m.seed) +
             ": " +
             (m.completed ? "all " + std::to_string(m.targets) + " apples found in "
                          : "not completed, " +

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "cli.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/scene_generator.hpp"
 #include "coseek/sim/scene_render.hpp"

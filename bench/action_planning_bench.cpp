@@ -59,7 +59,7 @@ const OfficeWorld& office() {
     const sim::TourOptions options;
     const sim::TourPlan plan = sim::plan_tour(scene, options);
     const sim::Renderer renderer(prims);
-    geometry::Rng rng(geometry::derive_seed(1, "planning-bench-depth"));
+    coseek::Rng rng(coseek::derive_seed(1, "planning-bench-depth"));
     for (double t = plan.trajectory.start_s(); t <= plan.trajectory.end_s(); t += 2.0) {
       const sim::TrajectorySample s = plan.trajectory.at(t);
       const Eigen::Isometry3d pose = sim::camera_pose(s.base, s.pan_rad, s.tilt_rad, options.head);

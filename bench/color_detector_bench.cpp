@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
@@ -36,7 +36,7 @@ struct Office {
     for (const sim::SensorPose& p : sim::sample_sensor_poses(scene, primitives, 200, 1)) {
       camera_poses.push_back(sim::camera_pose(p.base, p.pan_rad, p.tilt_rad));
     }
-    coseek::geometry::Rng rng(coseek::geometry::derive_seed(1, "camera"));
+    coseek::Rng rng(coseek::derive_seed(1, "camera"));
     for (std::size_t i = 0; i < 24; ++i) {
       frames.push_back(renderer->render_rgbd(camera_poses[i], 0.1 * i, rng));
     }
@@ -52,7 +52,7 @@ const Office& office() {
 const std::map<std::string, double>& accuracy() {
   static const std::map<std::string, double> result = [] {
     const Office& o = office();
-    coseek::geometry::Rng rng(coseek::geometry::derive_seed(2, "camera"));
+    coseek::Rng rng(coseek::derive_seed(2, "camera"));
     perception::RgbdFrame frame;
     perception::ColorDetectorOptions options;
     options.keep_region_pixels = true;

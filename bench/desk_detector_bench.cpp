@@ -42,7 +42,7 @@ TourFrames render_tour(const std::string& scene_name) {
   const sim::TourOptions options;
   const sim::TourPlan plan = sim::plan_tour(scene, options);
   const sim::Renderer renderer(sim::build_primitives(scene, targets));
-  geometry::Rng rng(geometry::derive_seed(1, "desk-bench-depth"));
+  coseek::Rng rng(coseek::derive_seed(1, "desk-bench-depth"));
   f.grid = geometry::Grid2::covering(scene.min_corner(), scene.max_corner(), 0.05);
   f.truth = sim::make_scene_truth(scene, targets);
   // Frames every 2 s over the whole tour (the recorder's rate is 2 Hz; this thins it 4x).

@@ -3,8 +3,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "coseek/geometry/fmm_benchmark.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
+#include "fmm_grids.hpp"
 
 namespace {
 namespace g = coseek::geometry;

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/mapping/raster_scan.hpp"

@@ -6,7 +6,7 @@
 #include <memory>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/sensor_poses.hpp"
@@ -41,7 +41,7 @@ Office& office() {
 
 void BM_RenderRgbd(benchmark::State& state) {
   Office& o = office();
-  coseek::geometry::Rng rng(1);
+  coseek::Rng rng(1);
   std::size_t i = 0;
   for (auto _ : state) {
     auto frame = o.renderer->render_rgbd(o.camera_poses[i++ % o.camera_poses.size()], 0.0, rng);
@@ -52,7 +52,7 @@ BENCHMARK(BM_RenderRgbd)->Unit(benchmark::kMillisecond);
 
 void BM_RenderRgbdReusedFrame(benchmark::State& state) {
   Office& o = office();
-  coseek::geometry::Rng rng(1);
+  coseek::Rng rng(1);
   coseek::perception::RgbdFrame frame;
   std::size_t i = 0;
   for (auto _ : state) {
@@ -64,7 +64,7 @@ BENCHMARK(BM_RenderRgbdReusedFrame)->Unit(benchmark::kMillisecond);
 
 void BM_LaserScan(benchmark::State& state) {
   Office& o = office();
-  coseek::geometry::Rng rng(1);
+  coseek::Rng rng(1);
   std::size_t i = 0;
   for (auto _ : state) {
     auto scan = o.renderer->scan(o.poses[i++ % o.poses.size()].base, 0.0, rng);

@@ -19,6 +19,7 @@ coseek_find(CGAL)
 coseek_find(fcl)
 coseek_find(embree 3)
 coseek_find(TBB)
+coseek_find(Boost 1.74)  # Boost.Math (header-only): the statistics of experiments
 if(CMAKE_PROJECT_NAME STREQUAL "coseek")
   find_package(CLI11 REQUIRED)  # the command line only
 endif()

@@ -1,3 +1,3 @@
 coseek_add_module(geometry
-  PUBLIC_DEPS Eigen3::Eigen
+  PUBLIC_DEPS coseek::core Eigen3::Eigen
   PRIVATE_DEPS CGAL::CGAL fcl)

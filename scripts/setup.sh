@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libpcl-dev liboctomap-dev libfcl-dev libcgal-dev libopencv-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libtbb-dev libembree-dev
+  libtbb-dev libembree-dev libboost-dev
   python3-numpy python3-scikit-fmm python3-matplotlib
 )
 

@@ -1,7 +1,8 @@
 coseek_add_module(sim
-  PUBLIC_DEPS coseek::geometry coseek::mapping coseek::perception coseek::datasets coseek::reasoning
+  PUBLIC_DEPS coseek::core coseek::geometry coseek::mapping coseek::perception coseek::datasets
+              coseek::reasoning coseek::robot
   PRIVATE_DEPS embree yaml-cpp nlohmann_json::nlohmann_json opencv_core opencv_imgproc
-               opencv_imgcodecs TBB::tbb
+               opencv_imgcodecs TBB::tbb Boost::headers
   # scenes_dir(): the source tree's scenes, else the installed ones.
   DEFINITIONS COSEEK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/datasets/scenes"
               COSEEK_INSTALL_SCENES_DIR="${CMAKE_INSTALL_PREFIX}/share/coseek/scenes"

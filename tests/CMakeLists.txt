@@ -17,8 +17,15 @@ foreach(suite ${suites})
   add_executable(${exe} ${test_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/per_process_tmp.cpp)
   target_compile_options(${exe} PRIVATE -Wall -Wextra -Wpedantic)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${exe} PRIVATE coseek::sim coseek::datasets coseek::reasoning
-    coseek::perception coseek::mapping coseek::geometry GTest::gtest GTest::gmock GTest::gtest_main
+  # The robot suite runs the robot on recorded data, as behind a real robot's drivers: it links
+  # everything but the simulator (it may run the coseek executable to record a sequence).
+  if(suite STREQUAL "robot" OR suite STREQUAL "core")
+    set(modules coseek::robot coseek::datasets)
+  else()
+    set(modules coseek::sim coseek::robot coseek::datasets)
+  endif()
+  target_link_libraries(${exe} PRIVATE ${modules} coseek::reasoning coseek::perception
+    coseek::mapping coseek::geometry coseek::core GTest::gtest GTest::gmock GTest::gtest_main
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgcodecs ${PCL_LIBRARIES})
   # Tests may check outputs with OpenCV (PNG) and PCL (clouds) directly.
   target_include_directories(${exe} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

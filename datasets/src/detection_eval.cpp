@@ -58,24 +58,6 @@ double polygon_iou(const std::vector<Eigen::Vector2d>& a, const std::vector<Eige
   return CGAL::to_double(inter / uni);
 }
 
-Eigen::Vector2d polygon_centroid(const std::vector<Eigen::Vector2d>& polygon) {
-  double a2 = 0.0;
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
-    const Eigen::Vector2d& p = polygon[i];
-    const Eigen::Vector2d& q = polygon[(i + 1) % n];
-    const double cross = p.x() * q.y() - q.x() * p.y();
-    a2 += cross;
-    c += (p + q) * cross;
-  }
-  if (std::abs(a2) < 1e-15) {
-    Eigen::Vector2d m = Eigen::Vector2d::Zero();
-    for (const Eigen::Vector2d& p : polygon) m += p;
-    return polygon.empty() ? m : Eigen::Vector2d(m / static_cast<double>(polygon.size()));
-  }
-  return c / (3.0 * a2);
-}
-
 double DeskEvaluation::precision() const {
   return detected_desks == 0
              ? 1.0
@@ -124,7 +106,8 @@ DeskEvaluation evaluate_desks(const std::vector<perception::Desk>& detected,
     m.truth_id = t.id;
     m.detected_id = d.id;
     m.iou = p.iou;
-    m.centroid_error_m = (polygon_centroid(t.polygon) - polygon_centroid(d.polygon)).norm();
+    m.centroid_error_m =
+        (geometry::polygon_centroid(t.polygon) - geometry::polygon_centroid(d.polygon)).norm();
     m.height_error_m = std::abs(d.top_height_m - t.top_height_m);
     ev.matches.push_back(m);
   }

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::datasets::detail {
 

@@ -11,9 +11,9 @@
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/io/pcd_io.h>
 
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/datasets/tum.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
 #include "io_util.hpp"
 
 namespace coseek::datasets {

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "io_util.hpp"
 
 namespace coseek::datasets {

@@ -6,18 +6,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coseek/core/stopwatch.hpp"
+#include "coseek/datasets/map_sequence.hpp"
+
 namespace coseek::datasets {
 namespace {
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 nlohmann::ordered_json object_json(const perception::MappedObject& o) {
   return {{"kind", o.kind == perception::DetectionKind::kTarget ? std::string("apple")
@@ -35,10 +28,12 @@ SequenceDetection::SequenceDetection(const SequenceDetectionOptions& options)
       detector_(options.colors),
       objects_(options.objects) {}
 
-void SequenceDetection::run(const std::filesystem::path& dir, const MapProgress& progress) {
-  // MapPipeline::run integrates each frame, then calls the hook: the frame time here covers the
+void SequenceDetection::run(const std::filesystem::path& dir,
+                            const perception::MapProgress& progress) {
+  // map_sequence integrates each frame, then calls the hook: the frame time here covers the
   // desks and targets (the mapping is timed by the pipeline's own statistics).
-  pipeline_.run(dir, progress, [this](const perception::RgbdFrame& f) { after_frame(f, 0.0); });
+  truth_ = map_sequence(pipeline_, dir, progress,
+                        [this](const perception::RgbdFrame& f) { after_frame(f, 0.0); });
   finish();
 }
 

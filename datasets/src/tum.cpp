@@ -12,8 +12,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "io_util.hpp"
 
 namespace coseek::datasets {

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 
 namespace coseek::geometry {

@@ -18,7 +18,7 @@
 #include <limits>
 #include <utility>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/geometry/grid_ray.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "fmm_uniform_march.hpp"

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <limits>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::geometry {
 

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <limits>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::geometry {
 

@@ -14,7 +14,7 @@
 #include <limits>
 #include <set>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::geometry {
 namespace {

@@ -5,7 +5,7 @@
 #include <limits>
 #include <tuple>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::mapping {
 namespace {

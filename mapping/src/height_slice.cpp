@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/octree_columns.hpp"
 
 namespace coseek::mapping {

@@ -10,8 +10,8 @@
 #include <iterator>
 #include <sstream>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::mapping {
 namespace {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/ray_traversal.hpp"
 
 // integrate() is also built for AVX2 with BMI (x86-64 with GCC or Clang) and picked at run time:

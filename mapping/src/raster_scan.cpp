@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/ray_traversal.hpp"
 
 namespace coseek::mapping {

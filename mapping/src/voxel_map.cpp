@@ -8,8 +8,8 @@
 #include <string>
 #include <utility>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "voxel_map_keys.hpp"
 
 // The endpoint tests of a frame also have an AVX2 kernel, picked at run time (x86-64, GCC/Clang).

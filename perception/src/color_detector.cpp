@@ -10,9 +10,9 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pointing.hpp"
-#include "coseek/geometry/random.hpp"
 
 namespace coseek::perception {
 namespace {
@@ -378,13 +378,13 @@ std::vector<Detection> ColorDetector::detect(const RgbdFrame& frame) const {
     const auto key = std::isfinite(t_us) && std::abs(t_us) < 9.0e18
                          ? static_cast<std::uint64_t>(std::llround(t_us))
                          : std::uint64_t{0};
-    geometry::Rng rng(geometry::derive_seed(options_.miss_seed, "detector-miss", key));
+    coseek::Rng rng(coseek::derive_seed(options_.miss_seed, "detector-miss", key));
     std::vector<Detection> kept;
     kept.reserve(out.size());
     for (Detection& d : out) {
       const double p = d.kind == DetectionKind::kTarget ? options_.target_miss_probability
                                                         : options_.person_miss_probability;
-      if (geometry::uniform01(rng) >= p) kept.push_back(std::move(d));
+      if (coseek::uniform01(rng) >= p) kept.push_back(std::move(d));
     }
     out = std::move(kept);
   }

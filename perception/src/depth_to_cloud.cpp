@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "depth_to_cloud_pcl.hpp"
 
 namespace coseek::perception {

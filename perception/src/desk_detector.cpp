@@ -7,7 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/octree_columns.hpp"
 #include "desk_polygon.hpp"
 

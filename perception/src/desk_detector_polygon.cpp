@@ -19,25 +19,8 @@ using Point = Kernel::Point_2;
 
 bool near_polygon(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p,
                   double distance_m) {
-  if (geometry::point_in_polygon(polygon, p)) return true;
-  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
-    const Eigen::Vector2d& a = polygon[i];
-    const Eigen::Vector2d ab = polygon[(i + 1) % n] - a;
-    const double len2 = ab.squaredNorm();
-    const double s = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    if ((a + s * ab - p).norm() <= distance_m + 1e-9) return true;
-  }
-  return false;
-}
-
-double signed_area(const std::vector<Eigen::Vector2d>& polygon) {
-  double a = 0.0;
-  for (std::size_t i = 0, n = polygon.size(); i < n; ++i) {
-    const Eigen::Vector2d& p = polygon[i];
-    const Eigen::Vector2d& q = polygon[(i + 1) % n];
-    a += p.x() * q.y() - q.x() * p.y();
-  }
-  return 0.5 * a;
+  return geometry::point_in_polygon(polygon, p) ||
+         geometry::distance_to_outline(polygon, p) <= distance_m + 1e-9;
 }
 
 RegionPolygon fit_region_polygon(const geometry::Grid2& grid,
@@ -96,8 +79,9 @@ RegionPolygon fit_region_polygon(const geometry::Grid2& grid,
   } else {
     for (const Point& p : hull) out.polygon.push_back(to_world(p));
   }
-  if (signed_area(out.polygon) < 0.0) std::reverse(out.polygon.begin(), out.polygon.end());
-  out.area_m2 = std::abs(signed_area(out.polygon));
+  if (geometry::signed_area(out.polygon) < 0.0)
+    std::reverse(out.polygon.begin(), out.polygon.end());
+  out.area_m2 = std::abs(geometry::signed_area(out.polygon));
   return out;
 }
 

@@ -34,7 +34,4 @@ void rasterize_polygon(const geometry::Grid2& grid, const std::vector<Eigen::Vec
 [[nodiscard]] bool near_polygon(const std::vector<Eigen::Vector2d>& polygon,
                                 const Eigen::Vector2d& p, double distance_m);
 
-// Signed area (positive when counter-clockwise).
-[[nodiscard]] double signed_area(const std::vector<Eigen::Vector2d>& polygon);
-
 }  // namespace coseek::perception

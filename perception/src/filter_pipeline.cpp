@@ -11,7 +11,7 @@
 #include <pcl/point_types.h>
 #include <yaml-cpp/yaml.h>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::perception {
 

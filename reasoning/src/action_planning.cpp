@@ -9,8 +9,8 @@
 #include <optional>
 #include <sstream>
 
+#include "coseek/core/error.hpp"
 #include "coseek/geometry/angles.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/geometry/grid_ray.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/mapping/cell_occupancy.hpp"

@@ -7,6 +7,12 @@
 
 namespace coseek::reasoning {
 
+const char* text_of(const PersonQuestion& q) {
+  if (std::holds_alternative<WhereWillYouSearch>(q)) return "Where will you search?";
+  if (std::holds_alternative<WhereHaveYouSearched>(q)) return "Where have you searched?";
+  return "Have you searched there?";
+}
+
 const char* to_string(RobotAnswer::Kind k) {
   switch (k) {
     case RobotAnswer::Kind::kNoAttention:

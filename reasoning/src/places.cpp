@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::reasoning {
 

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::reasoning {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::reasoning {
 

@@ -11,7 +11,7 @@
 #include <set>
 #include <sstream>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/pose.hpp"
 #include "coseek/mapping/map_io.hpp"

@@ -17,9 +17,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/sim/statistics.hpp"
 
 namespace coseek::sim {
@@ -46,27 +46,27 @@ constexpr ThesisMetric kThesisMetrics[] = {
 
 // The thesis's Table 5.1 (21 participants in VR): time [s], duplicates, distance [m].
 struct ThesisRow {
-  Condition condition;
+  robot::Condition condition;
   double values[3];
 };
 constexpr ThesisRow kThesisTable51[] = {
-    {Condition::kNone, {156.33, 2.95, 126.33}},
-    {Condition::kRobotOnly, {148.00, 1.43, 114.14}},
-    {Condition::kHumanOnly, {146.81, 0.86, 101.13}},
-    {Condition::kBidirectional, {159.14, 1.48, 106.96}},
+    {robot::Condition::kNone, {156.33, 2.95, 126.33}},
+    {robot::Condition::kRobotOnly, {148.00, 1.43, 114.14}},
+    {robot::Condition::kHumanOnly, {146.81, 0.86, 101.13}},
+    {robot::Condition::kBidirectional, {159.14, 1.48, 106.96}},
 };
 
-const char* display_name(Condition c) {
+const char* display_name(robot::Condition c) {
   switch (c) {
-    case Condition::kNone:
+    case robot::Condition::kNone:
       return "None";
-    case Condition::kRobotOnly:
+    case robot::Condition::kRobotOnly:
       return "Robot-only";
-    case Condition::kHumanOnly:
+    case robot::Condition::kHumanOnly:
       return "Human-only";
-    case Condition::kBidirectional:
+    case robot::Condition::kBidirectional:
       return "Bidirectional";
-    case Condition::kOracle:
+    case robot::Condition::kOracle:
       return "Oracle";
   }
   return "None";
@@ -134,7 +134,7 @@ void check_options(const ExperimentOptions& o) {
 }
 
 // Values of one metric per condition, ordered by trial.
-std::vector<double> column(const TrialTable& table, Condition c, std::size_t metric) {
+std::vector<double> column(const TrialTable& table, robot::Condition c, std::size_t metric) {
   std::vector<const TrialRow*> rows;
   for (const TrialRow& r : table.rows) {
     if (r.condition == c) rows.push_back(&r);
@@ -148,10 +148,10 @@ std::vector<double> column(const TrialTable& table, Condition c, std::size_t met
 }
 
 // The conditions of `order` that have rows in the table.
-std::vector<Condition> present_conditions(const TrialTable& table,
-                                          const std::vector<Condition>& order) {
-  std::vector<Condition> out;
-  for (Condition c : order) {
+std::vector<robot::Condition> present_conditions(const TrialTable& table,
+                                                 const std::vector<robot::Condition>& order) {
+  std::vector<robot::Condition> out;
+  for (robot::Condition c : order) {
     for (const TrialRow& r : table.rows) {
       if (r.condition == c) {
         out.push_back(c);
@@ -183,9 +183,9 @@ Json test_json(const TTestResult& r) {
 enum class TestKind { kUnpaired, kWelch, kPaired };
 
 // The test of `c` against `none` for a metric, if both have enough values.
-std::optional<TTestResult> run_test(const TrialTable& table, Condition c, std::size_t metric,
+std::optional<TTestResult> run_test(const TrialTable& table, robot::Condition c, std::size_t metric,
                                     TestKind kind) {
-  const std::vector<double> a = column(table, Condition::kNone, metric);
+  const std::vector<double> a = column(table, robot::Condition::kNone, metric);
   const std::vector<double> b = column(table, c, metric);
   if (a.size() < 2 || b.size() < 2) return std::nullopt;
   switch (kind) {
@@ -202,7 +202,7 @@ std::optional<TTestResult> run_test(const TrialTable& table, Condition c, std::s
 
 Json experiment_json(const std::string& scene_name, const std::string& scene_hash_text,
                      const std::string& options_hash_text, std::uint64_t seed, int trials,
-                     const std::vector<Condition>& conditions, const Shard& shard,
+                     const std::vector<robot::Condition>& conditions, const Shard& shard,
                      const std::vector<int>& trial_indices) {
   Json j;
   j["format"] = kFormat;
@@ -213,7 +213,7 @@ Json experiment_json(const std::string& scene_name, const std::string& scene_has
   j["seed"] = seed;
   j["trials"] = trials;
   Json names = Json::array();
-  for (Condition c : conditions) names.push_back(to_string(c));
+  for (robot::Condition c : conditions) names.push_back(to_string(c));
   j["conditions"] = names;
   j["shard"] = {{"index", shard.index}, {"count", shard.count}};
   j["trial_indices"] = trial_indices;
@@ -271,7 +271,7 @@ void draw_plots(const fs::path& dir, fs::path script, const std::string& python,
 // `produce` makes the table, given where per-run outputs go (runs/ of the staged directory).
 ExperimentReport write_outputs(const fs::path& out_dir, const Json& identity,
                                const std::function<TrialTable(const fs::path&)>& produce,
-                               const std::vector<Condition>& conditions,
+                               const std::vector<robot::Condition>& conditions,
                                const std::string& config_yaml, const std::string& scene_name,
                                bool complete, bool plots, const fs::path& script,
                                const std::string& python) {
@@ -372,7 +372,7 @@ std::vector<int> shard_trials(int trials, const Shard& shard) {
 }
 
 std::uint64_t trial_seed(std::uint64_t seed, int trial) {
-  return geometry::derive_seed(seed, "trial", static_cast<std::uint64_t>(trial));
+  return coseek::derive_seed(seed, "trial", static_cast<std::uint64_t>(trial));
 }
 
 std::vector<std::string> experiment_metric_names() {
@@ -432,7 +432,7 @@ TrialTable run_trials(const Scene& scene, const ExperimentOptions& options,
       const std::size_t k = next.fetch_add(1);
       if (k >= total || failed.load()) return;
       const int trial_index = trials[k / n_conditions];
-      const Condition condition = options.conditions[k % n_conditions];
+      const robot::Condition condition = options.conditions[k % n_conditions];
       RunOptions ro = options.run;
       ro.condition = condition;
       ro.seed = trial_seed(options.seed, trial_index);
@@ -443,7 +443,7 @@ TrialTable run_trials(const Scene& scene, const ExperimentOptions& options,
         } else if (!keep) {
           metrics = run_search(scene, ro).metrics;
         } else {
-          std::unique_ptr<RobotAgent> robot;
+          std::unique_ptr<robot::RobotAgent> robot;
           const RunResult result = run_search(scene, ro, {}, &robot);
           char name[32];
           std::snprintf(name, sizeof name, "trial_%03d", trial_index);
@@ -531,9 +531,9 @@ ExperimentReport merge_experiments(const std::vector<fs::path>& shard_dirs, cons
     }
   }
 
-  std::vector<Condition> conditions;
+  std::vector<robot::Condition> conditions;
   for (const Json& name : first.identity["conditions"]) {
-    const auto c = parse_condition(name.get<std::string>());
+    const auto c = robot::parse_condition(name.get<std::string>());
     if (!c) {
       throw Error::in_file((first.dir / "experiment.json").string(),
                            "unknown condition " + name.dump());
@@ -603,7 +603,7 @@ ExperimentReport merge_experiments(const std::vector<fs::path>& shard_dirs, cons
   for (const ShardData& s : shards) {
     table.rows.insert(table.rows.end(), s.table.rows.begin(), s.table.rows.end());
   }
-  auto condition_rank = [&](Condition c) {
+  auto condition_rank = [&](robot::Condition c) {
     return std::find(conditions.begin(), conditions.end(), c) - conditions.begin();
   };
   std::sort(table.rows.begin(), table.rows.end(), [&](const TrialRow& a, const TrialRow& b) {
@@ -689,7 +689,7 @@ TrialTable parse_trials_csv(const std::string& text, const std::string& file_nam
     };
     parse_int(fields[0], row.trial, "trial");
     parse_int(fields[1], row.seed, "seed");
-    const auto c = parse_condition(fields[2].first);
+    const auto c = robot::parse_condition(fields[2].first);
     if (!c) {
       throw Error::at(file_name, line_no, fields[2].second,
                       "unknown condition '" + fields[2].first + "'");
@@ -711,11 +711,12 @@ TrialTable parse_trials_csv(const std::string& text, const std::string& file_nam
   return table;
 }
 
-std::string summary_to_json(const TrialTable& table, const std::vector<Condition>& conditions) {
-  const std::vector<Condition> present = present_conditions(table, conditions);
+std::string summary_to_json(const TrialTable& table,
+                            const std::vector<robot::Condition>& conditions) {
+  const std::vector<robot::Condition> present = present_conditions(table, conditions);
   Json j;
   Json conds = Json::object();
-  for (Condition c : present) {
+  for (robot::Condition c : present) {
     Json metrics = Json::object();
     for (std::size_t m = 0; m < table.metrics.size(); ++m) {
       const SampleSummary s = summarize(column(table, c, m));
@@ -736,15 +737,15 @@ std::string summary_to_json(const TrialTable& table, const std::vector<Condition
   tests["p_one_sided"] = "P(T >= |t|), as the thesis's Tables 5.2-5.4";
   tests["marks"] = {{"**", "p_one_sided < 0.05"}, {"*", "p_one_sided < 0.10"}, {"ns", "otherwise"}};
   const bool has_reference =
-      std::find(present.begin(), present.end(), Condition::kNone) != present.end();
+      std::find(present.begin(), present.end(), robot::Condition::kNone) != present.end();
   const std::pair<const char*, TestKind> kinds[] = {{"unpaired", TestKind::kUnpaired},
                                                     {"welch", TestKind::kWelch},
                                                     {"paired", TestKind::kPaired}};
   for (const auto& [key, kind] : kinds) {
     Json per_condition = Json::object();
     if (has_reference) {
-      for (Condition c : present) {
-        if (c == Condition::kNone) continue;
+      for (robot::Condition c : present) {
+        if (c == robot::Condition::kNone) continue;
         Json metrics = Json::object();
         for (std::size_t m = 0; m < table.metrics.size(); ++m) {
           const auto r = run_test(table, c, m, kind);
@@ -759,11 +760,12 @@ std::string summary_to_json(const TrialTable& table, const std::vector<Condition
   return j.dump(2) + "\n";
 }
 
-std::string summary_to_markdown(const TrialTable& table, const std::vector<Condition>& conditions,
+std::string summary_to_markdown(const TrialTable& table,
+                                const std::vector<robot::Condition>& conditions,
                                 const std::string& scene_name) {
-  const std::vector<Condition> present = present_conditions(table, conditions);
+  const std::vector<robot::Condition> present = present_conditions(table, conditions);
   std::size_t n = 0;
-  for (Condition c : present) {
+  for (robot::Condition c : present) {
     std::size_t rows = 0;
     for (const TrialRow& r : table.rows) rows += r.condition == c ? 1 : 0;
     n = std::max(n, rows);
@@ -781,7 +783,7 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
   for (std::size_t i = 0; i < std::size(kThesisMetrics); ++i) md << "---|---|";
   md << "---|\n";
   const std::size_t completed = metric_index(table, "completed");
-  for (Condition c : present) {
+  for (robot::Condition c : present) {
     md << "| " << display_name(c) << " |";
     for (std::size_t k = 0; k < std::size(kThesisMetrics); ++k) {
       const std::size_t m = metric_index(table, kThesisMetrics[k].name);
@@ -820,7 +822,7 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
     md << "## The robot's searches: chosen and incidental\n\n";
     md << "| Communication | Robot searches | of them chosen | Robot duplicates | of them chosen "
           "|\n|---|---|---|---|---|\n";
-    for (Condition c : present) {
+    for (robot::Condition c : present) {
       md << "| " << display_name(c) << " |";
       for (const char* name : robot_split)
         md << " " << fixed(summarize(column(table, c, metric_index(table, name))).mean, 2) << " |";
@@ -832,7 +834,7 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
 
   // Tables 5.2-5.4 layout, then the paired tests.
   const bool has_reference =
-      std::find(present.begin(), present.end(), Condition::kNone) != present.end();
+      std::find(present.begin(), present.end(), robot::Condition::kNone) != present.end();
   const std::pair<const char*, TestKind> sections[] = {
       {"Unpaired t-tests against None (thesis Tables 5.2-5.4 layout; pooled variance)",
        TestKind::kUnpaired},
@@ -848,8 +850,8 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
       if (m == table.metrics.size()) continue;
       md << "### " << tm.title << " (`" << tm.name << "`)\n\n";
       md << "| Conditions | Degrees of freedom | t-value | p-value | |\n|---|---|---|---|---|\n";
-      for (Condition c : present) {
-        if (c == Condition::kNone) continue;
+      for (robot::Condition c : present) {
+        if (c == robot::Condition::kNone) continue;
         const auto r = run_test(table, c, m, kind);
         if (!r) continue;
         md << "| " << display_name(c) << " | " << fixed(r->df, 0) << " | " << fixed(r->t, 5)
@@ -868,13 +870,13 @@ std::string summary_to_markdown(const TrialTable& table, const std::vector<Condi
 
   // Every scalar metric.
   md << "## All metrics (mean (sd))\n\n| Metric |";
-  for (Condition c : present) md << " " << display_name(c) << " |";
+  for (robot::Condition c : present) md << " " << display_name(c) << " |";
   md << "\n|---|";
   for (std::size_t i = 0; i < present.size(); ++i) md << "---|";
   md << "\n";
   for (std::size_t m = 0; m < table.metrics.size(); ++m) {
     md << "| `" << table.metrics[m] << "` |";
-    for (Condition c : present) {
+    for (robot::Condition c : present) {
       const SampleSummary s = summarize(column(table, c, m));
       md << " " << fixed(s.mean, 3) << " (" << fixed(s.sd, 3) << ") |";
     }

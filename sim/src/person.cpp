@@ -13,10 +13,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/angles.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/geometry/grid_ray.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/geometry/pointing.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/sim/primitives.hpp"
 
@@ -57,38 +58,6 @@ Eigen::Vector2d nearest_top_point(const Desk& d, const Eigen::Vector2d& p, doubl
   return d.center + Eigen::Vector2d(c * lx - s * ly, s * lx + c * ly);
 }
 
-double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
-// Convex hull (Andrew's monotone chain), counter-clockwise.
-std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
-  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
-  });
-  if (p.size() < 3) return p;
-  std::vector<Eigen::Vector2d> h(2 * p.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
-    h[k++] = p[i - 1];
-  }
-  h.resize(k - 1);
-  return h;
-}
-
-bool inside_convex(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& q) {
-  if (hull.size() < 3) return false;
-  for (std::size_t i = 0; i < hull.size(); ++i) {
-    if (cross(hull[i], hull[(i + 1) % hull.size()], q) < 0) return false;
-  }
-  return true;
-}
-
 enum class Mode { kIdle, kWalkToDesk, kSearching, kExploring, kDone };
 enum class RobotBelief { kUnknown, kWillSearch, kSearched };
 
@@ -126,7 +95,7 @@ struct SimulatedPerson::Impl {
   Scene scene;
   std::vector<Target> targets;
   PersonOptions options;
-  geometry::Rng rng;
+  coseek::Rng rng;
   EventLog* log = nullptr;
 
   // Walking: inflated true obstacles, the cells reachable from the start.
@@ -417,11 +386,11 @@ struct SimulatedPerson::Impl {
     const std::vector<Cand> open =
         candidates([](const DeskState& d) { return d.robot == RobotBelief::kUnknown; });
     if (!open.empty()) {
-      const double u = geometry::uniform01(rng);
+      const double u = coseek::uniform01(rng);
       if (open.size() > 1 && u < options.other_choice_probability) {
         const std::size_t pick =
             1 + std::min(open.size() - 2,
-                         static_cast<std::size_t>(geometry::uniform01(rng) * (open.size() - 1)));
+                         static_cast<std::size_t>(coseek::uniform01(rng) * (open.size() - 1)));
         go_to_desk(open[pick], "random");
       } else {
         go_to_desk(open.front(), "nearest");
@@ -515,7 +484,7 @@ struct SimulatedPerson::Impl {
   // ---- answers ----
   [[nodiscard]] double noisy_bearing(const Eigen::Vector2d& to) {
     const double noise =
-        geometry::deg_to_rad(options.pointing_noise_deg) * geometry::standard_normal(rng);
+        geometry::deg_to_rad(options.pointing_noise_deg) * coseek::standard_normal(rng);
     if ((to - pose.position()).norm() < 1e-6) return geometry::wrap_angle(pose.yaw + noise);
     return geometry::wrap_angle(geometry::bearing(pose.position(), to) + noise);
   }
@@ -546,7 +515,7 @@ struct SimulatedPerson::Impl {
     }
     if (pool.empty()) return -1;
     const std::size_t i =
-        std::min(pool.size() - 1, static_cast<std::size_t>(geometry::uniform01(rng) * pool.size()));
+        std::min(pool.size() - 1, static_cast<std::size_t>(coseek::uniform01(rng) * pool.size()));
     return pool[i];
   }
 
@@ -642,7 +611,7 @@ void SimulatedPerson::dialogue_ended(double time_s) { impl_->last_dialogue_end_s
 reasoning::Answer SimulatedPerson::answer(const RobotQuestion& question,
                                           const Eigen::Vector2d& robot_m, double time_s) {
   Impl& m = *impl_;
-  const bool wrong = geometry::uniform01(m.rng) < m.options.answer_error_rate;
+  const bool wrong = coseek::uniform01(m.rng) < m.options.answer_error_rate;
   Json fields{{"question", question_name(question.question)},
               {"about_from_s", round_cs(question.about_from_s)},
               {"about_to_s", round_cs(question.about_to_s)},
@@ -660,7 +629,8 @@ reasoning::Answer SimulatedPerson::answer(const RobotQuestion& question,
       if ((d.center - here->point_m).norm() <= m.options.did_you_search_radius_m) truth = true;
       for (const auto& c : d.corners()) corners.push_back(c);
     }
-    if (!truth && in.size() >= 2) truth = inside_convex(convex_hull(corners), here->point_m);
+    if (!truth && in.size() >= 2)
+      truth = geometry::inside_convex(geometry::convex_hull(corners), here->point_m);
     const bool said = wrong ? !truth : truth;
     if (said) {
       result = reasoning::Yes{};
@@ -724,7 +694,7 @@ std::optional<reasoning::PersonQuestion> SimulatedPerson::want_to_ask(double tim
   }
   if (just_answered) {
     // thesis 5.4: after answering, people often asked back, needed or not.
-    if (geometry::uniform01(m.rng) >= m.options.ask_back_probability) return std::nullopt;
+    if (coseek::uniform01(m.rng) >= m.options.ask_back_probability) return std::nullopt;
   } else {
     if (!m.robot_in_view) return std::nullopt;
     // Time spent talking is no time searching: the cooldown counts from the last dialogue's end,

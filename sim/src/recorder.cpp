@@ -10,10 +10,10 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/datasets/tum.hpp"
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 
 namespace coseek::sim {
@@ -130,8 +130,8 @@ RecordSummary record_sequence(const Scene& scene, const Trajectory& trajectory,
   LaserOptions laser = options.laser;
   laser.noise = options.noise && laser.noise;
   const Renderer renderer(build_primitives(scene, targets), camera, laser);
-  geometry::Rng camera_rng(geometry::derive_seed(options.seed, "camera"));
-  geometry::Rng laser_rng(geometry::derive_seed(options.seed, "laser"));
+  coseek::Rng camera_rng(coseek::derive_seed(options.seed, "camera"));
+  coseek::Rng laser_rng(coseek::derive_seed(options.seed, "laser"));
 
   StagedDirectory staged(out_dir);
   const fs::path dir = staged.staging_path();

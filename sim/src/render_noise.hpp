@@ -1,5 +1,5 @@
 #pragma once
-// Fast standard normal samples for per-pixel depth noise. geometry::standard_normal costs two
+// Fast standard normal samples for per-pixel depth noise. coseek::standard_normal costs two
 // 64-bit draws, a log, a sqrt and a cos per sample: about 9 ms for a 640x480 frame, twice the
 // frame budget. Here each 12-bit field of a 64-bit random word indexes a table of the normal
 // quantiles Phi^-1((i + 0.5) / 4096), scaled to unit variance. The result is a discrete normal

@@ -1,8 +1,8 @@
 #include <algorithm>
 #include <deque>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/grid2.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/sensor_poses.hpp"
 
 namespace coseek::sim {
@@ -49,18 +49,18 @@ std::vector<SensorPose> sample_sensor_poses(const Scene& scene, const ScenePrimi
   }
   if (free_cells.empty()) return poses;
 
-  geometry::Rng rng(geometry::derive_seed(seed, "sensor-poses"));
+  coseek::Rng rng(coseek::derive_seed(seed, "sensor-poses"));
   while (static_cast<int>(poses.size()) < count) {
-    const auto pick = std::min(free_cells.size() - 1,
-                               static_cast<std::size_t>(geometry::uniform01(rng) *
-                                                        static_cast<double>(free_cells.size())));
+    const auto pick = std::min(
+        free_cells.size() - 1,
+        static_cast<std::size_t>(coseek::uniform01(rng) * static_cast<double>(free_cells.size())));
     const Eigen::Vector2d p = grid.center_of(grid.cell_at(free_cells[pick]));
     SensorPose s;
     s.base = geometry::Pose2{p.x(), p.y(),
-                             geometry::wrap_angle(2.0 * geometry::kPi * geometry::uniform01(rng))};
-    s.pan_rad = options.max_abs_pan_rad * (2.0 * geometry::uniform01(rng) - 1.0);
+                             geometry::wrap_angle(2.0 * geometry::kPi * coseek::uniform01(rng))};
+    s.pan_rad = options.max_abs_pan_rad * (2.0 * coseek::uniform01(rng) - 1.0);
     s.tilt_rad = options.min_tilt_rad +
-                 (options.max_tilt_rad - options.min_tilt_rad) * geometry::uniform01(rng);
+                 (options.max_tilt_rad - options.min_tilt_rad) * coseek::uniform01(rng);
     poses.push_back(s);
   }
   return poses;

@@ -205,8 +205,8 @@ __attribute__((target("avx2"))) void noisy_depth_row_avx2(
   int u = 0;
   for (; u + 8 <= width; u += 8) {
     const std::uint64_t g = static_cast<std::uint64_t>(u / 4);
-    const std::uint64_t w0 = geometry::mix64(row_seed + g);
-    const std::uint64_t w1 = geometry::mix64(row_seed + g + 1);
+    const std::uint64_t w0 = coseek::mix64(row_seed + g);
+    const std::uint64_t w1 = coseek::mix64(row_seed + g + 1);
     const __m256 gauss = _mm256_setr_ps(
         levels[w0 & kMask], levels[(w0 >> kBits) & kMask], levels[(w0 >> (2 * kBits)) & kMask],
         levels[(w0 >> (3 * kBits)) & kMask], levels[w1 & kMask], levels[(w1 >> kBits) & kMask],
@@ -224,7 +224,7 @@ __attribute__((target("avx2"))) void noisy_depth_row_avx2(
     _mm256_storeu_ps(depth + u, _mm256_mul_ps(noisy, _mm256_and_ps(valid, one)));
   }
   for (; u < width; ++u) {
-    const std::uint64_t w = geometry::mix64(row_seed + static_cast<std::uint64_t>(u / 4));
+    const std::uint64_t w = coseek::mix64(row_seed + static_cast<std::uint64_t>(u / 4));
     const float gauss = levels[(w >> (kBits * (u % 4))) & kMask];
     const float z = t[u] * static_cast<float>((t[u] >= min_depth) & (t[u] <= max_depth));
     const float dz = z - noise_c;
@@ -605,28 +605,6 @@ LaserScratch& laser_scratch() {
 
 }  // namespace
 
-Eigen::Isometry3d camera_pose(const geometry::Pose2& base, double pan_rad, double tilt_rad,
-                              const HeadOptions& head) {
-  // The head cannot turn beyond its limits: clamp like the real pan/tilt unit.
-  const double pan = std::clamp(pan_rad, -head.max_pan_rad, head.max_pan_rad);
-  const double tilt = std::clamp(tilt_rad, head.min_tilt_rad, head.max_tilt_rad);
-  // Head frame: x forward, y left, z up; pan about +z, then tilt (positive raises x towards +z).
-  const Eigen::Matrix3d world_R_head =
-      (Eigen::AngleAxisd(base.yaw + pan, Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(-tilt, Eigen::Vector3d::UnitY()))
-          .toRotationMatrix();
-  // Optical axes in the head frame: z = forward, x = right (-y), y = down (-z).
-  Eigen::Matrix3d head_R_optical;
-  head_R_optical.col(0) = -Eigen::Vector3d::UnitY();
-  head_R_optical.col(1) = -Eigen::Vector3d::UnitZ();
-  head_R_optical.col(2) = Eigen::Vector3d::UnitX();
-  Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
-  world_T_camera.linear() = world_R_head * head_R_optical;
-  const Eigen::Vector2d mount = base.transform({head.forward_offset_m, 0.0});
-  world_T_camera.translation() = Eigen::Vector3d(mount.x(), mount.y(), head.mount_height_m);
-  return world_T_camera;
-}
-
 struct Renderer::Impl {
   CameraOptions camera;
   LaserOptions laser;
@@ -768,7 +746,7 @@ struct Renderer::Impl {
     if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw_embree(device, "rtcCommitScene");
   }
 
-  void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
+  void render(const Eigen::Isometry3d& world_T_camera, double timestamp_s, coseek::Rng& rng,
               perception::RgbdFrame& frame) const;
   // The per-pixel work of render(): rasterise, cast the curved surfaces, shade. Inlined into
   // draw_baseline (x86-64 baseline, SSE2) and draw_avx2 (kAvx2); render() picks one per CPU.
@@ -870,7 +848,7 @@ void Renderer::set_person(const std::optional<Eigen::Vector2d>& position,
 }
 
 void Renderer::Impl::render(const Eigen::Isometry3d& world_T_camera, double timestamp_s,
-                            geometry::Rng& rng, perception::RgbdFrame& frame) const {
+                            coseek::Rng& rng, perception::RgbdFrame& frame) const {
   const perception::CameraIntrinsics& k = camera.intrinsics;
   const int width = std::max(0, k.width), height = std::max(0, k.height);
   frame.timestamp_s = timestamp_s;
@@ -1166,7 +1144,7 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
     }
     for (std::size_t g = 0; g < groups; ++g) {
       const std::uint64_t bits =
-          geometry::mix64(noise_seed + static_cast<std::uint64_t>(v) * groups + g);
+          coseek::mix64(noise_seed + static_cast<std::uint64_t>(v) * groups + g);
       const std::size_t u0 = 4 * g;
       const std::size_t n = std::min<std::size_t>(4, width - u0);
       for (std::size_t j = 0; j < n; ++j) {
@@ -1186,19 +1164,19 @@ void Renderer::Impl::shade(std::uint64_t noise_seed, CameraScratch& scratch,
 }
 
 perception::RgbdFrame Renderer::render_rgbd(const Eigen::Isometry3d& world_T_camera,
-                                            double timestamp_s, geometry::Rng& rng) const {
+                                            double timestamp_s, coseek::Rng& rng) const {
   perception::RgbdFrame frame;
   impl_->render(world_T_camera, timestamp_s, rng, frame);
   return frame;
 }
 
 void Renderer::render_rgbd(const Eigen::Isometry3d& world_T_camera, double timestamp_s,
-                           geometry::Rng& rng, perception::RgbdFrame& frame) const {
+                           coseek::Rng& rng, perception::RgbdFrame& frame) const {
   impl_->render(world_T_camera, timestamp_s, rng, frame);
 }
 
 mapping::LaserScan Renderer::scan(const geometry::Pose2& world_T_laser, double timestamp_s,
-                                  geometry::Rng& rng) const {
+                                  coseek::Rng& rng) const {
   const Impl& m = *impl_;
   const LaserOptions& o = m.laser;
   mapping::LaserScan out;
@@ -1253,7 +1231,7 @@ mapping::LaserScan Renderer::scan(const geometry::Pose2& world_T_laser, double t
   if (o.noise) {
     for (float& r : out.ranges_m) {
       if (!std::isfinite(r)) continue;
-      const double noisy = r + o.sigma_m * geometry::standard_normal(rng);
+      const double noisy = r + o.sigma_m * coseek::standard_normal(rng);
       r = static_cast<float>(std::clamp(noisy, o.range_min_m, o.range_max_m));
     }
   }

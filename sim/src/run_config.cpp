@@ -8,7 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/search_run.hpp"
 
 namespace coseek::sim {

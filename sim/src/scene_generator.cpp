@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/grid2.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 
 #include <optional>
@@ -120,8 +120,8 @@ ReachabilityReport check_desk_reachability(const Scene& scene, const Reachabilit
 
 namespace {
 
-using geometry::Rng;
-using geometry::uniform01;
+using coseek::Rng;
+using coseek::uniform01;
 
 struct Rect {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
@@ -501,8 +501,8 @@ Scene generate_scene(const GeneratorOptions& options) {
                                                 : options.name;
   std::string last_problem = "no layout had room for the desks";
   for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
-    Rng rng(geometry::derive_seed(options.seed, "scene-generator",
-                                  static_cast<std::uint64_t>(attempt)));
+    Rng rng(
+        coseek::derive_seed(options.seed, "scene-generator", static_cast<std::uint64_t>(attempt)));
     // Every few failed attempts the floor grows by 10 %.
     double scale = 1.0;  // by multiplication, not pow(): the same bits with every libm
     for (int k = 0; k < attempt / 3; ++k) scale *= 1.1;

@@ -12,9 +12,9 @@
 #include <map>
 #include <sstream>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/grid2.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 
@@ -815,7 +815,7 @@ std::vector<Target> place_targets(const Scene& scene, std::uint64_t seed) {
   const std::size_t n = scene.desks.size();
   const std::size_t count =
       std::min<std::size_t>(static_cast<std::size_t>(std::max(0, scene.targets.count)), n);
-  geometry::Rng rng(geometry::derive_seed(seed, "targets"));
+  coseek::Rng rng(coseek::derive_seed(seed, "targets"));
   // Partial Fisher-Yates over desk indices: `count` distinct desks.
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
@@ -823,14 +823,14 @@ std::vector<Target> place_targets(const Scene& scene, std::uint64_t seed) {
   const double margin = r + 0.05;
   for (std::size_t i = 0; i < count; ++i) {
     const std::size_t j =
-        i + std::min(n - i - 1, static_cast<std::size_t>(geometry::uniform01(rng) *
-                                                         static_cast<double>(n - i)));
+        i + std::min(n - i - 1,
+                     static_cast<std::size_t>(coseek::uniform01(rng) * static_cast<double>(n - i)));
     std::swap(order[i], order[j]);
     const Desk& d = scene.desks[order[i]];
     const Eigen::Vector2d half =
         (0.5 * d.size_m - Eigen::Vector2d::Constant(margin)).cwiseMax(Eigen::Vector2d::Zero());
-    const double u = 2.0 * geometry::uniform01(rng) - 1.0;
-    const double v = 2.0 * geometry::uniform01(rng) - 1.0;
+    const double u = 2.0 * coseek::uniform01(rng) - 1.0;
+    const double v = 2.0 * coseek::uniform01(rng) - 1.0;
     out.push_back(on_desk(d, Eigen::Vector2d(u * half.x(), v * half.y())));
   }
   return out;

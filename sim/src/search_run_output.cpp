@@ -13,8 +13,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "coseek/geometry/atomic_file.hpp"
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/atomic_file.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/sim/search_run.hpp"
@@ -58,7 +58,7 @@ std::string trajectories_csv(const std::vector<TrajectoryRow>& rows) {
     out += fmt(r.time_s, 2) + "," + fmt(r.robot.x, 4) + "," + fmt(r.robot.y, 4) + "," +
            fmt(r.robot.yaw, 4) + "," + fmt(r.pan_rad, 4) + "," + fmt(r.tilt_rad, 4) + "," +
            fmt(r.person.x, 4) + "," + fmt(r.person.y, 4) + "," + fmt(r.person.yaw, 4) + "," +
-           r.robot_activity + "," + r.person_activity + "\n";
+           robot::to_string(r.robot_activity) + std::string(",") + r.person_activity + "\n";
   }
   return out;
 }
@@ -81,7 +81,7 @@ std::string desks_json(const std::vector<perception::Desk>& desks) {
 // paths.png: the robot's final LabelMap under the scene's true desks (coloured by who searched
 // them, duplicates crossed), the robot's and the person's paths and the apples.
 void write_paths_png(const fs::path& path, const Scene& scene, const RunResult& result,
-                     const RobotAgent* robot) {
+                     const robot::RobotAgent* robot) {
   const Eigen::Vector2d lo = scene.min_corner() - Eigen::Vector2d(0.5, 0.5);
   const Eigen::Vector2d hi = scene.max_corner() + Eigen::Vector2d(0.5, 0.5);
   const double extent = std::max(hi.x() - lo.x(), hi.y() - lo.y());
@@ -221,7 +221,7 @@ void write_paths_png(const fs::path& path, const Scene& scene, const RunResult& 
 }  // namespace
 
 void write_run_outputs(const fs::path& dir, const Scene& scene, const RunOptions& options,
-                       const RunResult& result, const RobotAgent* robot) {
+                       const RunResult& result, const robot::RobotAgent* robot) {
   StagedDirectory staged(dir);
   const fs::path& out = staged.staging_path();
   write_text(out / "metrics.json", metrics_to_json(result.metrics));

@@ -19,7 +19,7 @@
 #include <sstream>
 #include <tuple>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/primitives.hpp"
 
 namespace coseek::sim {
@@ -343,14 +343,6 @@ std::vector<Eigen::Vector2d> plan_path(const NavigationGrid& nav, const Eigen::V
     }
   }
   return path;
-}
-
-void aim_head(const Pose2& base, const Eigen::Vector3d& target, const HeadOptions& head,
-              double& pan_rad, double& tilt_rad) {
-  const Eigen::Vector2d mount = base.transform({head.forward_offset_m, 0.0});
-  const Eigen::Vector3d d = target - Eigen::Vector3d(mount.x(), mount.y(), head.mount_height_m);
-  pan_rad = wrap_angle(std::atan2(d.y(), d.x()) - base.yaw);
-  tilt_rad = std::atan2(d.z(), std::hypot(d.x(), d.y()));
 }
 
 TourPlan plan_tour(const Scene& scene, const TourOptions& options) {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/sim/experiment.hpp"
 #include "datasets/test_dirs.hpp"
 #include "support/run_coseek.hpp"
@@ -48,14 +48,13 @@ TEST(ExperimentCli, BadArguments) {
 }
 
 coseek::sim::RunMetrics fake_trial(const coseek::sim::Scene&, const coseek::sim::RunOptions& o) {
-  coseek::geometry::Rng rng(
-      coseek::geometry::derive_seed(o.seed, coseek::sim::to_string(o.condition)));
+  coseek::Rng rng(coseek::derive_seed(o.seed, coseek::robot::to_string(o.condition)));
   coseek::sim::RunMetrics m;
   m.condition = o.condition;
   m.seed = o.seed;
-  m.time_s = 100.0 + 50.0 * coseek::geometry::uniform01(rng);
-  m.duplicate_searches = static_cast<int>(4.0 * coseek::geometry::uniform01(rng));
-  m.total_distance_m = 80.0 + 40.0 * coseek::geometry::uniform01(rng);
+  m.time_s = 100.0 + 50.0 * coseek::uniform01(rng);
+  m.duplicate_searches = static_cast<int>(4.0 * coseek::uniform01(rng));
+  m.total_distance_m = 80.0 + 40.0 * coseek::uniform01(rng);
   return m;
 }
 
@@ -64,7 +63,7 @@ TEST(ExperimentCli, MergeShards) {
   const coseek::sim::Scene scene = coseek::sim::load_scene(coseek::sim::resolve_scene("office"));
   coseek::sim::ExperimentOptions o;
   o.trials = 5;
-  o.conditions = {coseek::sim::Condition::kNone, coseek::sim::Condition::kHumanOnly};
+  o.conditions = {coseek::robot::Condition::kNone, coseek::robot::Condition::kHumanOnly};
   o.plots = false;
   (void)coseek::sim::run_experiment(scene, o, root / "full", fake_trial);
   o.shard = {1, 2};

@@ -11,12 +11,13 @@
 #include <iterator>
 #include <string>
 
-#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/datasets/map_sequence.hpp"
 #include "coseek/datasets/tum.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/map_io.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/desk_detector.hpp"
+#include "coseek/perception/map_pipeline.hpp"
 
 #include "support/run_coseek.hpp"
 
@@ -85,8 +86,8 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
 
   // The same pipeline in process: the files hold exactly its maps.
-  datasets::MapPipeline pipeline;
-  pipeline.run(sequence());
+  perception::MapPipeline pipeline;
+  datasets::map_sequence(pipeline, sequence());
   perception::DeskTracker desks;
   desks.recompute(*pipeline.slice(), pipeline.voxel_map().tree());
   desks.write_to(pipeline.label_map());
@@ -105,7 +106,7 @@ TEST(MapCli, WritesFiveFilesThatReadBackAsThePipelineMadeThem) {
 
   const mapping::VoxelMap voxels = mapping::VoxelMap::load(out / "octomap.bt");
   std::size_t occupied = 0, free = 0;
-  datasets::count_voxels(voxels.tree(), occupied, free);
+  perception::count_voxels(voxels.tree(), occupied, free);
   EXPECT_EQ(occupied, pipeline.stats().occupied_voxels);
   EXPECT_EQ(free, pipeline.stats().free_voxels);
   EXPECT_GT(occupied, 1000u);

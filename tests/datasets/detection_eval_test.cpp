@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "coseek/datasets/detection_eval.hpp"
+#include "coseek/geometry/polygon.hpp"
 #include "coseek/perception/object_map.hpp"
 
 namespace coseek::datasets {
@@ -34,8 +35,8 @@ TEST(DetectionEval, PolygonIouIsAnalytic) {
   EXPECT_NEAR(polygon_iou(rect(0, 0, 1, 1), diamond), inter / (2.0 - inter), 1e-9);
   EXPECT_EQ(polygon_iou(rect(0, 0, 1, 1), rect(2, 2, 3, 3)), 0.0);
   EXPECT_EQ(polygon_iou(rect(0, 0, 1, 1), {{0, 0}, {1, 1}}), 0.0);  // degenerate
-  EXPECT_NEAR(polygon_centroid(rect(1, 2, 3, 6)).x(), 2.0, 1e-12);
-  EXPECT_NEAR(polygon_centroid(rect(1, 2, 3, 6)).y(), 4.0, 1e-12);
+  EXPECT_NEAR(geometry::polygon_centroid(rect(1, 2, 3, 6)).x(), 2.0, 1e-12);
+  EXPECT_NEAR(geometry::polygon_centroid(rect(1, 2, 3, 6)).y(), 4.0, 1e-12);
 }
 
 TEST(DetectionEval, DesksMatchOneToOneAboveTheThreshold) {

@@ -1,15 +1,18 @@
-// MapPipeline on a recorded tour of the shipped office, checked against the scene's ground truth.
-#include "coseek/datasets/map_pipeline.hpp"
+// The map pipeline (map_sequence) on a recorded tour of the shipped office, checked against the
+// scene's ground truth.
+#include "coseek/datasets/map_sequence.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/datasets/tum.hpp"
 #include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/sim/primitives.hpp"
@@ -22,6 +25,12 @@ namespace coseek::datasets {
 namespace {
 
 namespace fs = std::filesystem;
+using perception::FramePrefilter;
+using perception::MapPipeline;
+using perception::MapPipelineOptions;
+using perception::MapPipelineStats;
+using perception::OccupancySource;
+using perception::projected_band;
 
 sim::Scene office() {
   return sim::load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/office.yaml");
@@ -69,9 +78,9 @@ std::vector<std::uint8_t> truth_mask(const geometry::Grid2& grid, double z_min, 
 
 TEST(MapPipeline, OfficeTourSliceCoversEveryDeskTopAndNoShelfTop) {
   MapPipeline pipeline;
-  pipeline.run(office_tour());
-  ASSERT_TRUE(pipeline.truth().has_value());
-  const SceneTruth& truth = *pipeline.truth();
+  const std::optional<SceneTruth> read = map_sequence(pipeline, office_tour());
+  ASSERT_TRUE(read.has_value());
+  const SceneTruth& truth = *read;
   const mapping::HeightSlice* slice = pipeline.slice();
   ASSERT_NE(slice, nullptr);
   const geometry::Grid2& g = slice->grid();
@@ -130,7 +139,7 @@ TEST(MapPipeline, LaserOccupancyMatchesTheSceneAndFrontiersEqualARecomputation) 
   MapPipelineOptions o;
   o.max_frames = 40;
   MapPipeline pipeline(o);
-  pipeline.run(office_tour());
+  map_sequence(pipeline, office_tour());
   EXPECT_EQ(pipeline.stats().frames, 40u);
   EXPECT_EQ(pipeline.stats().occupancy_source, OccupancySource::kLaserScans);
   const mapping::OccupancyGrid& grid = pipeline.occupancy();
@@ -170,7 +179,7 @@ TEST(MapPipeline, WithoutScansProjectsTheVoxelMap) {
   o.use_scans = false;
   o.max_frames = 40;
   MapPipeline pipeline(o);
-  pipeline.run(office_tour());
+  map_sequence(pipeline, office_tour());
   EXPECT_EQ(pipeline.stats().scans, 0u);
   EXPECT_EQ(pipeline.stats().occupancy_source, OccupancySource::kProjectedVoxels);
   const mapping::OccupancyGrid& grid = pipeline.occupancy();
@@ -206,8 +215,8 @@ TEST(MapPipeline, SameInputGivesTheSameMaps) {
   o.max_frames = 12;
   o.frame_stride = 3;
   MapPipeline a(o), b(o);
-  a.run(office_tour());
-  b.run(office_tour());
+  map_sequence(a, office_tour());
+  map_sequence(b, office_tour());
   EXPECT_EQ(a.stats().frames, 12u);
   EXPECT_EQ(a.occupancy().grid(), b.occupancy().grid());
   EXPECT_EQ(a.occupancy().states(), b.occupancy().states());
@@ -229,8 +238,8 @@ TEST(MapPipeline, VoxelKeyPrefilterMapsLikeThePclPipeline) {
   o.depth_stride = 2;
   MapPipeline pcl(o), key(o);
   const SceneTruth truth = read_scene_truth(office_tour() / "scene_truth.json");
-  ASSERT_TRUE(pcl.set_bounds_from_truth(truth));
-  ASSERT_TRUE(key.set_bounds_from_truth(truth));
+  ASSERT_TRUE(set_bounds_from_truth(pcl, truth));
+  ASSERT_TRUE(set_bounds_from_truth(key, truth));
   const TumSequence seq = TumSequence::open(office_tour());
   for (std::size_t i = 0; i < seq.size(); i += 3) {
     const perception::RgbdFrame frame = seq.load(i);

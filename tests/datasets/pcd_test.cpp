@@ -4,9 +4,9 @@
 #include <cstdlib>
 #include <limits>
 
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/datasets/pcd_sequence.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
 #include "datasets/test_dirs.hpp"
 
 namespace coseek::datasets {
@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 
 PcdCloud make_cloud(int width, int height, bool rgb, std::uint64_t seed) {
-  geometry::Rng rng(seed);
+  coseek::Rng rng(seed);
   PcdCloud c;
   c.width = width;
   c.height = height;
@@ -24,9 +24,9 @@ PcdCloud make_cloud(int width, int height, bool rgb, std::uint64_t seed) {
       c.points.emplace_back(nan, nan, nan);
       ++c.nan_count;
     } else {
-      c.points.emplace_back(static_cast<float>(geometry::standard_normal(rng)),
-                            static_cast<float>(geometry::standard_normal(rng)),
-                            static_cast<float>(0.5 + 4 * geometry::uniform01(rng)));
+      c.points.emplace_back(static_cast<float>(coseek::standard_normal(rng)),
+                            static_cast<float>(coseek::standard_normal(rng)),
+                            static_cast<float>(0.5 + 4 * coseek::uniform01(rng)));
     }
     if (rgb) {
       c.rgb.push_back({static_cast<std::uint8_t>(rng() & 0xff),

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "datasets/test_dirs.hpp"
 
 namespace coseek::datasets {

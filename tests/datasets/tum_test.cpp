@@ -7,8 +7,8 @@
 #include <limits>
 #include <tuple>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "datasets/test_dirs.hpp"
 
 namespace coseek::datasets {
@@ -33,7 +33,7 @@ Eigen::Isometry3d make_pose(double t) {
   return p;
 }
 
-RgbdFrame make_frame(const CameraIntrinsics& k, double t, geometry::Rng& rng) {
+RgbdFrame make_frame(const CameraIntrinsics& k, double t, coseek::Rng& rng) {
   RgbdFrame f;
   f.timestamp_s = t;
   f.intrinsics = k;
@@ -45,8 +45,7 @@ RgbdFrame make_frame(const CameraIntrinsics& k, double t, geometry::Rng& rng) {
   for (std::size_t i = 0; i < n; ++i) {
     for (int c = 0; c < 3; ++c) f.rgb[3 * i + c] = static_cast<std::uint8_t>(rng() & 0xff);
     // Some pixels without a reading, the rest anywhere in 0.5..5 m.
-    f.depth_m[i] =
-        (rng() % 7 == 0) ? 0.0f : static_cast<float>(0.5 + 4.5 * geometry::uniform01(rng));
+    f.depth_m[i] = (rng() % 7 == 0) ? 0.0f : static_cast<float>(0.5 + 4.5 * coseek::uniform01(rng));
     f.labels[i] = static_cast<std::uint16_t>(rng() & 0xffff);
   }
   return f;
@@ -55,7 +54,7 @@ RgbdFrame make_frame(const CameraIntrinsics& k, double t, geometry::Rng& rng) {
 TEST(TumSequence, RoundTripKeepsPosesDepthsColoursLabels) {
   const fs::path dir = test::scratch_dir("tum_round_trip");
   const CameraIntrinsics k = small_intrinsics();
-  geometry::Rng rng(42);
+  coseek::Rng rng(42);
   std::vector<RgbdFrame> frames;
   for (int i = 0; i < 6; ++i) frames.push_back(make_frame(k, 100.0 + 0.5 * i, rng));
   {
@@ -114,7 +113,7 @@ TEST(TumSequence, WritingTwiceGivesIdenticalBytes) {
   const CameraIntrinsics k = small_intrinsics();
   std::vector<fs::path> dirs = {test::scratch_dir("tum_bytes_a"), test::scratch_dir("tum_bytes_b")};
   for (const auto& dir : dirs) {
-    geometry::Rng rng(7);
+    coseek::Rng rng(7);
     TumWriter writer(dir, k);
     for (int i = 0; i < 3; ++i) writer.add_frame(make_frame(k, 1.0 + i / 3.0, rng));
     writer.finish();
@@ -155,15 +154,15 @@ std::vector<std::pair<std::size_t, std::size_t>> brute_force_associate(const std
 
 TEST(Association, MatchesBruteForceOnJitteredStreams) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    geometry::Rng rng(seed);
+    coseek::Rng rng(seed);
     std::vector<double> rgb, depth;
     // 30 Hz streams with 0-15 ms offsets, jitter and dropped frames: many ambiguous candidates.
     for (int i = 0; i < 300; ++i) {
-      if (geometry::uniform01(rng) < 0.9)
-        rgb.push_back(1e9 + i / 30.0 + 0.004 * geometry::standard_normal(rng));
-      if (geometry::uniform01(rng) < 0.9) {
-        depth.push_back(1e9 + i / 30.0 + 0.015 * geometry::uniform01(rng) +
-                        0.004 * geometry::standard_normal(rng));
+      if (coseek::uniform01(rng) < 0.9)
+        rgb.push_back(1e9 + i / 30.0 + 0.004 * coseek::standard_normal(rng));
+      if (coseek::uniform01(rng) < 0.9) {
+        depth.push_back(1e9 + i / 30.0 + 0.015 * coseek::uniform01(rng) +
+                        0.004 * coseek::standard_normal(rng));
       }
     }
     std::shuffle(depth.begin(), depth.end(), rng);  // index files need not be sorted
@@ -187,9 +186,9 @@ TEST(PoseInterpolation, ExactOnAnalyticTrajectory) {
   };
   std::vector<StampedPose> samples;
   for (int i = 0; i <= 50; ++i) samples.push_back({10.0 + 0.1 * i, truth(10.0 + 0.1 * i), i + 1});
-  geometry::Rng rng(3);
+  coseek::Rng rng(3);
   for (int k = 0; k < 200; ++k) {
-    const double t = 10.0 + 5.0 * geometry::uniform01(rng);
+    const double t = 10.0 + 5.0 * coseek::uniform01(rng);
     const auto p = interpolate_pose(samples, t, 1.0);
     ASSERT_TRUE(p.has_value()) << t;
     EXPECT_LT((p->translation() - truth(t).translation()).norm(), 1e-9);
@@ -234,7 +233,7 @@ fs::path write_benchmark_layout(const std::string& name) {
   fs::create_directories(dir / "rgb");
   fs::create_directories(dir / "depth");
   CameraIntrinsics k = CameraIntrinsics::from_fov(640, 480, 58, 45);
-  geometry::Rng rng(5);
+  coseek::Rng rng(5);
   std::string rgb_txt = "# color images\n# file: 'rgbd_dataset_test.bag'\n# timestamp filename\n";
   std::string depth_txt = "# depth maps\n# file: 'rgbd_dataset_test.bag'\n# timestamp filename\n";
   for (int i = 0; i < 4; ++i) {

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/grid2.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 
 namespace coseek::geometry {
 namespace {

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 
 namespace coseek::geometry {

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <queue>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/grid_ray.hpp"
-#include "coseek/geometry/random.hpp"
 
 namespace coseek::geometry {
 namespace {

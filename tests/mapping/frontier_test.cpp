@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/mapping/raster_scan.hpp"
@@ -15,10 +15,10 @@
 namespace coseek::mapping {
 namespace {
 
+using coseek::Rng;
+using coseek::uniform01;
 using geometry::Cell;
 using geometry::Grid2;
-using geometry::Rng;
-using geometry::uniform01;
 
 constexpr std::uint8_t U = 0, F = 1, O = 2;
 
@@ -167,7 +167,7 @@ std::vector<std::uint8_t> random_blob_grid(Rng& rng, int w, int h) {
 }
 
 TEST(Frontiers, DetectionEqualsBruteForceOnRandomGrids) {
-  Rng rng(geometry::derive_seed(11, "frontier-random-grids"));
+  Rng rng(coseek::derive_seed(11, "frontier-random-grids"));
   Grid2 g;
   g.resolution = 0.05;
   g.width = 30;
@@ -193,7 +193,7 @@ TEST(Frontiers, DetectionEqualsBruteForceOnRandomGrids) {
 }
 
 TEST(Frontiers, PropertiesMatchTheirDefinitions) {
-  Rng rng(geometry::derive_seed(12, "frontier-properties"));
+  Rng rng(coseek::derive_seed(12, "frontier-properties"));
   Grid2 g;
   g.origin_x = 1.0;
   g.origin_y = -2.0;
@@ -259,7 +259,7 @@ std::vector<std::uint8_t> random_world(Rng& rng, const Grid2& g) {
 }
 
 void run_scan_sequences(bool grow, bool box_updates, std::uint64_t seed) {
-  Rng rng(geometry::derive_seed(seed, "frontier-incremental"));
+  Rng rng(coseek::derive_seed(seed, "frontier-incremental"));
   for (int seq = 0; seq < 12; ++seq) {
     Grid2 world;
     world.origin_x = -3.0;

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"

@@ -5,8 +5,8 @@
 #include <fstream>
 #include <string>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/map_io.hpp"
 
 namespace coseek::mapping {
@@ -29,7 +29,7 @@ void write_text(const fs::path& p, const std::string& s) {
 
 // A random map with all three classes and probabilities drawn per class.
 MapFile random_map(std::uint64_t seed, const MapFileOptions& options) {
-  geometry::Rng rng(geometry::derive_seed(seed, "map-io-test"));
+  coseek::Rng rng(coseek::derive_seed(seed, "map-io-test"));
   geometry::Grid2 grid;
   grid.origin_x = -3.25;
   grid.origin_y = 1.5;
@@ -39,8 +39,8 @@ MapFile random_map(std::uint64_t seed, const MapFileOptions& options) {
   std::vector<CellState> states(grid.size());
   std::vector<float> occ(grid.size());
   for (std::size_t i = 0; i < grid.size(); ++i) {
-    const double u = geometry::uniform01(rng);
-    const double v = geometry::uniform01(rng);
+    const double u = coseek::uniform01(rng);
+    const double v = coseek::uniform01(rng);
     if (u < 0.4) {
       states[i] = CellState::kFree;
       occ[i] = static_cast<float>(v * options.free_thresh * 0.9);

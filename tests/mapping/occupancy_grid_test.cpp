@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/mapping/ray_traversal.hpp"
 
@@ -70,12 +70,12 @@ Grid2 test_grid() {
 
 TEST(RayTraversal, VisitsExactlyTheCellsTheSegmentCrosses) {
   const Grid2 g = test_grid();
-  geometry::Rng rng(geometry::derive_seed(1, "ray-traversal"));
+  coseek::Rng rng(coseek::derive_seed(1, "ray-traversal"));
   for (int k = 0; k < 500; ++k) {
-    const Eigen::Vector2d a(-4.0 + 8.0 * geometry::uniform01(rng),
-                            -4.0 + 8.0 * geometry::uniform01(rng));
-    const Eigen::Vector2d b(-4.0 + 8.0 * geometry::uniform01(rng),
-                            -4.0 + 8.0 * geometry::uniform01(rng));
+    const Eigen::Vector2d a(-4.0 + 8.0 * coseek::uniform01(rng),
+                            -4.0 + 8.0 * coseek::uniform01(rng));
+    const Eigen::Vector2d b(-4.0 + 8.0 * coseek::uniform01(rng),
+                            -4.0 + 8.0 * coseek::uniform01(rng));
     std::vector<Cell> visited;
     traverse_ray(g, a, b, [&](const Cell& c) {
       visited.push_back(c);
@@ -403,8 +403,8 @@ TEST(OccupancyGrid, RandomScansEqualAPlainReferenceBitForBit) {
   o.grow_on_demand = false;
   OccupancyGrid grid(g, o);
   PlainModel model(g);
-  geometry::Rng rng(geometry::derive_seed(5, "grid-reference-scans"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(5, "grid-reference-scans"));
+  auto u01 = [&] { return coseek::uniform01(rng); };
   for (int k = 0; k < 40; ++k) {
     LaserScan scan;
     // Mostly inside the grid, some poses outside it (every beam then clipped).
@@ -463,8 +463,8 @@ TEST(OccupancyGrid, GrowingGridEqualsThePlainModelCellForCell) {
   const float hi = static_cast<float>(std::log(0.97 / 0.03));
   // The plain model per world cell (offset from g0's origin, in cells).
   std::map<std::pair<int, int>, std::pair<float, CellState>> ref;
-  geometry::Rng rng(geometry::derive_seed(11, "grid-growth-scans"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(11, "grid-growth-scans"));
+  auto u01 = [&] { return coseek::uniform01(rng); };
   int growths = 0;
   for (int k = 0; k < 24; ++k) {
     LaserScan scan;
@@ -558,9 +558,9 @@ TEST(OccupancyGrid, DenseScansEqualWholeTraversalsWithFewerVisits) {
   const Grid2 g = test_grid();
   OccupancyGridOptions o;
   o.grow_on_demand = false;
-  geometry::Rng rng(geometry::derive_seed(11, "grid-dense-scans"));
+  coseek::Rng rng(coseek::derive_seed(11, "grid-dense-scans"));
   std::size_t total_visits = 0, total_reference_visits = 0;
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  auto u01 = [&] { return coseek::uniform01(rng); };
   for (int k = 0; k < 24; ++k) {
     LaserScan scan;
     if (k % 3 == 0) {  // a cell centre, yaw a multiple of 90 degrees
@@ -614,8 +614,8 @@ TEST(OccupancyGrid, BlockSkipsAtTheLowerClampEqualThePlainModelBitForBit) {
   o.grow_on_demand = false;
   OccupancyGrid grid(g, o);
   PlainModel model(g);
-  geometry::Rng rng(geometry::derive_seed(17, "grid-block-skips"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(17, "grid-block-skips"));
+  auto u01 = [&] { return coseek::uniform01(rng); };
   std::size_t skipped = 0;
   for (int k = 0; k < 48; ++k) {
     LaserScan scan;
@@ -691,8 +691,8 @@ TEST(OccupancyGrid, LiveCellsInClampedBlocksEqualThePlainModelBitForBit) {
   for (int y = room_lo.y; y <= room_hi.y; ++y) {
     for (int x = room_lo.x; x <= room_hi.x; ++x) set_both({x, y}, CellState::kFree);
   }
-  geometry::Rng rng(geometry::derive_seed(23, "grid-live-cells"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(23, "grid-live-cells"));
+  auto u01 = [&] { return coseek::uniform01(rng); };
   auto room_cell = [&] {
     return Cell{room_lo.x + static_cast<int>((room_hi.x - room_lo.x + 1) * u01()),
                 room_lo.y + static_cast<int>((room_hi.y - room_lo.y + 1) * u01())};
@@ -793,8 +793,8 @@ TEST(OccupancyGrid, BeamsThroughAndNearCellCornersEqualThePlainModelInUpdateOrde
   o.grow_on_demand = false;
   OccupancyGrid grid(g, o);
   PlainModel model(g);
-  geometry::Rng rng(geometry::derive_seed(23, "grid-corner-beams"));
-  auto u01 = [&] { return geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(23, "grid-corner-beams"));
+  auto u01 = [&] { return coseek::uniform01(rng); };
   const int directions[][2] = {{1, 0}, {1, 1}, {2, 1}, {1, 2}, {3, 1}, {3, 2}, {5, 3}, {7, 2}};
   // Offsets of the sensor from the corner in cells, below and above the 1e-6 margin (never on the
   // corner: there the sensor's cell by division and the traversal's by multiplication can differ,
@@ -860,8 +860,8 @@ TEST(OccupancyGrid, BaselineAndAvx2BuildsGiveTheSameGridBitForBit) {
     OccupancyGrid baseline = grow ? OccupancyGrid(o) : OccupancyGrid(g, o);
     ASSERT_EQ(unsetenv("COSEEK_GRID_KERNELS"), 0);
     OccupancyGrid fast = grow ? OccupancyGrid(o) : OccupancyGrid(g, o);
-    geometry::Rng rng(geometry::derive_seed(17, "grid-builds"));
-    auto u01 = [&] { return geometry::uniform01(rng); };
+    coseek::Rng rng(coseek::derive_seed(17, "grid-builds"));
+    auto u01 = [&] { return coseek::uniform01(rng); };
     std::size_t changed_total = 0;
     Eigen::Vector2d p(0.0, 0.0);
     for (int k = 0; k < 60; ++k) {

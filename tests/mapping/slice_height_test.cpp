@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -87,13 +87,13 @@ TEST(HeightSlice, IncrementalUpdateEqualsFullRecomputation) {
        {Grid2::covering({-0.2, -0.2}, {6.2, 5.2}, 0.05), Grid2{0.013, -0.021, 0.1, 58, 49}}) {
     VoxelMap map;
     HeightSlice slice(grid, map.resolution_m());
-    geometry::Rng rng(geometry::derive_seed(7, "slice-test-poses"));
+    coseek::Rng rng(coseek::derive_seed(7, "slice-test-poses"));
     for (int frame = 0; frame < 14; ++frame) {
-      const Eigen::Vector3d position(0.5 + 5.0 * geometry::uniform01(rng),
-                                     0.5 + 4.0 * geometry::uniform01(rng),
-                                     0.6 + 0.9 * geometry::uniform01(rng));
-      const auto pose = test::look(position, 6.283 * geometry::uniform01(rng),
-                                   -0.9 + 0.9 * geometry::uniform01(rng));
+      const Eigen::Vector3d position(0.5 + 5.0 * coseek::uniform01(rng),
+                                     0.5 + 4.0 * coseek::uniform01(rng),
+                                     0.6 + 0.9 * coseek::uniform01(rng));
+      const auto pose =
+          test::look(position, 6.283 * coseek::uniform01(rng), -0.9 + 0.9 * coseek::uniform01(rng));
       const auto rgbd = test::render_boxes(boxes, k, pose, 0.01, static_cast<std::uint64_t>(frame));
       map.integrate(perception::depth_to_world_cloud(rgbd).points, pose.translation());
       const std::vector<Cell> before_changed = slice.last_changed_cells();

@@ -13,7 +13,7 @@
 #include <string>
 #include <tuple>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
 #include "mapping/voxel_synthetic.hpp"
 

@@ -5,7 +5,7 @@
 #include <iostream>
 #include <vector>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/perception/depth_to_cloud.hpp"
@@ -25,7 +25,7 @@ TEST(VoxelMapOffice, TourFramesAgreeWithInsertPointCloud) {
   sim::CameraOptions camera;
   camera.intrinsics = perception::CameraIntrinsics::from_fov(320, 240, 58.0, 45.0);
   const sim::Renderer renderer(sim::build_primitives(scene, sim::place_targets(scene, 1)), camera);
-  geometry::Rng rng(geometry::derive_seed(3, "voxel-office-test"));
+  coseek::Rng rng(coseek::derive_seed(3, "voxel-office-test"));
 
   VoxelMap ours;
   octomap::OcTree plain(ours.resolution_m());

@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/perception/rgbd_frame.hpp"
 
 namespace coseek::test {
@@ -73,7 +73,7 @@ inline perception::RgbdFrame render_boxes(const std::vector<Box3>& boxes,
   const std::size_t n = static_cast<std::size_t>(k.width) * k.height;
   frame.depth_m.assign(n, 0.0f);
   frame.rgb.assign(3 * n, 0);
-  geometry::Rng rng(geometry::derive_seed(seed, "synthetic-depth"));
+  coseek::Rng rng(coseek::derive_seed(seed, "synthetic-depth"));
   const Eigen::Vector3d o = world_T_camera.translation();
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
@@ -102,7 +102,7 @@ inline perception::RgbdFrame render_boxes(const std::vector<Box3>& boxes,
       const std::size_t i = frame.pixel(u, v);
       if (best_box < 0) continue;
       double z = best;  // the direction has unit optical z, so t is the depth
-      if (noise_m > 0.0) z += noise_m * geometry::standard_normal(rng);
+      if (noise_m > 0.0) z += noise_m * coseek::standard_normal(rng);
       if (z < k.min_depth_m || z > k.max_depth_m) continue;
       frame.depth_m[i] = static_cast<float>(z);
       frame.rgb[3 * i] = static_cast<std::uint8_t>(40 + 13 * best_box);

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::perception {
 namespace {

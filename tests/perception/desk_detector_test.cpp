@@ -9,8 +9,8 @@
 
 #include <octomap/OcTree.h>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/perception/desk_detector.hpp"
@@ -534,16 +534,16 @@ TEST(DeskTracking, WritesIdsIntoTheLabelMap) {
 TEST(DeskTracking, IncrementalUpdateEqualsFullRecomputation) {
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     SCOPED_TRACE(testing::Message() << "seed " << seed);
-    geometry::Rng rng(geometry::derive_seed(seed, "desk-incremental-test"));
-    auto u = [&](double a, double b) { return a + (b - a) * geometry::uniform01(rng); };
+    coseek::Rng rng(coseek::derive_seed(seed, "desk-incremental-test"));
+    auto u = [&](double a, double b) { return a + (b - a) * coseek::uniform01(rng); };
     World w(room());
     DeskTracker incremental, full;
     std::size_t with_desks = 0, merged = 0;
     for (int step = 0; step < 30; ++step) {
-      const double kind = geometry::uniform01(rng);
+      const double kind = coseek::uniform01(rng);
       const Footprint f{{u(0.5, 7.5), u(0.5, 5.5)}, {u(0.3, 1.8), u(0.3, 1.0)}, u(-1.6, 1.6)};
       if (kind < 0.35) {
-        w.desk(f, u(0.6, 0.85), geometry::uniform01(rng) < 0.5, geometry::uniform01(rng) < 0.7);
+        w.desk(f, u(0.6, 0.85), coseek::uniform01(rng) < 0.5, coseek::uniform01(rng) < 0.7);
       } else if (kind < 0.55) {
         // Part of a desk top only (grows and joins over the steps).
         const double cut = u(-0.5, 0.5);
@@ -556,7 +556,7 @@ TEST(DeskTracking, IncrementalUpdateEqualsFullRecomputation) {
       } else {
         for (int k = 0; k < 40; ++k) {  // clutter
           w.set(w.tree().coordToKey(u(0, 8), u(0, 6), u(0, 1.2)),
-                geometry::uniform01(rng) < 0.6 ? VoxelState::kOccupied : VoxelState::kFree);
+                coseek::uniform01(rng) < 0.6 ? VoxelState::kOccupied : VoxelState::kFree);
         }
       }
       const std::vector<VoxelChange>& changes = w.commit();

@@ -56,7 +56,7 @@ TEST(DeskPipeline, OfficeTourFramesFindTheSeenDesksAndNoFurniture) {
   ASSERT_FALSE(plan.trajectory.empty());
   sim::CameraOptions camera;
   const sim::Renderer renderer(sim::build_primitives(scene, targets), camera);
-  geometry::Rng rng(geometry::derive_seed(3, "desk-pipeline-test"));
+  coseek::Rng rng(coseek::derive_seed(3, "desk-pipeline-test"));
 
   mapping::VoxelMap map;
   const geometry::Grid2 grid =

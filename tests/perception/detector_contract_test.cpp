@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/perception/detector.hpp"
 

@@ -5,8 +5,8 @@
 #include <set>
 #include <tuple>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/perception/filter_pipeline.hpp"
 
 namespace coseek::perception {
@@ -54,12 +54,12 @@ TEST(FilterPipeline, OnlyNonFiniteGivesEmptyCloudNotCrash) {
 TEST(FilterPipeline, VoxelGridKeepsOnePointPerOccupiedVoxel) {
   // Random points in a 1 m cube at 2 m depth; the voxel grid must keep exactly one point per
   // occupied leaf (counted by brute force), each at the centroid of that leaf's points.
-  geometry::Rng rng(geometry::derive_seed(3, "voxel-test"));
+  coseek::Rng rng(coseek::derive_seed(3, "voxel-test"));
   Cloud c;
   for (int i = 0; i < 20000; ++i) {
-    c.points.emplace_back(static_cast<float>(geometry::uniform01(rng) - 0.5),
-                          static_cast<float>(geometry::uniform01(rng) - 0.5),
-                          static_cast<float>(1.5 + geometry::uniform01(rng)));
+    c.points.emplace_back(static_cast<float>(coseek::uniform01(rng) - 0.5),
+                          static_cast<float>(coseek::uniform01(rng) - 0.5),
+                          static_cast<float>(1.5 + coseek::uniform01(rng)));
   }
   FilterOptions o;
   o.voxel_leaf_m = 0.1;

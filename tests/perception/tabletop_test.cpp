@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/datasets/pcd_sequence.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/geometry/pointing.hpp"
-#include "coseek/geometry/random.hpp"
 
 namespace coseek::perception {
 namespace {
@@ -35,7 +35,7 @@ struct SyntheticScene {
   Eigen::Matrix3d world_R_camera;
   Eigen::Vector3d world_t_camera{0.0, 0.0, kCameraHeightM};
   Cloud cloud;
-  geometry::Rng rng{geometry::derive_seed(7, "tabletop-synthetic")};
+  coseek::Rng rng{coseek::derive_seed(7, "tabletop-synthetic")};
   std::size_t nan_count = 0;
 
   SyntheticScene() {
@@ -47,8 +47,8 @@ struct SyntheticScene {
   }
   void add(const Eigen::Vector3d& world_point) {
     Eigen::Vector3d p = world_R_camera.transpose() * (world_point - world_t_camera);
-    for (int k = 0; k < 3; ++k) p[k] += 0.003 * geometry::standard_normal(rng);
-    if (geometry::uniform01(rng) < 0.05) {  // invalid pixels
+    for (int k = 0; k < 3; ++k) p[k] += 0.003 * coseek::standard_normal(rng);
+    if (coseek::uniform01(rng) < 0.05) {  // invalid pixels
       cloud.points.emplace_back(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
       ++nan_count;
       return;

@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/perception/detector.hpp"
 #include "coseek/sim/primitives.hpp"
@@ -159,7 +159,7 @@ class TargetDetectionTest : public ::testing::Test {
     delete scene_;
   }
   static RgbdFrame render(const sim::Renderer& r, const Eigen::Isometry3d& pose, std::uint64_t n) {
-    geometry::Rng rng(geometry::derive_seed(7, "camera", n));
+    coseek::Rng rng(coseek::derive_seed(7, "camera", n));
     return r.render_rgbd(pose, 0.1 * static_cast<double>(n), rng);
   }
   static ColorDetectorOptions keep_pixels() {

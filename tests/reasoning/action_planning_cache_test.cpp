@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/reasoning/action_planning.hpp"
 
@@ -82,14 +82,14 @@ TEST(ActionPlanningCache, SameChoiceWithCallerSpeedsAndViewpointCache) {
   so.nominal_speed_mps = o.robot_speed_mps;
   so.inflation_radius_m = o.robot_radius_m;
   ViewpointCache cache;
-  geometry::Rng rng(geometry::derive_seed(7, "planning-cache-test"));
+  coseek::Rng rng(coseek::derive_seed(7, "planning-cache-test"));
   int object_steps = 0;
   for (int step = 0; step < 30; ++step) {
     // A change: an obstacle appears or goes (near a desk or anywhere), part of a desk is seen,
     // or the unknown corner is explored a little.
-    const double u = geometry::uniform01(rng);
-    const int x = 1 + static_cast<int>(geometry::uniform01(rng) * (room.grid.width - 2));
-    const int y = 1 + static_cast<int>(geometry::uniform01(rng) * (room.grid.height - 2));
+    const double u = coseek::uniform01(rng);
+    const int x = 1 + static_cast<int>(coseek::uniform01(rng) * (room.grid.width - 2));
+    const int y = 1 + static_cast<int>(coseek::uniform01(rng) * (room.grid.height - 2));
     if (u < 0.4) {
       for (int dy = 0; dy < 3; ++dy) {
         for (int dx = 0; dx < 3; ++dx) {
@@ -108,8 +108,8 @@ TEST(ActionPlanningCache, SameChoiceWithCallerSpeedsAndViewpointCache) {
       const Eigen::Vector2d p = room.desks[step % 3].first;
       room.map.mark_disc(p, 0.1 * (step % 7), mapping::kSeenByRobot);
     }
-    const Eigen::Vector2d robot(1.0 + 10.0 * geometry::uniform01(rng),
-                                1.0 + 6.0 * geometry::uniform01(rng));
+    const Eigen::Vector2d robot(1.0 + 10.0 * coseek::uniform01(rng),
+                                1.0 + 6.0 * coseek::uniform01(rng));
     const geometry::SpeedMap speeds(room.grid, room.occupancy(), so);
     PlanningInput plain{&room.map, {}, robot, nullptr};
     PlanningInput helped = plain;

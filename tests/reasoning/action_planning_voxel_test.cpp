@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <string>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/reasoning/action_planning.hpp"
 
@@ -187,8 +187,8 @@ TEST(ActionPlanningVoxels, MatchesAnExactSegmentBoxTestOnRandomBoxes) {
   opt.max_view_range_m = 100.0;
   opt.horizontal_fov_rad = 2.0 * geometry::kPi + 0.1;  // every direction in the frustum
   opt.vertical_fov_rad = 2.0 * geometry::kPi;
-  geometry::Rng rng(geometry::derive_seed(7, "voxel-occlusion-test"));
-  auto u = [&](double lo, double hi) { return lo + (hi - lo) * geometry::uniform01(rng); };
+  coseek::Rng rng(coseek::derive_seed(7, "voxel-occlusion-test"));
+  auto u = [&](double lo, double hi) { return lo + (hi - lo) * coseek::uniform01(rng); };
   std::size_t hidden_total = 0;
   for (int trial = 0; trial < 12; ++trial) {
     Office o(0.013);  // desk-cell centres off the voxel faces: no ray ends on a box face

@@ -6,7 +6,7 @@
 
 #include <functional>
 
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/random.hpp"
 
 namespace coseek::reasoning {
 namespace {
@@ -20,17 +20,17 @@ std::ostream& operator<<(std::ostream& os, const PolicyCase& c) { return os << c
 
 // Random candidate sets of 0..5 routes over desks scattered in a 10 m square.
 std::vector<RouteCandidate> random_routes(std::uint64_t seed) {
-  geometry::Rng rng(geometry::derive_seed(seed, "policy-contract"));
-  const int n = static_cast<int>(geometry::uniform01(rng) * 6.0);
+  coseek::Rng rng(coseek::derive_seed(seed, "policy-contract"));
+  const int n = static_cast<int>(coseek::uniform01(rng) * 6.0);
   std::vector<RouteCandidate> out;
   for (int i = 0; i < n; ++i) {
     RouteCandidate c;
-    const int stops = 1 + static_cast<int>(geometry::uniform01(rng) * 3.0);
+    const int stops = 1 + static_cast<int>(coseek::uniform01(rng) * 3.0);
     for (int k = 0; k < stops; ++k) {
       c.steps.push_back(RouteStep::desk(Place::desk(DeskInfo{
-          10 * i + k, {10.0 * geometry::uniform01(rng), 10.0 * geometry::uniform01(rng)}, false})));
+          10 * i + k, {10.0 * coseek::uniform01(rng), 10.0 * coseek::uniform01(rng)}, false})));
     }
-    c.deviation_s = 4.0 * geometry::uniform01(rng);
+    c.deviation_s = 4.0 * coseek::uniform01(rng);
     out.push_back(std::move(c));
   }
   return out;

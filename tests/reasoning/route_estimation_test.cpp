@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <functional>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 
 namespace coseek::reasoning {
 namespace {
@@ -319,18 +319,18 @@ Judged judge(const std::vector<RouteStep>& steps, const EstimationProblem& p,
 TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
   std::size_t total_candidates = 0, through_unknown = 0;
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    geometry::Rng rng(geometry::derive_seed(seed, "estimation-reference"));
+    coseek::Rng rng(coseek::derive_seed(seed, "estimation-reference"));
     EstimationProblem p;
     p.origin = kPrev;
     p.destination = kNow;
-    p.elapsed_s = 8.0 + 8.0 * geometry::uniform01(rng);
+    p.elapsed_s = 8.0 + 8.0 * coseek::uniform01(rng);
     std::vector<Place> all = {kPrev, kNow};
     for (int i = 0; i < 4; ++i) {
-      p.desks.push_back(desk(i, 10.0 * geometry::uniform01(rng), 6.0 * geometry::uniform01(rng)));
+      p.desks.push_back(desk(i, 10.0 * coseek::uniform01(rng), 6.0 * coseek::uniform01(rng)));
       all.push_back(Place::desk(p.desks.back()));
     }
     for (int i = 0; i < 2; ++i) {
-      p.frontiers.push_back(frontier(i, 2.0 + 6.0 * geometry::uniform01(rng), 2.0));
+      p.frontiers.push_back(frontier(i, 2.0 + 6.0 * coseek::uniform01(rng), 2.0));
       all.push_back(Place::frontier(p.frontiers.back()));
     }
     StraightLineTravelTimes line(2.0);
@@ -338,7 +338,7 @@ TEST(RouteEstimation, MatchesBruteForceReferenceOnRandomTables) {
     for (std::size_t a = 0; a < all.size(); ++a)
       for (std::size_t b = 0; b < a; ++b)
         table.set_time(all[a], all[b],
-                       line.time_s(all[a], all[b]) * (1.0 + 0.5 * geometry::uniform01(rng)));
+                       line.time_s(all[a], all[b]) * (1.0 + 0.5 * coseek::uniform01(rng)));
     RouteEstimationOptions o;
     o.desk_search_time_s = 1.5;
     o.direct_route_is_candidate = false;

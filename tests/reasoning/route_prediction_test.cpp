@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::reasoning {
 namespace {

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek::reasoning {
 namespace {

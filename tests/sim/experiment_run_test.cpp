@@ -22,7 +22,7 @@ TEST(ExperimentRun, TinyExperimentWithTheRealRun) {
   scene.targets.count = 1;
   ExperimentOptions o;
   o.trials = 2;
-  o.conditions = {Condition::kNone, Condition::kBidirectional};
+  o.conditions = {robot::Condition::kNone, robot::Condition::kBidirectional};
   o.jobs = 2;
   o.plots = false;
   o.run.time_cap_s = 900.0;  // the default cap; bidirectional dialogue can take minutes
@@ -41,11 +41,11 @@ TEST(ExperimentRun, TinyExperimentWithTheRealRun) {
   }
   RunOptions direct = o.run;
   direct.seed = trial_seed(o.seed, 1);
-  direct.condition = Condition::kBidirectional;
+  direct.condition = robot::Condition::kBidirectional;
   const RunMetrics m = run_search(scene, direct).metrics;
   const TrialRow& row = t.rows[3];
   ASSERT_EQ(row.trial, 1);
-  ASSERT_EQ(row.condition, Condition::kBidirectional);
+  ASSERT_EQ(row.condition, robot::Condition::kBidirectional);
   for (std::size_t i = 0; i < t.metrics.size(); ++i) {
     EXPECT_EQ(row.values[i], metric_value(m, t.metrics[i])) << t.metrics[i];
   }

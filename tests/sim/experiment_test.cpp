@@ -15,8 +15,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 #include "coseek/sim/experiment.hpp"
 #include "coseek/sim/statistics.hpp"
 #include "datasets/test_dirs.hpp"
@@ -29,17 +29,17 @@ using test::file_bytes;
 using test::scratch_dir;
 
 // Mean effect of each condition on duplicates and distance (communication lowers both).
-double condition_effect(Condition c) {
+double condition_effect(robot::Condition c) {
   switch (c) {
-    case Condition::kNone:
+    case robot::Condition::kNone:
       return 3.0;
-    case Condition::kRobotOnly:
+    case robot::Condition::kRobotOnly:
       return 1.5;
-    case Condition::kHumanOnly:
+    case robot::Condition::kHumanOnly:
       return 1.0;
-    case Condition::kBidirectional:
+    case robot::Condition::kBidirectional:
       return 1.2;
-    case Condition::kOracle:
+    case robot::Condition::kOracle:
       return 0.5;
   }
   return 0.0;
@@ -48,22 +48,22 @@ double condition_effect(Condition c) {
 // The fake run: everything from the seed and the condition; a seed-dependent sleep so that runs
 // finish out of order on several threads.
 RunMetrics fake_trial(const Scene& scene, const RunOptions& o) {
-  geometry::Rng rng(geometry::derive_seed(o.seed, "fake"));
-  geometry::Rng per_condition(geometry::derive_seed(o.seed, to_string(o.condition)));
+  coseek::Rng rng(coseek::derive_seed(o.seed, "fake"));
+  coseek::Rng per_condition(coseek::derive_seed(o.seed, to_string(o.condition)));
   std::this_thread::sleep_for(std::chrono::microseconds(o.seed % 1500));
   RunMetrics m;
   m.scene = scene.name;
   m.condition = o.condition;
   m.seed = o.seed;
-  const double base = 100.0 + 60.0 * geometry::uniform01(rng);  // the trial's difficulty
-  m.time_s = base + 10.0 * geometry::standard_normal(per_condition) +
-             (o.condition == Condition::kBidirectional ? 8.0 : 0.0);
+  const double base = 100.0 + 60.0 * coseek::uniform01(rng);  // the trial's difficulty
+  m.time_s = base + 10.0 * coseek::standard_normal(per_condition) +
+             (o.condition == robot::Condition::kBidirectional ? 8.0 : 0.0);
   m.completed = m.time_s < 150.0;
   m.targets = 3;
   m.duplicate_searches = static_cast<int>(
-      std::lround(condition_effect(o.condition) + geometry::uniform01(per_condition)));
+      std::lround(condition_effect(o.condition) + coseek::uniform01(per_condition)));
   m.total_distance_m = 0.8 * base + 10.0 * condition_effect(o.condition) +
-                       5.0 * geometry::standard_normal(per_condition);
+                       5.0 * coseek::standard_normal(per_condition);
   m.robot_distance_m = 0.4 * m.total_distance_m;
   m.human_distance_m = m.total_distance_m - m.robot_distance_m;
   m.questions_robot_to_human = robot_may_ask(o.condition) ? 2 : 0;
@@ -141,7 +141,7 @@ TEST(Experiment, PairedSeedsAndJobsInvariance) {
   const TrialTable t = parse_trials_csv(file_bytes(root / "j1" / "trials.csv"), "trials.csv");
   ASSERT_EQ(t.rows.size(), 30u);
   EXPECT_EQ(t.metrics, experiment_metric_names());
-  const std::vector<Condition> conditions = all_conditions();
+  const std::vector<robot::Condition> conditions = robot::all_conditions();
   std::set<std::uint64_t> seeds;
   for (std::size_t k = 0; k < t.rows.size(); ++k) {
     const TrialRow& row = t.rows[k];
@@ -163,7 +163,8 @@ TEST(Experiment, PairedSeedsAndJobsInvariance) {
 TEST(Experiment, ShardsMergedEqualUnsharded) {
   const fs::path root = scratch_dir("experiment_shards");
   ExperimentOptions o = small_options(7);
-  o.conditions = {Condition::kNone, Condition::kRobotOnly, Condition::kBidirectional};
+  o.conditions = {robot::Condition::kNone, robot::Condition::kRobotOnly,
+                  robot::Condition::kBidirectional};
   o.jobs = 2;
   (void)run_experiment(office(), o, root / "full", fake_trial);
   std::vector<fs::path> shards;
@@ -184,7 +185,7 @@ TEST(Experiment, ShardsMergedEqualUnsharded) {
 TEST(Experiment, MergeRefusesOtherExperimentsDuplicatesAndGaps) {
   const fs::path root = scratch_dir("experiment_merge_refuses");
   ExperimentOptions o = small_options(4);
-  o.conditions = {Condition::kNone, Condition::kHumanOnly};
+  o.conditions = {robot::Condition::kNone, robot::Condition::kHumanOnly};
   o.shard = {1, 2};
   (void)run_experiment(office(), o, root / "a1", fake_trial);
   o.shard = {2, 2};
@@ -196,7 +197,7 @@ TEST(Experiment, MergeRefusesOtherExperimentsDuplicatesAndGaps) {
   other_options.run.person.speed_mps = 1.2;
   (void)run_experiment(office(), other_options, root / "faster", fake_trial);
   ExperimentOptions other_conditions = o;
-  other_conditions.conditions = {Condition::kNone, Condition::kRobotOnly};
+  other_conditions.conditions = {robot::Condition::kNone, robot::Condition::kRobotOnly};
   (void)run_experiment(office(), other_conditions, root / "robot", fake_trial);
 
   const MergeOptions no_plots{false, {}, {}};
@@ -253,7 +254,7 @@ TEST(Experiment, SummaryJsonSchemaAndNumbers) {
   for (const auto& [name, _] : j["conditions"].items()) names.push_back(name);
   EXPECT_EQ(names, (std::vector<std::string>{"none", "robot_only", "human_only", "bidirectional",
                                              "oracle"}));
-  const auto values = [&](Condition c, const std::string& metric) {
+  const auto values = [&](robot::Condition c, const std::string& metric) {
     std::vector<double> v;
     const std::size_t m = static_cast<std::size_t>(
         std::find(t.metrics.begin(), t.metrics.end(), metric) - t.metrics.begin());
@@ -262,7 +263,7 @@ TEST(Experiment, SummaryJsonSchemaAndNumbers) {
     }
     return v;
   };
-  for (const Condition c : all_conditions()) {
+  for (const robot::Condition c : robot::all_conditions()) {
     const auto& per_metric = j["conditions"][to_string(c)];
     for (const std::string& metric : experiment_metric_names()) {
       ASSERT_TRUE(per_metric.contains(metric)) << metric;
@@ -296,8 +297,8 @@ TEST(Experiment, SummaryJsonSchemaAndNumbers) {
   }
   // The thesis's tests: pooled, df = n1 + n2 - 2; paired df = n - 1; numbers recomputed.
   const auto& u = tests["unpaired"]["human_only"]["total_distance_m"];
-  const TTestResult ref = unpaired_t_test(values(Condition::kNone, "total_distance_m"),
-                                          values(Condition::kHumanOnly, "total_distance_m"));
+  const TTestResult ref = unpaired_t_test(values(robot::Condition::kNone, "total_distance_m"),
+                                          values(robot::Condition::kHumanOnly, "total_distance_m"));
   EXPECT_EQ(u["df"].get<double>(), 22.0);
   EXPECT_DOUBLE_EQ(u["t"].get<double>(), ref.t);
   EXPECT_DOUBLE_EQ(u["p_one_sided"].get<double>(), ref.p_one_sided);
@@ -306,8 +307,8 @@ TEST(Experiment, SummaryJsonSchemaAndNumbers) {
   EXPECT_EQ(u["mark"], "**");
   const auto& p = tests["paired"]["human_only"]["total_distance_m"];
   EXPECT_EQ(p["df"].get<double>(), 11.0);
-  const TTestResult pref = paired_t_test(values(Condition::kNone, "total_distance_m"),
-                                         values(Condition::kHumanOnly, "total_distance_m"));
+  const TTestResult pref = paired_t_test(values(robot::Condition::kNone, "total_distance_m"),
+                                         values(robot::Condition::kHumanOnly, "total_distance_m"));
   EXPECT_DOUBLE_EQ(p["t"].get<double>(), pref.t);
   // Pairing removes the trial's difficulty (0.8 * base, base spread 60 s): a larger t.
   EXPECT_GT(pref.t, ref.t);
@@ -326,16 +327,16 @@ TEST(Experiment, FailedRunLeavesNoOutput) {
   o.jobs = 2;
   const std::uint64_t bad_seed = trial_seed(o.seed, 3);
   const auto failing = [&](const Scene& s, const RunOptions& ro) {
-    if (ro.seed == bad_seed && ro.condition == Condition::kHumanOnly) {
+    if (ro.seed == bad_seed && ro.condition == robot::Condition::kHumanOnly) {
       throw std::runtime_error("run 3 failed");
     }
     return fake_trial(s, ro);
   };
   EXPECT_THROW((void)run_experiment(office(), o, root / "out", failing), std::runtime_error);
   EXPECT_FALSE(fs::exists(root / "out"));
-  o.conditions = {Condition::kNone, Condition::kNone};
+  o.conditions = {robot::Condition::kNone, robot::Condition::kNone};
   EXPECT_THROW((void)run_experiment(office(), o, root / "out", fake_trial), Error);
-  o.conditions = {Condition::kNone};
+  o.conditions = {robot::Condition::kNone};
   o.trials = 0;
   EXPECT_THROW((void)run_experiment(office(), o, root / "out", fake_trial), Error);
 }
@@ -343,8 +344,8 @@ TEST(Experiment, FailedRunLeavesNoOutput) {
 TEST(Experiment, CsvRoundTripAndErrors) {
   TrialTable t;
   t.metrics = {"time_s", "total_distance_m"};
-  t.rows.push_back({0, 123, Condition::kNone, {156.33, 0.1 + 0.2}});
-  t.rows.push_back({1, 18446744073709551615ULL, Condition::kOracle, {1e-300, 12345678.9}});
+  t.rows.push_back({0, 123, robot::Condition::kNone, {156.33, 0.1 + 0.2}});
+  t.rows.push_back({1, 18446744073709551615ULL, robot::Condition::kOracle, {1e-300, 12345678.9}});
   const std::string csv = trials_to_csv(t);
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "trial,seed,condition,time_s,total_distance_m");
   const TrialTable back = parse_trials_csv(csv, "t.csv");
@@ -383,7 +384,7 @@ TEST(Experiment, OptionsHash) {
   EXPECT_EQ(options_hash(load_run_options({}, {"person.speed_mps=1.0"})), options_hash(a));
   EXPECT_NE(options_hash(load_run_options({}, {"person.speed_mps=1.1"})), options_hash(a));
   b.seed = 99;  // per run, not part of the experiment's options
-  b.condition = Condition::kOracle;
+  b.condition = robot::Condition::kOracle;
   EXPECT_EQ(options_hash(a), options_hash(b));
   b.robot.camera_rate_hz = 1.0;
   EXPECT_NE(options_hash(a), options_hash(b));
@@ -402,8 +403,8 @@ bool have_matplotlib() {
 TEST(Experiment, BoxPlots) {
   const fs::path root = scratch_dir("experiment_plots");
   ExperimentOptions o = small_options(5);
-  o.conditions = {Condition::kNone, Condition::kRobotOnly, Condition::kHumanOnly,
-                  Condition::kBidirectional};
+  o.conditions = {robot::Condition::kNone, robot::Condition::kRobotOnly,
+                  robot::Condition::kHumanOnly, robot::Condition::kBidirectional};
   o.plots = true;
   o.plot_script = fs::path(COSEEK_SOURCE_DIR) / "scripts" / "plot_experiment.py";
   // No interpreter: a warning, the tables all the same.

@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coseek/core/error.hpp"
 #include "coseek/geometry/angles.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/sim/primitives.hpp"
 
 namespace coseek::sim {

@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <map>
 
+#include "coseek/core/error.hpp"
 #include "coseek/datasets/scene_truth.hpp"
 #include "coseek/datasets/tum.hpp"
-#include "coseek/geometry/error.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "datasets/test_dirs.hpp"
 

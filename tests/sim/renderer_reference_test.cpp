@@ -9,8 +9,8 @@
 #include <limits>
 #include <vector>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/sensor_poses.hpp"
@@ -104,7 +104,7 @@ TEST(RendererReference, OfficeFramesMatchBruteForceRayCasting) {
   std::size_t pixels = 0, label_mismatch = 0, depth_checked = 0;
   std::size_t curved = 0;
   for (const Eigen::Isometry3d& pose : poses) {
-    geometry::Rng rng(1);
+    coseek::Rng rng(1);
     const perception::RgbdFrame f = renderer.render_rgbd(pose, 0.0, rng);
     const Eigen::Vector3d o = pose.translation();
     for (int v = 0; v < k.height; ++v) {

@@ -15,8 +15,8 @@
 #include <thread>
 #include <vector>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/sensor_poses.hpp"
@@ -99,7 +99,7 @@ TEST(Renderer, WallAtKnownDistanceHasConstantDepth) {
   const double d = 3.0;
   const ScenePrimitives prims = build_primitives(wall_facing_camera(d), {});
   const Renderer renderer(prims, noiseless_camera());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Eigen::Isometry3d pose = camera_along_x();
   const perception::RgbdFrame f = renderer.render_rgbd(pose, 1.5, rng);
   const perception::CameraIntrinsics& k = f.intrinsics;
@@ -147,7 +147,7 @@ TEST(Renderer, ImageSizesThatAreNotMultiplesOfTheTileAreFullyRendered) {
   CameraOptions cam = noiseless_camera();
   cam.intrinsics = perception::CameraIntrinsics::from_fov(101, 77, 58.0, 45.0);
   const Renderer renderer(build_primitives(wall_facing_camera(2.0, 10.0), {}), cam);
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
   ASSERT_EQ(f.depth_m.size(), 101u * 77u);
   for (int v = 0; v < 77; ++v) {
@@ -162,7 +162,7 @@ TEST(Renderer, DepthOutsideRangeIsZeroButColourAndLabelRemain) {
   for (const double d : {0.3, 4.0}) {
     const ScenePrimitives prims = build_primitives(wall_facing_camera(d, 6.0), {});
     const Renderer renderer(prims, noiseless_camera());
-    geometry::Rng rng(1);
+    coseek::Rng rng(1);
     const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
     const std::size_t p = f.pixel(320, 200);
     EXPECT_EQ(f.labels[p], make_label(ElementKind::kWall, 0)) << d;
@@ -183,7 +183,7 @@ TEST(Renderer, NothingHitGivesEmptyPixels) {
   // Looking up into an empty sky: no geometry, no depth, label 0, black.
   const ScenePrimitives prims = build_primitives(wall_facing_camera(2.0), {});
   const Renderer renderer(prims, noiseless_camera());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const perception::RgbdFrame f =
       renderer.render_rgbd(camera_pose(Pose2{0.0, 0.0, kPi}, 0.0, 0.5), 0.0, rng);
   const std::size_t p = f.pixel(320, 10);
@@ -202,7 +202,7 @@ TEST(Renderer, DeskEdgesProjectToTheirColumns) {
   desk.size_m = {1.2, 0.7};
   scene.desks.push_back(desk);
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
   const perception::CameraIntrinsics& k = f.intrinsics;
   const double u_left = k.cx - k.fx * 0.35 / 1.4, u_right = k.cx + k.fx * 0.35 / 1.4;
@@ -236,7 +236,7 @@ TEST(Renderer, LabelsIdentifyTargetAndPerson) {
   apple.radius_m = 0.04;
   apple.center = {1.8, 0.2, desk.top_height_m + apple.radius_m};
   const Renderer renderer(build_primitives(scene, {apple}), noiseless_camera());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Eigen::Isometry3d pose = camera_pose(Pose2{0.0, 0.0, 0.0}, 0.0, -0.3);
   perception::RgbdFrame f = renderer.render_rgbd(pose, 0.0, rng);
   const perception::CameraIntrinsics& k = f.intrinsics;
@@ -261,7 +261,7 @@ TEST(Renderer, LabelsIdentifyTargetAndPerson) {
 TEST(Renderer, SetPersonAddsMovesAndRemovesThePerson) {
   Scene scene = wall_facing_camera(5.0);
   Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Eigen::Isometry3d pose = camera_along_x();
   const PersonShape shape;
   // Pixel (320, 240) looks almost along +x at 1 m height: it meets the body cylinder.
@@ -326,7 +326,7 @@ TEST(Renderer, PersonBesideTheCameraIsCutAtTheImageEdge) {
   Scene scene = wall_facing_camera(5.0);
   Renderer renderer(build_primitives(scene, {}), noiseless_camera());
   renderer.set_person(Eigen::Vector2d(0.2, -0.25));
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
   EXPECT_EQ(label_kind(f.labels[f.pixel(639, 240)]), ElementKind::kPerson);
   EXPECT_EQ(label_kind(f.labels[f.pixel(0, 240)]), ElementKind::kWall);
@@ -370,7 +370,7 @@ TEST(Laser, BoxRoomRangesMatchTheAnalyticOnes) {
   Scene scene;
   add_room(scene, -2.0, -1.5, 3.0, 2.0);
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Pose2 laser{0.2, -0.3, 0.7};
   const mapping::LaserScan s = renderer.scan(laser, 2.0, rng);
   ASSERT_EQ(s.ranges_m.size(), 1081u);
@@ -400,7 +400,7 @@ TEST(Laser, BeamsUnderADeskSeeOnlyTheLegs) {
   desk.size_m = {1.2, 0.7};
   scene.desks.push_back(desk);
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Pose2 laser{0.0, 0.0, 0.0};
   const mapping::LaserScan s = renderer.scan(laser, 0.0, rng);
   const double inset_x = 0.5 * desk.size_m.x() - 0.5 * desk.leg_width_m - 0.02;
@@ -449,7 +449,7 @@ TEST(Laser, OpenDoorwayGivesNoReturn) {
   scene.walls.push_back(make_wall({2.0, 2.0}, {-2.0, 2.0}));
   scene.walls.push_back(make_wall({-2.0, 2.0}, {-2.0, -2.0}));
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const Pose2 laser{0.0, 0.1, 0.0};
   const mapping::LaserScan s = renderer.scan(laser, 0.0, rng);
   const double h = 0.5 * kWallThickness;
@@ -485,7 +485,7 @@ TEST(Laser, TooCloseIsInvalidAndBeyondMaxIsNoReturn) {
   LaserOptions opts = noiseless_laser();
   opts.range_max_m = 0.9;
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera(), opts);
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   // 0.02 m from the +x wall's face.
   const mapping::LaserScan s = renderer.scan(Pose2{0.93, 0.0, 0.0}, 0.0, rng);
   EXPECT_TRUE(std::isnan(s.ranges_m[540]));
@@ -499,7 +499,7 @@ TEST(Noise, DepthErrorFollowsTheAxialModel) {
   CameraOptions cam;
   for (const double d : {0.8, 1.5, 2.5, 3.2}) {
     const Renderer renderer(build_primitives(wall_facing_camera(d, 10.0), {}), cam);
-    geometry::Rng rng(geometry::derive_seed(5, "depth-noise"));
+    coseek::Rng rng(coseek::derive_seed(5, "depth-noise"));
     const perception::RgbdFrame f = renderer.render_rgbd(camera_along_x(), 0.0, rng);
     double sum = 0.0, sum2 = 0.0;
     std::size_t n = 0;
@@ -526,7 +526,7 @@ TEST(Noise, LaserErrorHasItsSigma) {
   const LaserOptions opts;
   const Renderer renderer(build_primitives(scene, {}), noiseless_camera(), opts);
   const Renderer exact(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
-  geometry::Rng rng(geometry::derive_seed(9, "laser"));
+  coseek::Rng rng(coseek::derive_seed(9, "laser"));
   const Pose2 laser{0.2, -0.3, 0.7};
   const mapping::LaserScan truth = exact.scan(laser, 0.0, rng);
   double sum = 0.0, sum2 = 0.0;
@@ -567,8 +567,8 @@ TEST(Noise, SameSeedSameFramesDifferentSeedsDiffer) {
   Renderer renderer(build_primitives(scene, {}));
   renderer.set_person(Eigen::Vector2d(3.0, 2.0));
   const Eigen::Isometry3d pose = camera_pose(Pose2{1.0, 1.0, 0.8}, 0.0, -0.4);
-  geometry::Rng a(geometry::derive_seed(1, "camera")), b(geometry::derive_seed(1, "camera"));
-  geometry::Rng c(geometry::derive_seed(2, "camera"));
+  coseek::Rng a(coseek::derive_seed(1, "camera")), b(coseek::derive_seed(1, "camera"));
+  coseek::Rng c(coseek::derive_seed(2, "camera"));
   const perception::RgbdFrame fa = renderer.render_rgbd(pose, 0.0, a);
   const perception::RgbdFrame fb = renderer.render_rgbd(pose, 0.0, b);
   const perception::RgbdFrame fc = renderer.render_rgbd(pose, 0.0, c);
@@ -589,14 +589,14 @@ TEST(Renderer, ReusedFrameAndConcurrentCallsGiveIdenticalResults) {
   Renderer renderer(build_primitives(scene, {}));
   renderer.set_person(Eigen::Vector2d(3.0, 2.0));
   const Eigen::Isometry3d pose = camera_pose(Pose2{1.0, 1.0, 0.8}, 0.2, -0.3);
-  geometry::Rng r0(7);
+  coseek::Rng r0(7);
   const perception::RgbdFrame reference = renderer.render_rgbd(pose, 0.0, r0);
   const mapping::LaserScan reference_scan = renderer.scan(Pose2{1.0, 1.0, 0.8}, 0.0, r0);
 
   perception::RgbdFrame reused;
-  geometry::Rng r1(7);
+  coseek::Rng r1(7);
   renderer.render_rgbd(camera_pose(Pose2{4.0, 2.0, 2.0}, 0.0, 0.0), 0.0, r1, reused);
-  geometry::Rng r2(7);
+  coseek::Rng r2(7);
   renderer.render_rgbd(pose, 0.0, r2, reused);
   EXPECT_EQ(reused.depth_m, reference.depth_m);
   EXPECT_EQ(reused.rgb, reference.rgb);
@@ -609,7 +609,7 @@ TEST(Renderer, ReusedFrameAndConcurrentCallsGiveIdenticalResults) {
   for (int t = 0; t < 2; ++t) {
     threads.emplace_back([&, t] {
       for (int rep = 0; rep < 3; ++rep) {
-        geometry::Rng rng(7);
+        coseek::Rng rng(7);
         frames[t] = renderer.render_rgbd(pose, 0.0, rng);
         scans[t] = renderer.scan(Pose2{1.0, 1.0, 0.8}, 0.0, rng);
       }
@@ -648,7 +648,7 @@ TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytes) {
       camera_pose(Pose2{4.5, 1.5, 2.4}, -0.3, -0.6)};
   std::size_t curved = 0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    geometry::Rng ra(11 + i), rb(11 + i);
+    coseek::Rng ra(11 + i), rb(11 + i);
     const perception::RgbdFrame a = baseline.render_rgbd(poses[i], 0.0, ra);
     const perception::RgbdFrame b = fast.render_rgbd(poses[i], 0.0, rb);
     ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
@@ -680,7 +680,7 @@ TEST(Renderer, BaselineAndAvx2KernelsGiveTheSameBytesAtOddWidths) {
       Renderer fast(primitives, cam);
       for (Renderer* r : {&baseline, &fast}) r->set_person(Eigen::Vector2d(3.0, 2.2));
       const Eigen::Isometry3d pose = camera_pose(Pose2{2.5, 2.0, 0.3}, 0.2, -0.1);
-      geometry::Rng ra(5), rb(5);
+      coseek::Rng ra(5), rb(5);
       const perception::RgbdFrame a = baseline.render_rgbd(pose, 0.0, ra);
       const perception::RgbdFrame b = fast.render_rgbd(pose, 0.0, rb);
       ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
@@ -704,7 +704,7 @@ TEST(Laser, KeptBeamDirectionsGiveTheScansOfAFreshThread) {
   Renderer renderer(build_primitives(scene, {}), noiseless_camera(), noiseless_laser());
   const std::vector<Pose2> poses = {{1.0, 1.0, 0.3}, {1.0, 1.0, 0.3}, {2.0, 1.5, 0.3},
                                     {2.0, 1.5, 1.2}, {1.0, 1.0, 0.3}, {3.0, 2.0, -2.0}};
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   for (const Pose2& p : poses) {
     const mapping::LaserScan kept = renderer.scan(p, 0.0, rng);
     mapping::LaserScan fresh;
@@ -726,7 +726,7 @@ TEST(Renderer, MovedRendererStillRenders) {
   const Scene scene = small_office();
   Renderer a(build_primitives(scene, {}), noiseless_camera());
   Renderer b(std::move(a));
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   const perception::RgbdFrame f =
       b.render_rgbd(camera_pose(Pose2{1.0, 1.0, 0.8}, 0.0, 0.0), 0.0, rng);
   EXPECT_GT(std::count_if(f.depth_m.begin(), f.depth_m.end(), [](float z) { return z > 0; }), 1000);

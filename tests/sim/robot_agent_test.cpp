@@ -1,4 +1,4 @@
-#include "coseek/sim/robot_agent.hpp"
+#include "coseek/robot/robot_agent.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,8 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/angles.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/sensors.hpp"
@@ -23,6 +23,16 @@
 
 namespace coseek::sim {
 namespace {
+
+using robot::OracleFeed;
+using robot::RobotAgent;
+using robot::RobotOptions;
+using robot::RobotQuestion;
+using robot::RobotReply;
+using robot::RobotSearchedDesk;
+using robot::RobotSensors;
+using robot::RobotStepResult;
+using robot::RobotTiming;
 
 Wall wall(double x0, double y0, double x1, double y1) {
   Wall w;
@@ -65,7 +75,7 @@ class RenderSensors final : public RobotSensors {
  public:
   RenderSensors(const Scene& scene, std::uint64_t seed, CameraOptions camera = {})
       : renderer_(build_primitives(scene, place_targets(scene, seed)), camera),
-        rng_(geometry::derive_seed(seed, "sensors")) {}
+        rng_(coseek::derive_seed(seed, "sensors")) {}
 
   mapping::LaserScan scan(const geometry::Pose2& base, double time_s) override {
     return renderer_.scan(base, time_s, rng_);
@@ -107,7 +117,7 @@ class RenderSensors final : public RobotSensors {
 
  private:
   Renderer renderer_;
-  geometry::Rng rng_;
+  coseek::Rng rng_;
   perception::RgbdFrame frame_;
   int frames_ = 0;
 };
@@ -137,8 +147,8 @@ const Exploration& exploration() {
     e->targets = place_targets(e->scene, seed);
     RenderSensors sensors(e->scene, seed);
     RobotOptions o;
-    e->robot = std::make_unique<RobotAgent>(e->scene.robot_start, Condition::kNone, o,
-                                            geometry::derive_seed(seed, "robot"), &e->log);
+    e->robot = std::make_unique<RobotAgent>(e->scene.robot_start, robot::Condition::kNone, o,
+                                            coseek::derive_seed(seed, "robot"), &e->log);
     // The true free floor for a 0.2 m disc (the planner inflates by 0.25 m).
     NavigationOptions nav_options;
     nav_options.robot_radius_m = 0.2;
@@ -248,7 +258,7 @@ std::size_t searched_from_above(double camera_x_offset_m) {
   cam.linear() = r;
   cam.translation() = Eigen::Vector3d(d.center.x() + camera_x_offset_m, d.center.y(), 2.5);
   sensors.fixed_camera = cam;
-  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 3, nullptr);
+  RobotAgent robot(s.robot_start, robot::Condition::kNone, RobotOptions{}, 3, nullptr);
   std::size_t searched = 0;
   for (int k = 0; k < 60; ++k) searched += robot.step(0.1 * k, 0.1, sensors).searched_desks.size();
   // The desk is detected either way.
@@ -296,7 +306,7 @@ TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
   EventLog log;
   RobotOptions o;
   o.ask_cooldown_s = 5.0;  // the prediction question at the start must not block the estimation's
-  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, o, 5, &log);
   std::vector<RobotQuestion> asked;
   for (int k = 0; k < 300; ++k) {
     const double t = 0.1 * k;
@@ -332,7 +342,7 @@ TEST(RobotAgent, EstimatesThePersonsRouteAndAsksWhenItMayAsk) {
   RenderSensors sensors2(s, 5);
   sensors2.person_ahead = sensors.person_ahead;
   EventLog log2;
-  RobotAgent quiet(s.robot_start, Condition::kNone, RobotOptions{}, 5, &log2);
+  RobotAgent quiet(s.robot_start, robot::Condition::kNone, RobotOptions{}, 5, &log2);
   for (int k = 0; k < 200; ++k) {
     (void)quiet.step(0.1 * k, 0.1, sensors2);
   }
@@ -373,7 +383,7 @@ TEST(RobotAgent, EstimationQuestionWaitsOutTheCooldown) {
   sensors.person_ahead = [](double t) { return t < 1.0 || t >= 15.0; };
   EventLog log;
   const RobotOptions o;
-  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, o, 5, &log);
   std::vector<std::pair<double, RobotQuestion>> asked;
   for (int k = 0; k < 450; ++k) {
     const double t = 0.1 * k;
@@ -406,7 +416,7 @@ TEST(RobotAgent, OracleMarksThePersonsDesks) {
   const Scene s = room();
   RenderSensors sensors(s, 9);
   EventLog log;
-  RobotAgent robot(s.robot_start, Condition::kOracle, RobotOptions{}, 9, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kOracle, RobotOptions{}, 9, &log);
   const Desk& d1 = *s.find_desk(1);
   const Desk& d2 = *s.find_desk(2);
   auto outline = [](const Desk& d) {
@@ -453,7 +463,7 @@ struct HalfSeenDesk {
   int desk_id = 0;  // the robot's id of desk 1
 };
 
-std::unique_ptr<HalfSeenDesk> half_seen_desk(Condition condition) {
+std::unique_ptr<HalfSeenDesk> half_seen_desk(robot::Condition condition) {
   auto h = std::make_unique<HalfSeenDesk>();
   h->scene.targets.fixed.clear();
   h->scene.targets.count = 0;
@@ -479,7 +489,7 @@ std::unique_ptr<HalfSeenDesk> half_seen_desk(Condition condition) {
 // half_seen_desk in human_only, then the person north of desk 1 asks "Have you searched there?"
 // toward it at 6 s: answered No, the desk is left to the person (left_to_person).
 std::unique_ptr<HalfSeenDesk> half_seen_desk_left_to_person(bool& left_to_person) {
-  auto h = half_seen_desk(Condition::kHumanOnly);
+  auto h = half_seen_desk(robot::Condition::kHumanOnly);
   left_to_person = false;
   if (h->desk_id == 0) return h;
   const Desk& d1 = *h->scene.find_desk(1);
@@ -492,7 +502,7 @@ std::unique_ptr<HalfSeenDesk> half_seen_desk_left_to_person(bool& left_to_person
 }
 
 TEST(RobotAgent, PersonsQuestionAnsweredNoLeavesThePointedDeskToThePerson) {
-  auto h = half_seen_desk(Condition::kHumanOnly);
+  auto h = half_seen_desk(robot::Condition::kHumanOnly);
   ASSERT_NE(h->desk_id, 0);
   RobotAgent& robot = *h->robot;
   const Desk& d1 = *h->scene.find_desk(1);
@@ -531,7 +541,7 @@ TEST(RobotAgent, QuestionCooldownCountsFromTheEndOfTheDialogue) {
   EventLog log;
   RobotOptions o;
   o.told_intention_max_s = 0.0;  // no answer holds: every prediction may be asked about again
-  RobotAgent robot(s.robot_start, Condition::kRobotOnly, o, 5, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, o, 5, &log);
   std::vector<double> asked_s;
   std::optional<RobotQuestion> talking;
   double talk_end_s = 0.0;
@@ -611,7 +621,7 @@ TEST(RobotAgent, StaySeenBeforeItsDeskWasDetectedCountsOnceItIs) {
     return t >= 5.0 && t < 8.0 ? above : looking_south_up();
   };
   EventLog log;
-  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 4, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kNone, RobotOptions{}, 4, &log);
   std::optional<int> desks_at_5s;
   for (int k = 0; k < 90; ++k) {
     const double t = 0.1 * k;
@@ -644,7 +654,7 @@ TEST(RobotAgent, StandingStillToTalkIsNoSearch) {
   const Eigen::Isometry3d above = above_desk_1(s);
   sensors.camera_at = [above](double t) { return t < 3.0 ? above : looking_south_up(); };
   EventLog log;
-  RobotAgent robot(s.robot_start, Condition::kNone, RobotOptions{}, 4, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kNone, RobotOptions{}, 4, &log);
   for (int k = 0; k < 130; ++k) {
     const double t = 0.1 * k;
     robot.set_talking(t >= 3.0 && t < 9.0);
@@ -730,7 +740,7 @@ TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
   EventLog log;
   RobotOptions options;
   options.unseen_prediction_interval_s = 3.0;
-  RobotAgent robot(s.robot_start, Condition::kRobotOnly, options, 5, &log);
+  RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, options, 5, &log);
   for (int k = 0; k < 200; ++k) {
     const double t = 0.1 * k;
     (void)robot.step(t, 0.1, sensors);
@@ -768,8 +778,8 @@ TEST(RobotAgent, SameSeedSameLog) {
     const Scene s = room();
     RenderSensors sensors(s, seed);
     EventLog log;
-    RobotAgent robot(s.robot_start, Condition::kRobotOnly, RobotOptions{},
-                     geometry::derive_seed(seed, "robot"), &log);
+    RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, RobotOptions{},
+                     coseek::derive_seed(seed, "robot"), &log);
     for (int k = 0; k < 250; ++k) (void)robot.step(0.1 * k, 0.1, sensors);
     return log.text() + std::to_string(robot.pose().x) + " " + std::to_string(robot.pose().y);
   };

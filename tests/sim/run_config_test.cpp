@@ -4,12 +4,14 @@
 #include <string>
 
 #include "../datasets/test_dirs.hpp"
-#include "coseek/geometry/error.hpp"
-#include "coseek/sim/conditions.hpp"
-#include "coseek/sim/event_log.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/event_log.hpp"
+#include "coseek/robot/conditions.hpp"
 #include "coseek/sim/search_run.hpp"
 
 namespace sim = coseek::sim;
+namespace robot = coseek::robot;
+using coseek::EventLog;
 namespace fs = std::filesystem;
 
 namespace {
@@ -82,18 +84,18 @@ TEST(RunConfig, BadOverridesAreNamed) {
 }
 
 TEST(Conditions, NamesRoundTrip) {
-  for (const sim::Condition c : sim::all_conditions()) {
-    EXPECT_EQ(sim::parse_condition(sim::to_string(c)), c);
+  for (const robot::Condition c : robot::all_conditions()) {
+    EXPECT_EQ(robot::parse_condition(robot::to_string(c)), c);
   }
-  EXPECT_FALSE(sim::parse_condition("both").has_value());
-  EXPECT_TRUE(sim::robot_may_ask(sim::Condition::kBidirectional));
-  EXPECT_FALSE(sim::robot_may_ask(sim::Condition::kHumanOnly));
-  EXPECT_TRUE(sim::person_may_ask(sim::Condition::kHumanOnly));
-  EXPECT_FALSE(sim::person_may_ask(sim::Condition::kOracle));
+  EXPECT_FALSE(robot::parse_condition("both").has_value());
+  EXPECT_TRUE(robot::robot_may_ask(robot::Condition::kBidirectional));
+  EXPECT_FALSE(robot::robot_may_ask(robot::Condition::kHumanOnly));
+  EXPECT_TRUE(robot::person_may_ask(robot::Condition::kHumanOnly));
+  EXPECT_FALSE(robot::person_may_ask(robot::Condition::kOracle));
 }
 
 TEST(EventLog, LinesStartWithTimeAgentAndType) {
-  sim::EventLog log;
+  EventLog log;
   log.add(1.5, "robot", "decision", R"({"action": "frontier", "id": 3})");
   log.add(2.0, "world", "run-end");
   ASSERT_EQ(log.size(), 2u);

@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/scene_generator.hpp"

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/scene_generator.hpp"
 

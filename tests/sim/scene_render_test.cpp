@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/scene_render.hpp"
 

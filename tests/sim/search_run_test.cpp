@@ -21,6 +21,7 @@
 #include "coseek/sim/search_run.hpp"
 
 namespace sim = coseek::sim;
+namespace robot = coseek::robot;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
@@ -127,7 +128,7 @@ TEST(SearchRun, SmallSceneWithOneAppleFinishesAndMetricsMatchTheLog) {
 TEST(SearchRun, SameSeedSameBytes) {
   const sim::Scene scene = sim::parse_scene(kSmallScene, "small.yaml");
   sim::RunOptions o;
-  o.condition = sim::Condition::kBidirectional;
+  o.condition = robot::Condition::kBidirectional;
   o.seed = 11;
   o.time_cap_s = 120.0;
   const sim::RunResult a = sim::run_search(scene, o);
@@ -154,7 +155,7 @@ TEST(SearchRun, BadArgumentsExitTwo) {
 TEST(SearchRun, RobotSearchesSplitIntoChosenAndIncidental) {
   const sim::Scene scene = sim::load_scene(sim::resolve_scene("office"));
   sim::RunOptions o;
-  o.condition = sim::Condition::kNone;  // no approach or talk: the last decision is the action
+  o.condition = robot::Condition::kNone;  // no approach or talk: the last decision is the action
   o.seed = 11574918539667058871ULL;
   o.time_cap_s = 300.0;
   const sim::RunResult r = sim::run_search(scene, o);
@@ -201,7 +202,7 @@ class ShippedSceneRun : public ::testing::TestWithParam<std::string> {};
 TEST_P(ShippedSceneRun, CompletesWithoutError) {
   const sim::Scene scene = sim::load_scene(sim::resolve_scene(GetParam()));
   sim::RunOptions o;
-  o.condition = sim::Condition::kBidirectional;
+  o.condition = robot::Condition::kBidirectional;
   o.seed = 5;
   o.time_cap_s = 240.0;
   const sim::RunResult r = sim::run_search(scene, o);
@@ -224,7 +225,7 @@ TEST_P(GeneratedSceneRun, CompletesWithoutError) {
   g.seed = static_cast<std::uint64_t>(GetParam());
   const sim::Scene scene = sim::generate_scene(g);
   sim::RunOptions o;
-  const std::vector<sim::Condition> conditions = sim::all_conditions();
+  const std::vector<robot::Condition> conditions = robot::all_conditions();
   o.condition = conditions[static_cast<std::size_t>(GetParam()) % conditions.size()];
   o.seed = static_cast<std::uint64_t>(GetParam());
   o.time_cap_s = 90.0;

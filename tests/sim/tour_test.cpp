@@ -6,7 +6,7 @@
 #include <functional>
 #include <set>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "coseek/sim/primitives.hpp"
 #include "coseek/sim/sensors.hpp"
 
@@ -141,7 +141,7 @@ void check_tour(const Scene& scene) {
   CameraOptions quiet;
   quiet.depth_noise = false;
   const Renderer renderer(build_primitives(scene, {}), quiet);
-  geometry::Rng rng(1);
+  coseek::Rng rng(1);
   for (const Viewpoint& v : plan.viewpoints) {
     // The last sample standing at this viewpoint facing the desk.
     const TrajectorySample* at_view = nullptr;

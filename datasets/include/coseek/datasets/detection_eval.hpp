@@ -46,9 +46,6 @@ struct DeskEvaluation {
 [[nodiscard]] DeskEvaluation evaluate_desks(const std::vector<perception::Desk>& detected,
                                             const SceneTruth& truth, double min_iou = 0.5);
 
-// Area centroid of a simple polygon (either orientation).
-[[nodiscard]] Eigen::Vector2d polygon_centroid(const std::vector<Eigen::Vector2d>& polygon);
-
 // Id switches of tracked desks over a sequence. After each update, a truth desk's tracked id is
 // the detected desk holding most of the cells whose centre lies in its polygon (desk_id_layer),
 // provided at least min_share of that detected desk's cells lie there (the detection is mostly on

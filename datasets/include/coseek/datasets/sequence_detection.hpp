@@ -7,19 +7,21 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/datasets/scene_truth.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/perception/desk.hpp"
 #include "coseek/perception/desk_detector.hpp"
+#include "coseek/perception/map_pipeline.hpp"
 #include "coseek/perception/object_map.hpp"
 
 namespace coseek::datasets {
 
 struct SequenceDetectionOptions {
-  MapPipelineOptions map;
+  perception::MapPipelineOptions map;
   perception::DeskDetectorOptions desks;
   perception::ColorDetectorOptions colors;
   perception::ObjectMapOptions objects;
@@ -57,9 +59,9 @@ class SequenceDetection {
  public:
   explicit SequenceDetection(const SequenceDetectionOptions& options = {});
 
-  // Processes the sequence in `dir` (MapPipeline::run) and finishes. Throws coseek::Error naming
-  // the file for a bad sequence.
-  void run(const std::filesystem::path& dir, const MapProgress& progress = {});
+  // Processes the sequence in `dir` (map_sequence) and finishes. Throws coseek::Error naming the
+  // file for a bad sequence.
+  void run(const std::filesystem::path& dir, const perception::MapProgress& progress = {});
 
   // The steps, for callers feeding their own frames and scans (in time order).
   void integrate_frame(const perception::RgbdFrame& frame);
@@ -68,8 +70,10 @@ class SequenceDetection {
   // and assigns the objects to desks.
   void finish();
 
-  [[nodiscard]] MapPipeline& pipeline() { return pipeline_; }
-  [[nodiscard]] const MapPipeline& pipeline() const { return pipeline_; }
+  [[nodiscard]] perception::MapPipeline& pipeline() { return pipeline_; }
+  [[nodiscard]] const perception::MapPipeline& pipeline() const { return pipeline_; }
+  // scene_truth.json of the sequence, when run() found one.
+  [[nodiscard]] const std::optional<SceneTruth>& truth() const { return truth_; }
   [[nodiscard]] const perception::DeskTracker& tracker() const { return tracker_; }
   [[nodiscard]] const std::vector<perception::Desk>& desks() const { return tracker_.desks(); }
   [[nodiscard]] const perception::ObjectMap& objects() const { return objects_; }
@@ -84,7 +88,8 @@ class SequenceDetection {
   void after_frame(const perception::RgbdFrame& frame, double integrate_ms);
 
   SequenceDetectionOptions options_;
-  MapPipeline pipeline_;
+  perception::MapPipeline pipeline_;
+  std::optional<SceneTruth> truth_;
   perception::DeskTracker tracker_;
   perception::ColorDetector detector_;
   perception::ObjectMap objects_;

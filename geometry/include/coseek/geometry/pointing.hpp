@@ -12,10 +12,9 @@
 #include <Eigen/Core>
 
 #include "coseek/geometry/angles.hpp"
+#include "coseek/geometry/polygon.hpp"
 
 namespace coseek::geometry {
-
-using Polygon2 = std::vector<Eigen::Vector2d>;
 
 enum class ViewpointKind { kDesk, kFrontier };
 
@@ -45,46 +44,12 @@ struct PointingMatch {
                                                           const std::vector<Viewpoint>& viewpoints,
                                                           const PointingOptions& options = {});
 
-// Convex hull (CGAL), counter-clockwise, without collinear points.
+// Convex hull (CGAL), counter-clockwise, without collinear points (any order of the points).
 [[nodiscard]] Polygon2 convex_hull(const std::vector<Eigen::Vector2d>& points);
 // Area of a simple polygon (m^2, positive for either orientation).
 [[nodiscard]] double polygon_area(const Polygon2& polygon);
 // Smallest distance between two polygons' boundaries, 0 when they overlap.
 [[nodiscard]] double polygon_distance(const Polygon2& a, const Polygon2& b);
-
-// Even-odd rule: whether p lies inside the polygon (any container of Eigen::Vector2d vertices,
-// either orientation; a point exactly on an edge may count either way).
-template <class Vertices>
-[[nodiscard]] bool point_in_polygon(const Vertices& polygon, const Eigen::Vector2d& p) {
-  bool in = false;
-  const std::size_t n = polygon.size();
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Eigen::Vector2d& a = polygon[i];
-    const Eigen::Vector2d& b = polygon[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
-// Distance from p to the polygon (m): 0 inside, else to the nearest point of its outline;
-// infinity for fewer than 3 vertices.
-template <class Vertices>
-[[nodiscard]] double point_polygon_distance(const Vertices& polygon, const Eigen::Vector2d& p) {
-  const std::size_t n = polygon.size();
-  if (n < 3) return std::numeric_limits<double>::infinity();
-  if (point_in_polygon(polygon, p)) return 0.0;
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-    const Eigen::Vector2d ab = polygon[i] - polygon[j];
-    const double t =
-        std::clamp((p - polygon[j]).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
-    best = std::min(best, (p - (polygon[j] + t * ab)).norm());
-  }
-  return best;
-}
 
 struct DeskClusterOptions {
   int max_desks = 3;       // thesis 4.4.2: at most 3 desks per cluster

@@ -38,6 +38,9 @@ struct HaveYouSearchedThere {
   double pointing_yaw_rad = 0.0;  // world frame, from the person's position
 };
 using PersonQuestion = std::variant<WhereWillYouSearch, WhereHaveYouSearched, HaveYouSearchedThere>;
+// The sentence the person says: "Where will you search?", "Where have you searched?", "Have you
+// searched there?".
+[[nodiscard]] const char* text_of(const PersonQuestion& q);
 
 struct RobotAnswer {
   enum class Kind {

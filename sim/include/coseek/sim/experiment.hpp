@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "coseek/sim/conditions.hpp"
+#include "coseek/robot/conditions.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/search_run.hpp"
 
@@ -45,7 +45,7 @@ struct Shard {
 
 struct ExperimentOptions {
   int trials = 21;  // thesis 5.4: 21 participants
-  std::vector<Condition> conditions = all_conditions();
+  std::vector<robot::Condition> conditions = robot::all_conditions();
   int jobs = 1;  // parallel runs; results do not depend on it
   std::uint64_t seed = 1;
   Shard shard;
@@ -66,7 +66,7 @@ using ExperimentProgress = std::function<void(std::size_t, std::size_t)>;
 struct TrialRow {
   int trial = 0;
   std::uint64_t seed = 0;
-  Condition condition = Condition::kNone;
+  robot::Condition condition = robot::Condition::kNone;
   std::vector<double> values;  // one per TrialTable::metrics
 };
 struct TrialTable {
@@ -114,9 +114,9 @@ ExperimentReport merge_experiments(const std::vector<std::filesystem::path>& sha
 // summary.json and summary.md of a complete table. Conditions appear in `conditions` order; the
 // tests compare every condition with `none` when it is present.
 [[nodiscard]] std::string summary_to_json(const TrialTable& table,
-                                          const std::vector<Condition>& conditions);
+                                          const std::vector<robot::Condition>& conditions);
 [[nodiscard]] std::string summary_to_markdown(const TrialTable& table,
-                                              const std::vector<Condition>& conditions,
+                                              const std::vector<robot::Condition>& conditions,
                                               const std::string& scene_name);
 
 // The FNV-1a hash of run_options_to_yaml(options) (every option but the condition and seed, which

@@ -16,10 +16,11 @@
 
 #include <Eigen/Core>
 
+#include "coseek/core/event_log.hpp"
 #include "coseek/geometry/pose.hpp"
 #include "coseek/reasoning/dialogue.hpp"
 #include "coseek/reasoning/person_questions.hpp"
-#include "coseek/sim/event_log.hpp"
+#include "coseek/robot/messages.hpp"
 #include "coseek/sim/scene.hpp"
 
 namespace coseek::sim {
@@ -92,20 +93,9 @@ struct RobotAppearance {
   bool talking = false;
 };
 
-// The robot's question, with the interval it asks about (estimation questions: between the two
-// observations of the person the candidates connect).
-struct RobotQuestion {
-  reasoning::Question question;
-  double about_from_s = 0.0;
-  double about_to_s = 0.0;
-};
-
-// The robot's reply to a person's question, with where it points, for the person to interpret
-// (the robot's desk ids mean nothing to the person; positions do).
-struct RobotReply {
-  reasoning::RobotAnswer answer;
-  std::vector<Eigen::Vector2d> indicated_points_m;  // pointed target, cluster desk centres
-};
+// The robot's side of the dialogue (coseek/robot/messages.hpp).
+using robot::RobotQuestion;
+using robot::RobotReply;
 
 struct PersonStepResult {
   std::vector<int> searched_desks;         // desk searches completed this step (true ids)

@@ -14,9 +14,9 @@
 
 #include <Eigen/Core>
 
-#include "coseek/sim/conditions.hpp"
+#include "coseek/robot/conditions.hpp"
+#include "coseek/robot/robot_agent.hpp"
 #include "coseek/sim/person.hpp"
-#include "coseek/sim/robot_agent.hpp"
 #include "coseek/sim/scene.hpp"
 
 namespace coseek::sim {
@@ -34,14 +34,14 @@ struct DialogueTimingOptions {
 };
 
 struct RunOptions {
-  Condition condition = Condition::kBidirectional;
+  robot::Condition condition = robot::Condition::kBidirectional;
   std::uint64_t seed = 1;
   double dt_s = 0.1;               // fixed step: the laser period
   double time_cap_s = 900.0;       // not completed after this
   double target_match_m = 0.3;     // a robot detection within this of an apple finds it
   double coverage_sample_s = 5.0;  // map coverage over time, every this many seconds
   PersonOptions person;
-  RobotOptions robot;
+  robot::RobotOptions robot;
   DialogueTimingOptions dialogue;
 };
 
@@ -77,7 +77,7 @@ void visit_run_fields(RunOptions& o, Visitor&& v) {
 // thesis 5.3 and issue F. Deterministic: no wall-clock figure is in here (see RunTiming).
 struct RunMetrics {
   std::string scene;
-  Condition condition = Condition::kNone;
+  robot::Condition condition = robot::Condition::kNone;
   std::uint64_t seed = 0;
   double time_s = 0.0;
   bool completed = false;
@@ -123,7 +123,7 @@ struct TrajectoryRow {
   double pan_rad = 0.0;
   double tilt_rad = 0.0;
   geometry::Pose2 person;
-  std::string robot_activity;
+  robot::RobotActivity robot_activity = robot::RobotActivity::kIdle;
   std::string person_activity;
 };
 
@@ -145,7 +145,33 @@ using RunProgress = std::function<void(double, double)>;
 // Runs one search. The robot agent keeps its maps; pass `robot_out` to receive it (final maps).
 [[nodiscard]] RunResult run_search(const Scene& scene, const RunOptions& options,
                                    const RunProgress& progress = {},
-                                   std::unique_ptr<RobotAgent>* robot_out = nullptr);
+                                   std::unique_ptr<robot::RobotAgent>* robot_out = nullptr);
+
+// Every scalar metric of metrics.json, in its order, as v(name, field): flags are bool, counts
+// int, times and distances double (metrics.json writes each as its type).
+template <class Visitor>
+void visit_scalar_metrics(const RunMetrics& m, Visitor&& v) {
+  v("time_s", m.time_s);
+  v("completed", m.completed);
+  v("targets", m.targets);
+  v("targets_found_robot", m.targets_found_robot);
+  v("targets_found_person", m.targets_found_person);
+  v("desk_searches_robot", m.desk_searches_robot);
+  v("desk_searches_person", m.desk_searches_person);
+  v("duplicate_searches", m.duplicate_searches);
+  v("duplicate_searches_robot", m.duplicate_searches_robot);
+  v("duplicate_searches_person", m.duplicate_searches_person);
+  v("desk_searches_robot_chosen", m.desk_searches_robot_chosen);
+  v("duplicate_searches_robot_chosen", m.duplicate_searches_robot_chosen);
+  v("robot_distance_m", m.robot_distance_m);
+  v("human_distance_m", m.human_distance_m);
+  v("total_distance_m", m.total_distance_m);
+  v("questions_robot_to_human", m.questions_robot_to_human);
+  v("questions_human_to_robot", m.questions_human_to_robot);
+  v("dialogue_time_s", m.dialogue_time_s);
+  v("interaction_time_mean_s", m.interaction_time_mean_s);
+  v("decisions", m.decisions);
+}
 
 // metrics.json (pretty, keys in a fixed order; deterministic).
 [[nodiscard]] std::string metrics_to_json(const RunMetrics& metrics);
@@ -158,6 +184,7 @@ using RunProgress = std::function<void(double, double)>;
 // options), the robot's final maps (labelmap.png, map.pgm/yaml, octomap.bt, desks.json) and
 // paths.png into `dir` atomically (staged, then renamed).
 void write_run_outputs(const std::filesystem::path& dir, const Scene& scene,
-                       const RunOptions& options, const RunResult& result, const RobotAgent* robot);
+                       const RunOptions& options, const RunResult& result,
+                       const robot::RobotAgent* robot);
 
 }  // namespace coseek::sim

@@ -9,13 +9,18 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "coseek/core/random.hpp"
 #include "coseek/geometry/pose.hpp"
-#include "coseek/geometry/random.hpp"
 #include "coseek/mapping/laser_scan.hpp"
 #include "coseek/perception/rgbd_frame.hpp"
+#include "coseek/robot/head.hpp"
 #include "coseek/sim/primitives.hpp"
 
 namespace coseek::sim {
+
+// The robot's head carries the simulated camera.
+using robot::camera_pose;
+using robot::HeadOptions;
 
 struct CameraOptions {
   perception::CameraIntrinsics intrinsics = perception::CameraIntrinsics::xtion();
@@ -24,15 +29,6 @@ struct CameraOptions {
   double noise_a_m = 0.0012;
   double noise_b_per_m = 0.0019;
   double noise_c_m = 0.4;
-};
-
-// The pan/tilt head carrying the camera, mounted on the robot base.
-struct HeadOptions {
-  double mount_height_m = 1.0;  // height of the camera's optical centre above the floor
-  double forward_offset_m = 0.0;
-  double min_tilt_rad = -1.2;  // negative tilt looks down
-  double max_tilt_rad = 0.5;
-  double max_pan_rad = 3.0;
 };
 
 struct LaserOptions {
@@ -44,11 +40,6 @@ struct LaserOptions {
   bool noise = true;
   double sigma_m = 0.01;
 };
-
-// The camera's optical frame in the world for a robot at `base` with head pan (about +z, left
-// positive) and tilt (positive up).
-[[nodiscard]] Eigen::Isometry3d camera_pose(const geometry::Pose2& base, double pan_rad,
-                                            double tilt_rad, const HeadOptions& head = {});
 
 class Renderer {
  public:
@@ -66,14 +57,14 @@ class Renderer {
   // Renders depth (z along the optical axis, 0 outside [min, max]), colour with simple shading,
   // and the ground-truth label image. Noise (when enabled) is drawn from `rng`.
   [[nodiscard]] perception::RgbdFrame render_rgbd(const Eigen::Isometry3d& world_T_camera,
-                                                  double timestamp_s, geometry::Rng& rng) const;
+                                                  double timestamp_s, coseek::Rng& rng) const;
   // The same into `frame`, reusing its buffers (no allocation once it has the right size: a
   // simulation loop rendering every tick should keep one frame and call this).
-  void render_rgbd(const Eigen::Isometry3d& world_T_camera, double timestamp_s, geometry::Rng& rng,
+  void render_rgbd(const Eigen::Isometry3d& world_T_camera, double timestamp_s, coseek::Rng& rng,
                    perception::RgbdFrame& frame) const;
   // One planar scan from a laser at `world_T_laser` (height from LaserOptions).
   [[nodiscard]] mapping::LaserScan scan(const geometry::Pose2& world_T_laser, double timestamp_s,
-                                        geometry::Rng& rng) const;
+                                        coseek::Rng& rng) const;
 
   [[nodiscard]] const CameraOptions& camera_options() const;
   [[nodiscard]] const LaserOptions& laser_options() const;

@@ -113,10 +113,6 @@ struct TourPlan {
 // grid shortest paths between them.
 [[nodiscard]] TourPlan plan_tour(const Scene& scene, const TourOptions& options = {});
 
-// Head angles that point the camera at `target` from a robot at `base` (tilt negative = down).
-void aim_head(const geometry::Pose2& base, const Eigen::Vector3d& target, const HeadOptions& head,
-              double& pan_rad, double& tilt_rad);
-
 // One waypoint of a trajectory file, with the place it was written (for error messages).
 struct Waypoint {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();

@@ -1,9 +1,11 @@
 #pragma once
 // The robot agent's state, shared by its source files (private header): robot_agent.cpp (step,
-// accessors), robot_sensing.cpp (laser, frames, desk coverage, apples), robot_person.cpp (person
-// tracking, estimation, prediction, dialogue, oracle, answers), robot_navigation.cpp (decisions,
-// paths, base and head motion).
+// accessors), robot_sensing.cpp (laser, frames, desk coverage, apples), robot_person.cpp
+// (estimation, prediction, dialogue, oracle, answers), robot_navigation.cpp (decisions, base and
+// head motion). Its parts with invariants of their own are objects: PersonTracker (the
+// sightings), PathFollower (the path), RobotDialogue (the questions on their way).
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -18,20 +20,23 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/perception/desk_detector.hpp"
+#include "coseek/perception/map_pipeline.hpp"
 #include "coseek/reasoning/action_planning.hpp"
 #include "coseek/reasoning/dialogue.hpp"
 #include "coseek/reasoning/fmm_travel_times.hpp"
 #include "coseek/reasoning/person_questions.hpp"
 #include "coseek/reasoning/question_policy.hpp"
-#include "coseek/sim/robot_agent.hpp"
-#include "coseek/sim/sensors.hpp"
+#include "coseek/robot/head.hpp"
+#include "coseek/robot/robot_agent.hpp"
+#include "path_follower.hpp"
+#include "person_tracker.hpp"
 
-namespace coseek::sim {
+namespace coseek::robot {
 
 // A per-cell layer that follows the occupancy grid when it grows (cells keep their world place).
 template <class T>
@@ -70,12 +75,6 @@ struct DeskRecord {
   double ring_in_view = 0;  // fraction of the ring around it the camera had in view
 };
 
-struct PersonSighting {
-  double time_s = 0.0;
-  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
-  bool talking = false;  // seen during a dialogue: standing still then is no search
-};
-
 // A travel time kept for the prediction while the person is unseen (robot_person.cpp).
 struct KeptTravelTime {
   double time_s = 0.0;
@@ -84,10 +83,31 @@ struct KeptTravelTime {
   std::size_t from_sig = 0, to_sig = 0;  // their cells (a changed outline is another place)
 };
 
+// What a robot question is about: the person's past route between two sightings (thesis 3.3.1)
+// or its next one (3.3.2).
+enum class QuestionTopic { kEstimation, kPrediction };
+[[nodiscard]] const char* to_string(QuestionTopic topic);  // "estimation", "prediction"
+
+// Why the robot decides now, besides the periodic decision (events.jsonl "trigger").
+enum class DecisionTrigger {
+  kStart,
+  kPeriodic,
+  kPathBlocked,  // the map now shows a cell of the planned path blocked
+  kViewpointReached,
+  kPersonSeenAgain,
+  kPersonSeenSearching,
+  kQuestionPlanned,
+  kQuestionDropped,
+  kAnswerHeard,
+  kPersonIntention,
+  kDeskSearched,
+};
+[[nodiscard]] const char* to_string(DecisionTrigger trigger);  // "start", "periodic", ...
+
 // A question waiting until the robot is near the person.
 struct PendingQuestion {
   RobotQuestion question;
-  std::string about;  // "estimation" or "prediction"
+  QuestionTopic about = QuestionTopic::kEstimation;
   // Candidates' stops (for apply_answer) and what reflecting the selected one needs.
   std::vector<reasoning::RouteCandidate> estimation;
   std::vector<reasoning::PredictionCandidate> prediction;
@@ -97,13 +117,27 @@ struct PendingQuestion {
   std::vector<std::size_t> remaining;  // candidates still open (empty: all)
 };
 
-enum class Activity {
-  kIdle,
-  kExploringFrontier,
-  kGoingToDesk,
-  kViewingDesk,
-  kApproachingPerson,
-  kTalking,
+using Activity = RobotActivity;
+
+// The desk the person said it searches next (an answer or its own pointing question).
+struct ToldIntention {
+  int desk = 0;
+  double time_s = 0.0;
+};
+
+// The robot's side of the dialogue: its questions on their way (planned, waiting out the
+// cooldown, being answered) and what the person told it.
+struct RobotDialogue {
+  std::optional<PendingQuestion> pending;   // planned: asked once the robot is near the person
+  std::optional<PendingQuestion> deferred;  // an estimation question waiting out the cooldown
+  std::optional<PendingQuestion> asked;     // the question the run is answering now
+  double last_question_s = -1e9;
+  double last_dialogue_end_s = -1e9;  // the end of the last dialogue, whoever asked
+  std::optional<ToldIntention> told_next;
+  // Time since the last question or dialogue, whoever asked: the question cooldown.
+  [[nodiscard]] double since_last_s(double t) const {
+    return t - std::max(last_question_s, last_dialogue_end_s);
+  }
 };
 
 struct RobotAgent::Impl {
@@ -130,7 +164,7 @@ struct RobotAgent::Impl {
   std::vector<Eigen::Vector2d> path_taken;  // positions, for the map's robot path layer
 
   // ---- mapping ----
-  datasets::MapPipeline pipeline;
+  perception::MapPipeline pipeline;
   perception::DeskTracker tracker;
   std::unique_ptr<mapping::HeightSlice> obstacle_band;  // what the laser plane misses
   geometry::Grid2 grid;                                 // current occupancy grid
@@ -163,51 +197,24 @@ struct RobotAgent::Impl {
   std::vector<Eigen::Vector3d> found_targets;
 
   // ---- person ----
-  std::vector<PersonSighting> sightings;
-  std::optional<PersonSighting> last_seen;
-  // Per desk id: how far the sightings have been checked for a stay near its outline.
-  struct StayScan {
-    std::vector<Eigen::Vector2d> polygon;  // the outline the scan is for (a new one rescans)
-    std::size_t next = 0;                  // first sighting not yet checked
-    std::optional<double> run_start_s;     // start of the current run of sightings near it
-    double last_s = 0.0;                   // the run's last sighting
-  };
-  std::map<int, StayScan> stay_scans;
-  std::set<int> person_seen_searching;  // desks the robot saw the person search
+  PersonTracker person_track;
   // Desks held searched (or to be searched) by the person, whatever told the robot: their
   // current outlines are marked kSearchedByPerson (an outline grows as more of the desk is seen).
   std::set<int> person_desks;
   std::map<int, std::vector<Eigen::Vector2d>> person_desk_marked;  // outline last marked, by id
-  std::optional<PendingQuestion> deferred;  // an estimation question waiting out the cooldown
-  bool person_in_last_frame = false;
   double last_prediction_s = -1e9;
-  double last_question_s = -1e9;
-  double last_dialogue_end_s = -1e9;  // the end of the last dialogue, whoever asked
-  // The desk the person said it searches next (an answer or its own pointing question).
-  struct ToldIntention {
-    int desk = 0;
-    double time_s = 0.0;
-  };
-  std::optional<ToldIntention> told_next;
-  std::optional<PendingQuestion> pending;
-  std::optional<PendingQuestion> asked;  // the question the run is answering now
-  std::size_t oracle_marked = 0;         // searched outlines of the oracle feed already marked
+  RobotDialogue dialogue;
+  std::size_t oracle_marked = 0;  // searched outlines of the oracle feed already marked
   std::vector<Eigen::Vector2d> oracle_next;
 
   // ---- decisions and navigation ----
   reasoning::RobotSearchHistory history;
   std::optional<reasoning::PlannedAction> action;
-  std::vector<Eigen::Vector2d> path;  // remaining waypoints to the goal
-  std::size_t path_index = 0;
-  // Cells the path crosses (segment index, grid index) that were passable when it was planned,
-  // and those that were not (the planner's shortcut grazes a blocked corner): only the former
-  // can show the path blocked.
-  std::vector<std::pair<std::size_t, std::size_t>> path_cells;
-  std::vector<std::size_t> path_grazed;
+  PathFollower route;  // the path to the current goal
   Activity activity = Activity::kIdle;
   double next_decision_s = 0.0;
   bool decide_now = true;
-  std::string decide_reason = "start";
+  DecisionTrigger decide_reason = DecisionTrigger::kStart;
   double dwell_until_s = 0.0;
   bool at_goal = false;
   std::optional<double> face_yaw_rad;  // at a frontier viewpoint: turn the base (and laser) to it
@@ -258,4 +265,4 @@ struct RobotAgent::Impl {
   void reached_goal(double t);
 };
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

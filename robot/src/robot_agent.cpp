@@ -1,20 +1,20 @@
 // The robot agent: construction, the fixed step and the state accessors (issue F). The parts of
 // its work live in robot_sensing.cpp, robot_person.cpp and robot_navigation.cpp.
 
-#include "coseek/sim/robot_agent.hpp"
+#include "coseek/robot/robot_agent.hpp"
 
 #include <cmath>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 #include "robot_agent_impl.hpp"
 
-namespace coseek::sim {
+namespace coseek::robot {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-datasets::MapPipelineOptions pipeline_options(const RobotOptions& o) {
-  datasets::MapPipelineOptions p;
+perception::MapPipelineOptions pipeline_options(const RobotOptions& o) {
+  perception::MapPipelineOptions p;
   p.voxel_resolution_m = o.voxel_resolution_m;
   p.grid_resolution_m = o.grid_resolution_m;
   p.max_range_m = o.camera_max_range_m;
@@ -77,6 +77,8 @@ RobotAgent& RobotAgent::operator=(RobotAgent&&) noexcept = default;
 RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& sensors) {
   Impl& m = *impl_;
   RobotStepResult result;
+  if (const std::optional<geometry::Pose2> localised = sensors.base_pose(time_s))
+    m.pose = *localised;
   // Sensors at their rates (a small epsilon keeps 0.1 s steps on a 10 Hz laser exact).
   constexpr double kEps = 1e-9;
   if (time_s + kEps >= m.next_laser_s) {
@@ -96,15 +98,14 @@ RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& senso
   if (!m.talking) {
     if (m.path_blocked()) {
       m.decide_now = true;
-      m.decide_reason = "path-blocked";
+      m.decide_reason = DecisionTrigger::kPathBlocked;
       ++m.counters.replans;
     }
     if (m.decide_now || time_s + kEps >= m.next_decision_s) m.decide(time_s, result);
     m.move(time_s, dt_s);
   }
   m.aim(time_s, dt_s);
-  m.timing.navigation_s += std::chrono::duration<double>(Clock::now() - t0).count() -
-                           (m.timing.reasoning_s - reasoning_before_s);
+  m.timing.navigation_s += seconds_since(t0) - (m.timing.reasoning_s - reasoning_before_s);
   return result;
 }
 
@@ -137,22 +138,56 @@ const RobotCounters& RobotAgent::counters() const { return impl_->counters; }
 const RobotTiming& RobotAgent::timing() const { return impl_->timing; }
 const RobotOptions& RobotAgent::options() const { return impl_->options; }
 
-std::string RobotAgent::activity() const {
-  switch (impl_->activity) {
-    case Activity::kIdle:
+RobotActivity RobotAgent::activity() const { return impl_->activity; }
+
+const char* to_string(RobotActivity activity) {
+  switch (activity) {
+    case RobotActivity::kIdle:
       return "idle";
-    case Activity::kExploringFrontier:
+    case RobotActivity::kExploringFrontier:
       return "exploring-frontier";
-    case Activity::kGoingToDesk:
+    case RobotActivity::kGoingToDesk:
       return "going-to-desk";
-    case Activity::kViewingDesk:
+    case RobotActivity::kViewingDesk:
       return "viewing-desk";
-    case Activity::kApproachingPerson:
+    case RobotActivity::kApproachingPerson:
       return "approaching-person";
-    case Activity::kTalking:
+    case RobotActivity::kTalking:
       return "talking";
   }
   return "idle";
 }
 
-}  // namespace coseek::sim
+const char* to_string(QuestionTopic topic) {
+  return topic == QuestionTopic::kEstimation ? "estimation" : "prediction";
+}
+
+const char* to_string(DecisionTrigger trigger) {
+  switch (trigger) {
+    case DecisionTrigger::kStart:
+      return "start";
+    case DecisionTrigger::kPeriodic:
+      return "periodic";
+    case DecisionTrigger::kPathBlocked:
+      return "path-blocked";
+    case DecisionTrigger::kViewpointReached:
+      return "viewpoint-reached";
+    case DecisionTrigger::kPersonSeenAgain:
+      return "person-seen-again";
+    case DecisionTrigger::kPersonSeenSearching:
+      return "person-seen-searching";
+    case DecisionTrigger::kQuestionPlanned:
+      return "question-planned";
+    case DecisionTrigger::kQuestionDropped:
+      return "question-dropped";
+    case DecisionTrigger::kAnswerHeard:
+      return "answer-heard";
+    case DecisionTrigger::kPersonIntention:
+      return "person-intention";
+    case DecisionTrigger::kDeskSearched:
+      return "desk-searched";
+  }
+  return "periodic";
+}
+
+}  // namespace coseek::robot

@@ -1,6 +1,6 @@
-#include "coseek/sim/conditions.hpp"
+#include "coseek/robot/conditions.hpp"
 
-namespace coseek::sim {
+namespace coseek::robot {
 
 const char* to_string(Condition c) {
   switch (c) {
@@ -30,4 +30,4 @@ std::vector<Condition> all_conditions() {
           Condition::kOracle};
 }
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

@@ -1,11 +1,11 @@
-#include "coseek/geometry/atomic_file.hpp"
+#include "coseek/core/atomic_file.hpp"
 
 #include <unistd.h>
 
 #include <fstream>
 #include <system_error>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
 namespace coseek {
 namespace fs = std::filesystem;

@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/cell_occupancy.hpp"
 #include "coseek/reasoning/from_mapping.hpp"
@@ -14,24 +15,13 @@
 #include "coseek/reasoning/route_estimation.hpp"
 #include "coseek/reasoning/route_prediction.hpp"
 #include "robot_agent_impl.hpp"
+#include "robot_json.hpp"
 
-namespace coseek::sim {
+namespace coseek::robot {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-json reason_json(const reasoning::Reason& r) {
-  json j = {{"rule", r.rule}, {"thesis", r.thesis_section}, {"detail", r.detail}};
-  if (!r.candidates.empty()) j["candidates"] = r.candidates;
-  if (r.value) j["value"] = *r.value;
-  if (r.threshold) j["threshold"] = *r.threshold;
-  return j;
-}
 
 json stops_json(const std::vector<reasoning::Place>& stops) {
   json a = json::array();
@@ -281,9 +271,7 @@ void RobotAgent::Impl::forget_kept_travel() {
 
 void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   ++counters.person_sightings;
-  const std::optional<PersonSighting> before = last_seen;
-  last_seen = PersonSighting{t, p, talking};
-  sightings.push_back(*last_seen);
+  const std::optional<PersonSighting> before = person_track.add(t, p, talking);
   if (!before) {
     event(t, "person-seen", {{"position_m", {p.x(), p.y()}}, {"first", true}});
     observe_person_searching(t, p);
@@ -298,12 +286,12 @@ void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   event(t, "person-seen",
         {{"position_m", {p.x(), p.y()}}, {"unseen_s", unseen_s}, {"first", false}});
   decide_now = true;
-  decide_reason = "person-seen-again";
+  decide_reason = DecisionTrigger::kPersonSeenAgain;
   observe_person_searching(t, p);
   // The oracle knows the person's searches for free; the other conditions estimate them.
   if (condition == Condition::kOracle) return;
   const auto t0 = Clock::now();
-  estimate_route(t, *before, *last_seen);
+  estimate_route(t, *before, *person_track.last());
   timing.reasoning_s += seconds_since(t0);
 }
 
@@ -363,43 +351,24 @@ Eigen::Vector2d RobotAgent::Impl::snap_to_free(const Eigen::Vector2d& p) const {
 
 // Seen stays (thesis 3.1.1 person path layer; the desk counts as searched by the person): a run
 // of sightings within observed_search_distance_m of a desk's outline, no gap over
-// person_unseen_after_s, lasting observed_search_min_s. The sightings are checked against the
-// outlines the robot has now, so a stay seen before its desk was detected (the person searches
-// the desks near the start while the robot has seen only their neighbours) counts once the desk
-// is; sightings during a dialogue do not count (the person stands still to talk, not to search).
+// person_unseen_after_s, lasting observed_search_min_s (PersonTracker::find_stays). A stay seen
+// before its desk was detected (the person searches the desks near the start while the robot has
+// seen only their neighbours) counts once the desk is.
 void RobotAgent::Impl::observe_person_searching(double t, const Eigen::Vector2d& p) {
-  for (const perception::Desk& d : desks) {
-    if (person_seen_searching.count(d.id) || d.polygon.size() < 3) continue;
-    StayScan& scan = stay_scans[d.id];
-    if (scan.polygon != d.polygon) scan = StayScan{d.polygon, 0, std::nullopt, 0.0};
-    std::optional<std::pair<double, double>> stay;  // (start, end) of the stay found
-    for (; scan.next < sightings.size() && !stay; ++scan.next) {
-      const PersonSighting& s = sightings[scan.next];
-      const bool near = !s.talking && geometry::point_polygon_distance(d.polygon, s.position_m) <=
-                                          options.observed_search_distance_m;
-      if (!near) {
-        scan.run_start_s.reset();
-        continue;
-      }
-      if (!scan.run_start_s || s.time_s - scan.last_s > options.person_unseen_after_s)
-        scan.run_start_s = s.time_s;
-      scan.last_s = s.time_s;
-      if (s.time_s - *scan.run_start_s >= options.observed_search_min_s - 1e-9)
-        stay = std::make_pair(*scan.run_start_s, s.time_s);
-    }
-    if (!stay) continue;
-    person_seen_searching.insert(d.id);
-    hold_person_desk(d.id);
+  const StayRule rule{options.observed_search_distance_m, options.person_unseen_after_s,
+                      options.observed_search_min_s};
+  for (const PersonStay& stay : person_track.find_stays(desks, rule)) {
+    hold_person_desk(stay.desk);
     // The person searched (its told desk or another): the plan it told is done.
-    if (told_next && stay->second >= told_next->time_s) told_next.reset();
+    if (dialogue.told_next && stay.to_s >= dialogue.told_next->time_s) dialogue.told_next.reset();
     event(t, "person-seen-searching",
-          {{"desk", d.id},
+          {{"desk", stay.desk},
            {"position_m", {p.x(), p.y()}},
-           {"stay_s", stay->second - stay->first},
-           {"stay_from_s", stay->first},
-           {"stay_to_s", stay->second}});
+           {"stay_s", stay.to_s - stay.from_s},
+           {"stay_from_s", stay.from_s},
+           {"stay_to_s", stay.to_s}});
     decide_now = true;
-    decide_reason = "person-seen-searching";
+    decide_reason = DecisionTrigger::kPersonSeenSearching;
   }
   mark_person_desks();
 }
@@ -448,7 +417,7 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
   if (!q.question) return;
   PendingQuestion pq;
   pq.question = {*q.question, from.time_s, to.time_s};
-  pq.about = "estimation";
+  pq.about = QuestionTopic::kEstimation;
   pq.estimation = r.candidates;
   pq.origin = problem.origin;
   pq.destination = problem.destination;
@@ -457,7 +426,7 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
 }
 
 void RobotAgent::Impl::predict_route(double t) {
-  if (!last_seen || condition == Condition::kOracle) return;
+  if (!person_track.last() || condition == Condition::kOracle) return;
   const auto t0 = Clock::now();
   mark_person_desks();
   refresh_labels();
@@ -466,26 +435,28 @@ void RobotAgent::Impl::predict_route(double t) {
   ++counters.predictions;
   last_prediction_s = t;
   // thesis 3.3.2: while unseen, from the last sighting with the elapsed time added.
-  const bool in_view = t - last_seen->time_s <= 1.0 / options.camera_rate_hz + 1e-6;
-  if (kept_travel_from_s != last_seen->time_s) {
+  const bool in_view = person_track.seen_within(t, 1.0 / options.camera_rate_hz);
+  if (kept_travel_from_s != person_track.last()->time_s) {
     kept_travel.clear();
-    kept_travel_from_s = last_seen->time_s;
+    kept_travel_from_s = person_track.last()->time_s;
   }
   std::map<int, std::vector<geometry::Cell>> desk_cells;
   for (const perception::Desk& d : desks)
     desk_cells[d.id] = reasoning::outline_cells(grid, d.polygon);
   const KeptTravelTimes travel(*person_travel, desk_cells, frontiers, kept_travel);
-  const reasoning::Place person = reasoning::Place::point(2, snap_to_free(last_seen->position_m));
+  const reasoning::Place person =
+      reasoning::Place::point(2, snap_to_free(person_track.last()->position_m));
   const reasoning::PredictionResult r = reasoning::predict_routes(
-      person, t - last_seen->time_s, desk_infos(), frontier_infos, travel);
-  json fields = {{"person_m", {last_seen->position_m.x(), last_seen->position_m.y()}},
-                 {"unseen_s", t - last_seen->time_s},
-                 {"candidates", prediction_json(r.candidates)},
-                 {"reason", reason_json(r.reason)}};
+      person, t - person_track.last()->time_s, desk_infos(), frontier_infos, travel);
+  json fields = {
+      {"person_m", {person_track.last()->position_m.x(), person_track.last()->position_m.y()}},
+      {"unseen_s", t - person_track.last()->time_s},
+      {"candidates", prediction_json(r.candidates)},
+      {"reason", reason_json(r.reason)}};
   if (r.candidates.size() == 1) {
     const std::vector<reasoning::Place>& stops = r.candidates[0].stops;
     const bool same =
-        reflected_from_s == last_seen->time_s &&
+        reflected_from_s == person_track.last()->time_s &&
         std::equal(stops.begin(), stops.end(), reflected_stops.begin(), reflected_stops.end(),
                    [](const auto& a, const auto& b) { return a.same_as(b); });
     if (!in_view && same) {
@@ -496,7 +467,7 @@ void RobotAgent::Impl::predict_route(double t) {
       const auto u = reasoning::reflect_prediction(labels, person, r.candidates, *person_travel);
       fields["written"] = u.written;
       reflected_stops = stops;
-      reflected_from_s = last_seen->time_s;
+      reflected_from_s = person_track.last()->time_s;
     }
     event(t, "prediction", fields);
   } else if (r.candidates.size() > 1 && !in_view) {
@@ -515,18 +486,18 @@ void RobotAgent::Impl::predict_route(double t) {
       q.question.reset();
       q.reason = {"intention-known",
                   "4.1.1",
-                  "the person said it searches desk " + std::to_string(told_next->desk) +
+                  "the person said it searches desk " + std::to_string(dialogue.told_next->desk) +
                       " next; that answer still holds",
                   q.reason.candidates,
-                  t - told_next->time_s,
+                  t - dialogue.told_next->time_s,
                   options.told_intention_max_s};
     }
     fields["question_decision"] = reason_json(q.reason);
     event(t, "prediction", fields);
-    if (q.question && !pending) {
+    if (q.question && !dialogue.pending) {
       PendingQuestion pq;
       pq.question = {*q.question, t, t};
-      pq.about = "prediction";
+      pq.about = QuestionTopic::kPrediction;
       pq.prediction = r.candidates;
       pq.origin = person;
       pq.reason = reason_json(q.reason);
@@ -542,27 +513,27 @@ void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
   if (!robot_may_ask(condition)) return;
   // The cooldown counts from the end of the last dialogue either way: while talking the person
   // neither searches nor walks, so nothing new about it can be learnt then.
-  const double since_s = t - std::max(last_question_s, last_dialogue_end_s);
-  if (since_s < options.ask_cooldown_s && q.about == "estimation") {
+  const double since_s = dialogue.since_last_s(t);
+  if (since_s < options.ask_cooldown_s && q.about == QuestionTopic::kEstimation) {
     // thesis 4.1.1: the candidates stay until the person's answer selects one; the robot does
     // not see that stretch again, so the question waits out the cooldown (want_to_ask) rather
     // than being lost. A later estimation question replaces it.
     event(t, "question-deferred",
           {{"question", question_json(q.question)},
-           {"about", q.about},
+           {"about", to_string(q.about)},
            {"reason",
             {{"rule", "ask-cooldown"},
              {"thesis", "4.1.1"},
              {"detail", "a dialogue ended too recently: asked once the cooldown has passed"},
              {"value", since_s},
              {"threshold", options.ask_cooldown_s}}}});
-    deferred = std::move(q);
+    dialogue.deferred = std::move(q);
     return;
   }
   if (since_s < options.ask_cooldown_s) {
     event(t, "question-skipped",
           {{"text", reasoning::text_of(q.question.question)},
-           {"about", q.about},
+           {"about", to_string(q.about)},
            {"reason",
             {{"rule", "ask-cooldown"},
              {"detail", "a dialogue ended too recently"},
@@ -571,14 +542,19 @@ void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
     return;
   }
   // An estimation question replaces a waiting prediction question (the past is not seen again).
-  if (pending && pending->about == "estimation" && q.about == "prediction") return;
+  if (dialogue.pending && dialogue.pending->about == QuestionTopic::kEstimation &&
+      q.about == QuestionTopic::kPrediction)
+    return;
   q.created_s = t;
-  if (q.about == "estimation") deferred.reset();  // the newer stretch replaces a waiting one
+  if (q.about == QuestionTopic::kEstimation)
+    dialogue.deferred.reset();  // the newer stretch replaces a waiting one
   event(t, "question-planned",
-        {{"question", question_json(q.question)}, {"about", q.about}, {"reason", q.reason}});
-  pending = std::move(q);
+        {{"question", question_json(q.question)},
+         {"about", to_string(q.about)},
+         {"reason", q.reason}});
+  dialogue.pending = std::move(q);
   decide_now = true;
-  decide_reason = "question-planned";
+  decide_reason = DecisionTrigger::kQuestionPlanned;
 }
 
 // thesis 4.3.2 / 4.4.1: the detected desk whose centre's bearing from the person lies closest to
@@ -603,7 +579,7 @@ void RobotAgent::Impl::person_intends(double t, int desk_id, const char* source)
   const auto it = std::find_if(desks.begin(), desks.end(),
                                [&](const perception::Desk& d) { return d.id == desk_id; });
   if (it == desks.end()) return;
-  told_next = ToldIntention{desk_id, t};
+  dialogue.told_next = ToldIntention{desk_id, t};
   hold_person_desk(desk_id);
   mark_person_desks();
   event(t, "person-intention",
@@ -614,61 +590,63 @@ void RobotAgent::Impl::person_intends(double t, int desk_id, const char* source)
            {"thesis", "4.3.2"},
            {"detail", "the person searches this desk next: left to the person"}}}});
   decide_now = true;
-  decide_reason = "person-intention";
+  decide_reason = DecisionTrigger::kPersonIntention;
 }
 
 bool RobotAgent::Impl::intention_known(double t) const {
-  return told_next && t - told_next->time_s < options.told_intention_max_s &&
-         person_seen_searching.count(told_next->desk) == 0;
+  return dialogue.told_next && t - dialogue.told_next->time_s < options.told_intention_max_s &&
+         !person_track.seen_searching(dialogue.told_next->desk);
 }
 
-void RobotAgent::dialogue_ended(double time_s) { impl_->last_dialogue_end_s = time_s; }
+void RobotAgent::dialogue_ended(double time_s) { impl_->dialogue.last_dialogue_end_s = time_s; }
 
 std::optional<RobotQuestion> RobotAgent::want_to_ask(double time_s) {
   Impl& m = *impl_;
-  if (!m.pending && m.deferred && !m.talking &&
-      time_s - std::max(m.last_question_s, m.last_dialogue_end_s) >= m.options.ask_cooldown_s) {
-    PendingQuestion q = std::move(*m.deferred);
-    m.deferred.reset();
+  if (!m.dialogue.pending && m.dialogue.deferred && !m.talking &&
+      m.dialogue.since_last_s(time_s) >= m.options.ask_cooldown_s) {
+    PendingQuestion q = std::move(*m.dialogue.deferred);
+    m.dialogue.deferred.reset();
     q.created_s = time_s;
     m.event(time_s, "question-planned",
             {{"question", question_json(q.question)},
-             {"about", q.about},
+             {"about", to_string(q.about)},
              {"deferred", true},
              {"reason", q.reason}});
-    m.pending = std::move(q);
+    m.dialogue.pending = std::move(q);
     m.decide_now = true;
-    m.decide_reason = "question-planned";
+    m.decide_reason = DecisionTrigger::kQuestionPlanned;
   }
-  if (!m.pending || !robot_may_ask(m.condition) || m.talking) return std::nullopt;
-  if (time_s - m.pending->created_s > m.options.approach_timeout_s) {
+  if (!m.dialogue.pending || !robot_may_ask(m.condition) || m.talking) return std::nullopt;
+  if (time_s - m.dialogue.pending->created_s > m.options.approach_timeout_s) {
     m.event(time_s, "question-dropped",
-            {{"question", question_json(m.pending->question)},
+            {{"question", question_json(m.dialogue.pending->question)},
              {"reason",
               {{"rule", "approach-timeout"},
                {"detail", "the robot did not get near the person in time"},
-               {"value", time_s - m.pending->created_s},
+               {"value", time_s - m.dialogue.pending->created_s},
                {"threshold", m.options.approach_timeout_s}}}});
-    m.pending.reset();
+    m.dialogue.pending.reset();
     m.decide_now = true;
-    m.decide_reason = "question-dropped";
+    m.decide_reason = DecisionTrigger::kQuestionDropped;
     return std::nullopt;
   }
-  if (!m.person_in_last_frame || !m.last_seen) return std::nullopt;
-  if (time_s - m.last_seen->time_s > 1.0 / m.options.camera_rate_hz + 1e-6) return std::nullopt;
-  if ((m.last_seen->position_m - m.pose.position()).norm() > m.options.ask_distance_m)
+  if (!m.person_track.in_last_frame() || !m.person_track.last()) return std::nullopt;
+  if (!m.person_track.seen_within(time_s, 1.0 / m.options.camera_rate_hz)) return std::nullopt;
+  if ((m.person_track.last()->position_m - m.pose.position()).norm() > m.options.ask_distance_m)
     return std::nullopt;
-  m.asked = std::move(m.pending);
-  m.pending.reset();
-  m.last_question_s = time_s;
-  m.event(time_s, "question",
-          {{"question", question_json(m.asked->question)},
-           {"about", m.asked->about},
-           {"candidates", m.asked->about == "estimation" ? estimation_json(m.asked->estimation)
-                                                         : prediction_json(m.asked->prediction)},
-           {"person_m", {m.last_seen->position_m.x(), m.last_seen->position_m.y()}},
-           {"reason", m.asked->reason}});
-  return m.asked->question;
+  m.dialogue.asked = std::move(m.dialogue.pending);
+  m.dialogue.pending.reset();
+  m.dialogue.last_question_s = time_s;
+  m.event(
+      time_s, "question",
+      {{"question", question_json(m.dialogue.asked->question)},
+       {"about", to_string(m.dialogue.asked->about)},
+       {"candidates", m.dialogue.asked->about == QuestionTopic::kEstimation
+                          ? estimation_json(m.dialogue.asked->estimation)
+                          : prediction_json(m.dialogue.asked->prediction)},
+       {"person_m", {m.person_track.last()->position_m.x(), m.person_track.last()->position_m.y()}},
+       {"reason", m.dialogue.asked->reason}});
+  return m.dialogue.asked->question;
 }
 
 void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& answer,
@@ -676,15 +654,16 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
   Impl& m = *impl_;
   const auto t0 = Clock::now();
   m.decide_now = true;
-  m.decide_reason = "answer-heard";
-  if (!m.asked) {
+  m.decide_reason = DecisionTrigger::kAnswerHeard;
+  if (!m.dialogue.asked) {
     m.event(time_s, "answer", {{"answer", answer_json(answer)}, {"ignored", true}});
     return;
   }
-  PendingQuestion q = std::move(*m.asked);
-  m.asked.reset();
-  const Eigen::Vector2d person = m.last_seen ? m.last_seen->position_m : m.pose.position();
-  const bool est = q.about == "estimation";
+  PendingQuestion q = std::move(*m.dialogue.asked);
+  m.dialogue.asked.reset();
+  const Eigen::Vector2d person =
+      m.person_track.last() ? m.person_track.last()->position_m : m.pose.position();
+  const bool est = q.about == QuestionTopic::kEstimation;
   const auto stops = est ? reasoning::stops_of(q.estimation) : reasoning::stops_of(q.prediction);
   const reasoning::Selection sel =
       reasoning::apply_answer(question.question, answer, stops, person, q.remaining);
@@ -742,16 +721,7 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
       if (m.history.searched_desk_ids[i] == id)
         reply.indicated_points_m.push_back(polygon_centre(m.history.searched_desks[i]));
   }
-  const char* text = std::visit(
-      [](const auto& q) -> const char* {
-        using Q = std::decay_t<decltype(q)>;
-        if constexpr (std::is_same_v<Q, reasoning::WhereWillYouSearch>)
-          return "Where will you search?";
-        if constexpr (std::is_same_v<Q, reasoning::WhereHaveYouSearched>)
-          return "Where have you searched?";
-        return "Have you searched there?";
-      },
-      question);
+  const char* text = reasoning::text_of(question);
   json pts = json::array();
   for (const auto& p : reply.indicated_points_m) pts.push_back({p.x(), p.y()});
   json fields = {{"question", text},
@@ -771,7 +741,7 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
         m.person_intends(time_s, *desk, "person-question");
       }
     } else {
-      m.told_next.reset();
+      m.dialogue.told_next.reset();
     }
   }
   m.timing.reasoning_s += seconds_since(t0);
@@ -813,4 +783,4 @@ void RobotAgent::oracle(const OracleFeed& feed, double time_s) {
   }
 }
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

@@ -1,9 +1,10 @@
 #pragma once
-// The mapping pipeline of `coseek map` (thesis 3.1): a recorded sequence (TUM RGB-D directory,
-// optionally with scans.txt) through depth to cloud, the PCL filter pipeline, the VoxelMap, the
-// height slice at desk height, the 2D occupancy grid, incremental frontiers and the LabelMap.
-// Frames and scans are processed in timestamp order, one after another: the result is the same
-// for the same inputs and options. docs/map_command.md.
+// The frame-to-map pipeline (thesis 3.1) of `coseek map` and of the robot: RGB-D frames through
+// depth to cloud, the PCL filter pipeline, the VoxelMap, the height slice at desk height; laser
+// scans into the 2D occupancy grid; incremental frontiers and the LabelMap. Frames and scans are
+// processed in the order they are given: the result is the same for the same inputs and options.
+// Recorded sequences are fed to it by datasets::map_sequence (coseek/datasets/map_sequence.hpp).
+// docs/map_command.md.
 
 #include <cstddef>
 #include <cstdint>
@@ -16,8 +17,6 @@
 
 #include <Eigen/Core>
 
-#include "coseek/datasets/scene_truth.hpp"
-#include "coseek/datasets/tum.hpp"
 #include "coseek/mapping/frontiers.hpp"
 #include "coseek/mapping/height_slice.hpp"
 #include "coseek/mapping/label_map.hpp"
@@ -26,7 +25,7 @@
 #include "coseek/perception/depth_to_cloud.hpp"
 #include "coseek/perception/filter_pipeline.hpp"
 
-namespace coseek::datasets {
+namespace coseek::perception {
 
 // Where the 2D occupancy grid comes from.
 enum class OccupancySource {
@@ -53,7 +52,7 @@ struct MapPipelineOptions {
   double max_range_m = 3.5;  // depth readings beyond it are dropped; the VoxelMap's ray range
   int depth_stride = 1;      // use every n-th depth pixel in u and v
   mapping::HeightSliceOptions slice;  // desk-height band, 0.55-0.90 m
-  perception::FilterOptions filter;
+  FilterOptions filter;
   double frontier_min_length_m = 0.3;
   bool use_scans = true;  // false: ignore scans.txt and project the voxel map instead
   // Band of the projected map used without scans (m above the floor): a column is occupied when a
@@ -62,8 +61,9 @@ struct MapPipelineOptions {
   double projected_max_z_m = 0.5;
   std::size_t frame_stride = 1;  // use every k-th frame (and all scans up to the last one used)
   std::size_t max_frames = 0;    // frames to use after striding; 0 = all
-  // Grid bounds: the desks and obstacles of scene_truth.json plus this margin when the file is
-  // present; the grid grows on demand beyond them (and from nothing without the file).
+  // Grid bounds (datasets::map_sequence): the desks and obstacles of scene_truth.json plus this
+  // margin when the file is present; the grid grows on demand beyond them (and from nothing
+  // without the file).
   bool bounds_from_truth = true;
   double bounds_margin_m = 1.0;
   double grow_margin_m = 2.0;
@@ -93,7 +93,7 @@ struct MapPipelineStats {
 // (done, total) in frames; may throw to abort.
 using MapProgress = std::function<void(std::size_t, std::size_t)>;
 // Called after each frame is integrated (the map, slice and frontiers include it).
-using MapFrameHook = std::function<void(const perception::RgbdFrame&)>;
+using MapFrameHook = std::function<void(const RgbdFrame&)>;
 
 class MapPipeline {
  public:
@@ -102,27 +102,24 @@ class MapPipeline {
   MapPipeline(const MapPipeline&) = delete;
   MapPipeline& operator=(const MapPipeline&) = delete;
 
-  // Opens the sequence in `dir`, reads scene_truth.json when present (for the bounds) and
-  // processes it. Throws coseek::Error naming the file for a bad sequence (index files, ground
-  // truth, images, scans.txt, scene_truth.json).
-  void run(const std::filesystem::path& dir, const MapProgress& progress = {},
-           const MapFrameHook& on_frame = {});
-
-  // The steps run() is made of, for callers feeding their own data.
-  void integrate_frame(const perception::RgbdFrame& frame);
+  // The steps of a map, for callers feeding their own data (datasets::map_sequence reads a
+  // recorded sequence through them).
+  void integrate_frame(const RgbdFrame& frame);
   // The same with a choice of prefilter (integrate_frame(frame) uses kFilterPipeline).
-  void integrate_frame(const perception::RgbdFrame& frame, FramePrefilter prefilter);
+  void integrate_frame(const RgbdFrame& frame, FramePrefilter prefilter);
   void integrate_scan(const mapping::LaserScan& scan);
   // Sets the grid bounds (before the first frame or scan).
   void set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vector2d& max_world);
-  // Sets the bounds to the truth's desks and obstacles plus bounds_margin_m (before the first
-  // frame or scan); false (nothing set) when the truth has no desk or obstacle.
-  bool set_bounds_from_truth(const SceneTruth& truth);
+  // The occupancy grid from the voxel map's projected band instead of laser scans (before the
+  // first frame; a sequence without scans).
+  void use_projected_occupancy();
   // Builds the LabelMap and finishes the statistics.
   void finish();
 
   [[nodiscard]] const MapPipelineOptions& options() const { return options_; }
   [[nodiscard]] const MapPipelineStats& stats() const { return stats_; }
+  // For a sequence reader's own figures (frames in the sequence, bounds source, wall time).
+  [[nodiscard]] MapPipelineStats& stats() { return stats_; }
   [[nodiscard]] const mapping::VoxelMap& voxel_map() const { return voxels_; }
   [[nodiscard]] const mapping::OccupancyGrid& occupancy() const { return grid_; }
   // The desk-height slice; nullptr before the grid has bounds.
@@ -132,8 +129,6 @@ class MapPipeline {
   // valid after finish().
   [[nodiscard]] const mapping::LabelMap& label_map() const { return labels_; }
   [[nodiscard]] mapping::LabelMap& label_map() { return labels_; }
-  // scene_truth.json of the sequence, when run() found one.
-  [[nodiscard]] const std::optional<SceneTruth>& truth() const { return truth_; }
   // Robot path in the plane (laser poses, or camera positions without scans).
   [[nodiscard]] const std::vector<Eigen::Vector2d>& path() const { return path_; }
 
@@ -144,9 +139,9 @@ class MapPipeline {
   void follow_grid();
   void update_projected();
   // The world points of `frame` by the range pass alone (FramePrefilter::kVoxelKey).
-  void range_pass_points(const perception::RgbdFrame& frame);
+  void range_pass_points(const RgbdFrame& frame);
   // The world points of `frame` through depth to cloud and the PCL filter pipeline.
-  void filtered_points(const perception::RgbdFrame& frame);
+  void filtered_points(const RgbdFrame& frame);
 
   MapPipelineOptions options_;
   MapPipelineStats stats_;
@@ -156,7 +151,6 @@ class MapPipeline {
   std::unique_ptr<mapping::HeightSlice> projected_;  // without scans
   mapping::FrontierMap frontiers_;
   mapping::LabelMap labels_;
-  std::optional<SceneTruth> truth_;
   std::vector<Eigen::Vector2d> path_;
   std::vector<Eigen::Vector3f> world_points_;  // the frame's points, kept to reuse the memory
   bool projected_mode_ = false;
@@ -171,4 +165,4 @@ void count_voxels(const octomap::OcTree& tree, std::size_t& occupied, std::size_
   return {o.projected_min_z_m, o.projected_max_z_m};
 }
 
-}  // namespace coseek::datasets
+}  // namespace coseek::perception

@@ -1,9 +1,10 @@
 #pragma once
-// The simulated robot of a search run (issue F): sensors through the real perception and mapping
+// The robot's autonomy (thesis chapters 3-4): its sensors through the perception and mapping
 // pipeline (it never reads the true scene: the person and the apples reach it only through its
 // detectors), the reasoning library for its decisions (about 1 Hz and on events), navigation along
 // travel-time paths on its own map, head pan/tilt to the chosen view, and its side of the dialogue.
-// World metres; the robot knows its own pose exactly (no localisation error is simulated).
+// Sensor data come in through RobotSensors; its commands go out as its pose, head angles and
+// dialogue calls. World metres; the pose is exact unless the sensors localise the base.
 
 #include <cstdint>
 #include <memory>
@@ -13,31 +14,39 @@
 
 #include <Eigen/Core>
 
+#include "coseek/core/event_log.hpp"
 #include "coseek/geometry/pose.hpp"
 #include "coseek/mapping/label_map.hpp"
 #include "coseek/mapping/laser_scan.hpp"
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/perception/desk.hpp"
 #include "coseek/perception/rgbd_frame.hpp"
-#include "coseek/sim/conditions.hpp"
-#include "coseek/sim/event_log.hpp"
-#include "coseek/sim/person.hpp"
+#include "coseek/robot/conditions.hpp"
+#include "coseek/robot/messages.hpp"
 
 namespace coseek::mapping {
 class VoxelMap;
 }
 
-namespace coseek::sim {
+namespace coseek::robot {
 
-// The world side of the robot's sensors: renders from the robot's true pose.
+// The robot's sensor door: what its drivers deliver. The simulator renders from the robot's
+// commanded pose (its base follows the commands exactly); a driver on a real robot, or a replay
+// of a recording, returns its latest data and the localised base pose.
 class RobotSensors {
  public:
   virtual ~RobotSensors() = default;
   [[nodiscard]] virtual mapping::LaserScan scan(const geometry::Pose2& base, double time_s) = 0;
-  // The frame stays valid until the next call (its buffers are reused).
+  // The frame stays valid until the next call (its buffers are reused). Its world_T_camera is
+  // the pose the robot maps it with.
   [[nodiscard]] virtual const perception::RgbdFrame& rgbd(const geometry::Pose2& base,
                                                           double pan_rad, double tilt_rad,
                                                           double time_s) = 0;
+  // The base pose from localisation at the start of a step, if the driver has one; none: the base
+  // is where the robot's own motion took it (the simulator).
+  [[nodiscard]] virtual std::optional<geometry::Pose2> base_pose(double /*time_s*/) {
+    return std::nullopt;
+  }
 };
 
 struct RobotOptions {
@@ -169,6 +178,18 @@ struct RobotTiming {
   double navigation_s = 0.0;  // action planning, paths, motion
 };
 
+// What the robot is doing (trajectories.csv holds to_string of it).
+enum class RobotActivity {
+  kIdle,
+  kExploringFrontier,
+  kGoingToDesk,
+  kViewingDesk,
+  kApproachingPerson,
+  kTalking,
+};
+// "idle", "exploring-frontier", "going-to-desk", "viewing-desk", "approaching-person", "talking".
+[[nodiscard]] const char* to_string(RobotActivity activity);
+
 class RobotAgent {
  public:
   // Only the start pose comes from the scene; `seed` is the robot's stream; `log` may be null.
@@ -211,8 +232,7 @@ class RobotAgent {
   [[nodiscard]] const std::vector<perception::Desk>& desks() const;
   [[nodiscard]] const RobotCounters& counters() const;
   [[nodiscard]] const RobotTiming& timing() const;
-  // What the robot is doing ("exploring-frontier", "viewing-desk", "approaching-person", ...).
-  [[nodiscard]] std::string activity() const;
+  [[nodiscard]] RobotActivity activity() const;
   [[nodiscard]] const RobotOptions& options() const;
 
  private:
@@ -220,4 +240,4 @@ class RobotAgent {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

@@ -7,9 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "coseek/sim/event_log.hpp"
+#include "coseek/core/event_log.hpp"
 
-namespace coseek::sim {
+namespace coseek {
 namespace {
 
 // An object's line is the line of its serialised form (which add() parses and dumps again):
@@ -63,4 +63,4 @@ TEST(EventLog, ObjectsGiveTheLinesOfTheirSerialisedForm) {
 }
 
 }  // namespace
-}  // namespace coseek::sim
+}  // namespace coseek

@@ -1,11 +1,11 @@
-#include "coseek/geometry/npy.hpp"
+#include "coseek/core/npy.hpp"
 
 #include <cstring>
 #include <string>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
-namespace coseek::geometry {
+namespace coseek {
 namespace {
 
 void write_header(std::ostream& out, const char* descr, int rows, int cols) {
@@ -47,4 +47,4 @@ void write_npy(std::ostream& out, const std::vector<std::uint8_t>& data, int row
   out.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size()));
 }
 
-}  // namespace coseek::geometry
+}  // namespace coseek

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-namespace coseek::sim {
+namespace coseek {
 
 class EventLog {
  public:
@@ -33,4 +33,4 @@ class EventLog {
   std::vector<std::string> lines_;
 };
 
-}  // namespace coseek::sim
+}  // namespace coseek

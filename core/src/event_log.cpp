@@ -1,10 +1,10 @@
-#include "coseek/sim/event_log.hpp"
+#include "coseek/core/event_log.hpp"
 
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
-namespace coseek::sim {
+namespace coseek {
 
 void EventLog::add(double time_s, std::string_view agent, std::string_view type,
                    const std::string& fields_json) {
@@ -60,4 +60,4 @@ std::string EventLog::text() const {
   return out;
 }
 
-}  // namespace coseek::sim
+}  // namespace coseek

@@ -5,82 +5,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "coseek/core/stopwatch.hpp"
 #include "coseek/geometry/pointing.hpp"
 #include "coseek/mapping/cell_occupancy.hpp"
 #include "robot_agent_impl.hpp"
 
-namespace coseek::sim {
+namespace coseek::robot {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using geometry::Cell;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Signed area test: p left of (or on) every edge of a counter-clockwise convex polygon, within
-// `tolerance_m`.
-bool inside_convex(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p,
-                   double tolerance_m) {
-  const std::size_t n = poly.size();
-  if (n < 3) return false;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d& a = poly[i];
-    const Eigen::Vector2d& b = poly[(i + 1) % n];
-    const Eigen::Vector2d e = b - a;
-    const double len = e.norm();
-    if (len <= 0.0) continue;
-    const double cross = (e.x() * (p.y() - a.y()) - e.y() * (p.x() - a.x())) / len;
-    if (cross < -tolerance_m) return false;
-  }
-  return true;
-}
-
-double distance_to_segment(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                           const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double l2 = ab.squaredNorm();
-  const double s = l2 > 0.0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
-  return (a + s * ab - p).norm();
-}
-
-double distance_to_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  double d = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < poly.size(); ++i)
-    d = std::min(d, distance_to_segment(p, poly[i], poly[(i + 1) % poly.size()]));
-  return d;
-}
-
-// Counter-clockwise copy (the tracker's polygons are already, this guards the fill test).
-std::vector<Eigen::Vector2d> ccw(std::vector<Eigen::Vector2d> poly) {
-  double a = 0.0;
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const auto& p = poly[i];
-    const auto& q = poly[(i + 1) % poly.size()];
-    a += p.x() * q.y() - q.x() * p.y();
-  }
-  if (a < 0.0) std::reverse(poly.begin(), poly.end());
-  return poly;
-}
-
-Eigen::Vector2d centroid(const std::vector<Eigen::Vector2d>& poly) {
-  double a = 0.0;
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const auto& p = poly[i];
-    const auto& q = poly[(i + 1) % poly.size()];
-    const double w = p.x() * q.y() - q.x() * p.y();
-    a += w;
-    c += w * (p + q);
-  }
-  if (std::abs(a) < 1e-12) {
-    c.setZero();
-    for (const auto& p : poly) c += p;
-    return poly.empty() ? c : Eigen::Vector2d(c / static_cast<double>(poly.size()));
-  }
-  return c / (3.0 * a);
-}
 
 // Sets to 1 the cells of box [c0, c1] whose centres pass inside_convex(poly, centre, 0): row by
 // row, the cells well inside the row's span between the edges are set directly and only those
@@ -90,7 +24,7 @@ void fill_convex(const geometry::Grid2& g, const std::vector<Eigen::Vector2d>& p
                  Cell c1, std::vector<std::uint8_t>& cells) {
   const std::size_t n = poly.size();
   auto test = [&](int x, int y) {
-    if (inside_convex(poly, g.center_of({x, y}), 0.0)) cells[g.index({x, y})] = 1;
+    if (geometry::inside_convex(poly, g.center_of({x, y}), 0.0)) cells[g.index({x, y})] = 1;
   };
   for (int y = c0.y; y <= c1.y; ++y) {
     const double py = g.center_of({c0.x, y}).y();
@@ -228,7 +162,7 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
   if (moved) {
     // No PCL voxel grid: the voxel map keeps one endpoint per voxel itself (docs/mapping_voxel.md).
     // No PCL voxel grid: the voxel map keeps one endpoint per voxel itself (docs/map_command.md).
-    pipeline.integrate_frame(frame, datasets::FramePrefilter::kVoxelKey);
+    pipeline.integrate_frame(frame, perception::FramePrefilter::kVoxelKey);
     last_integrated_camera = frame.world_T_camera;
     const bool grew = sync_grid();
     tracker.update(*pipeline.slice(), pipeline.voxel_map());
@@ -274,7 +208,7 @@ void RobotAgent::Impl::sense_camera(double t, RobotSensors& sensors, RobotStepRe
       person_detected(t, det.world_point->head<2>());
     }
   }
-  person_in_last_frame = person_seen;
+  person_track.set_in_last_frame(person_seen);
   timing.perception_s += seconds_since(t0) - (timing.reasoning_s - reasoning_before_s);
 }
 
@@ -322,7 +256,7 @@ void RobotAgent::Impl::mark_top_and_view(const perception::RgbdFrame& frame) {
   }
   // Rays that cross the plane within range, and the range limit, bound the footprint; the cut
   // near the camera is where the bottom rays meet the plane.
-  const std::vector<Eigen::Vector2d> hull = ccw(geometry::convex_hull(pts));
+  const std::vector<Eigen::Vector2d> hull = geometry::counter_clockwise(geometry::convex_hull(pts));
   if (hull.size() < 3) return;
   Eigen::Vector2d lo = hull.front(), hi = hull.front();
   for (const auto& p : hull) {
@@ -341,7 +275,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
   for (const perception::Desk& d : desks) {
     DeskRecord& rec = desk_records[d.id];
     if (rec.searched) continue;
-    const std::vector<Eigen::Vector2d> poly = ccw(d.polygon);
+    const std::vector<Eigen::Vector2d> poly = geometry::counter_clockwise(d.polygon);
     if (poly.size() < 3) continue;
     Eigen::Vector2d lo = poly.front(), hi = poly.front();
     for (const auto& p : poly) {
@@ -359,14 +293,14 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     for (int y = c0.y; y <= c1.y; ++y) {
       for (int x = c0.x; x <= c1.x; ++x) {
         const Eigen::Vector2d p = g.center_of({x, y});
-        if (inside_convex(poly, p, tol)) {
+        if (geometry::inside_convex(poly, p, tol)) {
           ++cells;
           if (top_z.at({x, y}) >= top_min) ++seen;
           if (lg.size() > 0) {
             const auto lc = lg.cell_in_grid(p);
             if (lc && (labels.coverage(*lc) & mapping::kSearchedByPerson)) ++person_cells;
           }
-        } else if (distance_to_polygon(poly, p) <= kRingM) {
+        } else if (geometry::distance_to_outline(poly, p) <= kRingM) {
           ++ring;
           if (plane_in_view.at({x, y})) ++ring_seen;
         }
@@ -401,7 +335,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     RobotSearchedDesk s;
     s.robot_desk_id = d.id;
     s.polygon = d.polygon;
-    s.centre_m = centroid(poly);
+    s.centre_m = geometry::polygon_centroid(poly);
     if (action && action->kind == reasoning::ActionKind::kObjectExploration &&
         (activity == Activity::kGoingToDesk || activity == Activity::kViewingDesk))
       s.target_desk_id = action->target_id;
@@ -421,7 +355,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
              {"value", fraction},
              {"threshold", options.searched_fraction}}}});
     decide_now = true;
-    decide_reason = "desk-searched";
+    decide_reason = DecisionTrigger::kDeskSearched;
   }
 }
 
@@ -448,4 +382,4 @@ void RobotAgent::Impl::refresh_labels() {
   labels_dirty = false;
 }
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

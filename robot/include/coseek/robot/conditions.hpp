@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-namespace coseek::sim {
+namespace coseek::robot {
 
 enum class Condition {
   kNone,           // no dialogue
@@ -27,4 +27,4 @@ enum class Condition {
   return c == Condition::kHumanOnly || c == Condition::kBidirectional;
 }
 
-}  // namespace coseek::sim
+}  // namespace coseek::robot

@@ -7,7 +7,7 @@
 #include <random>
 #include <string_view>
 
-namespace coseek::geometry {
+namespace coseek {
 
 // SplitMix64 finaliser: a good 64-bit mixing function.
 [[nodiscard]] inline std::uint64_t mix64(std::uint64_t z) {
@@ -43,4 +43,4 @@ using Rng = std::mt19937_64;
   return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
 }
 
-}  // namespace coseek::geometry
+}  // namespace coseek

@@ -1,7 +1,7 @@
-#include "coseek/geometry/fmm_benchmark.hpp"
+#include "fmm_grids.hpp"
 
-#include "coseek/geometry/error.hpp"
-#include "coseek/geometry/random.hpp"
+#include "coseek/core/error.hpp"
+#include "coseek/core/random.hpp"
 
 namespace coseek::geometry {
 

@@ -1,15 +1,13 @@
-#include "coseek/datasets/map_pipeline.hpp"
+#include "coseek/perception/map_pipeline.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
-#include <limits>
 #include <string>
 #include <utility>
 
-#include "coseek/geometry/error.hpp"
+#include "coseek/core/error.hpp"
 
-namespace coseek::datasets {
+namespace coseek::perception {
 namespace {
 
 mapping::VoxelMapOptions voxel_options(const MapPipelineOptions& o) {
@@ -94,21 +92,12 @@ void MapPipeline::set_bounds(const Eigen::Vector2d& min_world, const Eigen::Vect
   ensure_slices();
 }
 
-bool MapPipeline::set_bounds_from_truth(const SceneTruth& truth) {
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-  Eigen::Vector2d hi = -lo;
-  auto add = [&](const std::vector<Eigen::Vector2d>& poly) {
-    for (const Eigen::Vector2d& p : poly) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-  };
-  for (const DeskTruth& d : truth.desks) add(d.polygon);
-  for (const ObstacleTruth& o : truth.obstacles) add(o.footprint);
-  if (!(lo.x() <= hi.x() && lo.y() <= hi.y())) return false;
-  const Eigen::Vector2d m = Eigen::Vector2d::Constant(options_.bounds_margin_m);
-  set_bounds(lo - m, hi + m);
-  return true;
+void MapPipeline::use_projected_occupancy() {
+  projected_mode_ = true;
+  stats_.occupancy_source = OccupancySource::kProjectedVoxels;
+  if (slice_ && !projected_)
+    projected_ = std::make_unique<mapping::HeightSlice>(grid_.grid(), voxels_.resolution_m(),
+                                                        projected_band(options_));
 }
 
 void MapPipeline::ensure_slices() {
@@ -279,55 +268,6 @@ void MapPipeline::integrate_scan(const mapping::LaserScan& scan) {
   ++stats_.scans;
 }
 
-void MapPipeline::run(const std::filesystem::path& dir, const MapProgress& progress,
-                      const MapFrameHook& on_frame) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const TumSequence seq = TumSequence::open(dir);
-  stats_.frames_in_sequence = seq.size();
-
-  const std::filesystem::path truth_path = dir / "scene_truth.json";
-  if (std::filesystem::exists(truth_path)) truth_ = read_scene_truth(truth_path);
-  if (options_.bounds_from_truth && truth_ && grid_.grid().size() == 0)
-    stats_.bounds_from_truth = set_bounds_from_truth(*truth_);
-
-  std::vector<mapping::LaserScan> scans;
-  if (options_.use_scans && seq.has_scans()) scans = read_scans(seq.scans_path());
-  if (scans.empty()) projected_mode_ = true;
-  stats_.occupancy_source =
-      projected_mode_ ? OccupancySource::kProjectedVoxels : OccupancySource::kLaserScans;
-  if (projected_mode_ && slice_ && !projected_)
-    projected_ = std::make_unique<mapping::HeightSlice>(grid_.grid(), voxels_.resolution_m(),
-                                                        projected_band(options_));
-  // scans.txt need not be sorted: integrate in time order (stable for equal stamps).
-  std::stable_sort(scans.begin(), scans.end(),
-                   [](const mapping::LaserScan& a, const mapping::LaserScan& b) {
-                     return a.timestamp_s < b.timestamp_s;
-                   });
-
-  std::vector<std::size_t> chosen;
-  bool limited = false;  // with a frame limit, scans stop at the last frame used
-  for (std::size_t i = 0; i < seq.size(); i += options_.frame_stride) {
-    if (options_.max_frames > 0 && chosen.size() >= options_.max_frames) {
-      limited = true;
-      break;
-    }
-    chosen.push_back(i);
-  }
-  std::size_t next_scan = 0;
-  for (std::size_t n = 0; n < chosen.size(); ++n) {
-    const perception::RgbdFrame frame = seq.load(chosen[n]);
-    while (next_scan < scans.size() && scans[next_scan].timestamp_s <= frame.timestamp_s)
-      integrate_scan(scans[next_scan++]);
-    integrate_frame(frame);
-    if (on_frame) on_frame(frame);
-    if (progress) progress(n + 1, chosen.size());
-  }
-  if (!limited || chosen.empty())
-    while (next_scan < scans.size()) integrate_scan(scans[next_scan++]);
-  finish();
-  stats_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 void MapPipeline::finish() {
   count_voxels(voxels_.tree(), stats_.occupied_voxels, stats_.free_voxels);
   stats_.frontiers = frontiers_.frontiers().size();
@@ -349,4 +289,4 @@ void MapPipeline::finish() {
   labels_.mark_path(path_, mapping::kRobotPath);
 }
 
-}  // namespace coseek::datasets
+}  // namespace coseek::perception
