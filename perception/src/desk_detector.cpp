@@ -80,6 +80,8 @@ struct DeskTracker::Impl {
     int id = 0;
     std::vector<std::uint32_t> cells;
   };
+  // The cells and desk ids (0: none) of destroyed regions.
+  using DestroyedRegions = std::vector<std::pair<std::vector<std::uint32_t>, int>>;
 
   std::vector<Region> regions;
   std::vector<int> free_regions;
@@ -217,7 +219,7 @@ struct DeskTracker::Impl {
     return static_cast<int>(regions.size()) - 1;
   }
 
-  void destroy_region(int r, std::vector<std::pair<std::vector<std::uint32_t>, int>>& old) {
+  void destroy_region(int r, DestroyedRegions& old) {
     Region& reg = regions[r];
     for (std::uint32_t i : reg.cells) label[i] = -1;
     old.emplace_back(std::move(reg.cells), reg.desk_id);
@@ -367,64 +369,80 @@ struct DeskTracker::Impl {
     return id;
   }
 
-  // Assigns ids to the examined regions (tracking) and rewrites their desk cells. `old` holds
-  // the cells and ids of the destroyed regions.
-  void track(const std::vector<int>& examined,
-             std::vector<std::pair<std::vector<std::uint32_t>, int>>& old) {
-    struct Claim {
-      int region;
-      std::size_t overlap;
-      std::uint32_t first_cell;
-    };
-    // Heir of each previous id: the accepted region with the largest overlap; when several
-    // regions claim it (its region split), the one overlapping most the cells where the id was
-    // first given, then the largest overlap.
+  // A region's claim on a previous desk id.
+  struct Claim {
+    int region;
+    std::size_t overlap;  // cells of the region that held the id
+    std::uint32_t first_cell;
+  };
+  // The claims of the accepted regions on the previous ids.
+  struct Claims {
+    // Heir of each previous id: the accepted region with the largest overlap (ties: the lower
+    // first cell); settle_splits revisits the ids that several regions claim.
     std::vector<std::pair<int, Claim>> best;  // (old id, claim), few entries
-    std::vector<int> split_ids;
-    auto claim = [&](int id, const Claim& c) {
-      for (auto& [bid, bc] : best) {
-        if (bid != id) continue;
-        if (std::find(split_ids.begin(), split_ids.end(), id) == split_ids.end()) {
-          split_ids.push_back(id);
-        }
-        if (c.overlap > bc.overlap || (c.overlap == bc.overlap && c.first_cell < bc.first_cell)) {
-          bc = c;
-        }
-        return;
+    std::vector<int> split_ids;               // ids claimed by more than one region
+    std::vector<std::pair<int, Claim>> all;   // every claim, in the order made
+  };
+
+  static void claim(Claims& claims, int id, const Claim& c) {
+    for (auto& [bid, bc] : claims.best) {
+      if (bid != id) continue;
+      if (std::find(claims.split_ids.begin(), claims.split_ids.end(), id) ==
+          claims.split_ids.end()) {
+        claims.split_ids.push_back(id);
       }
-      best.emplace_back(id, c);
-    };
-    std::vector<std::pair<int, Claim>> split_claims;  // every claim of a split id
-    std::vector<Desk> accepted(examined.size());
-    std::vector<char> is_desk(examined.size(), 0);
+      if (c.overlap > bc.overlap || (c.overlap == bc.overlap && c.first_cell < bc.first_cell)) {
+        bc = c;
+      }
+      return;
+    }
+    claims.best.emplace_back(id, c);
+  }
+
+  // Per previous desk id in the region's cells, how many cells held it (in the order first met).
+  [[nodiscard]] std::vector<std::pair<int, std::size_t>> previous_ids(const Region& reg) const {
+    std::vector<std::pair<int, std::size_t>> counts;
+    for (std::uint32_t i : reg.cells) {
+      const int id = desk_layer[i];
+      if (id == 0) continue;
+      auto it =
+          std::find_if(counts.begin(), counts.end(), [&](const auto& p) { return p.first == id; });
+      if (it == counts.end()) {
+        counts.emplace_back(id, 1);
+      } else {
+        ++it->second;
+      }
+    }
+    return counts;
+  }
+
+  // The desk test of every examined region (into `accepted` and `is_desk`) and the claims of the
+  // accepted ones on the previous ids in their cells.
+  Claims evaluate_and_claim(const std::vector<int>& examined, std::vector<Desk>& accepted,
+                            std::vector<char>& is_desk) {
+    Claims claims;
     for (std::size_t e = 0; e < examined.size(); ++e) {
       const Region& reg = regions[examined[e]];
       is_desk[e] = evaluate(reg, accepted[e]);
       if (!is_desk[e]) continue;
-      std::vector<std::pair<int, std::size_t>> counts;
-      for (std::uint32_t i : reg.cells) {
-        const int id = desk_layer[i];
-        if (id == 0) continue;
-        auto it = std::find_if(counts.begin(), counts.end(),
-                               [&](const auto& p) { return p.first == id; });
-        if (it == counts.end()) {
-          counts.emplace_back(id, 1);
-        } else {
-          ++it->second;
-        }
-      }
-      for (const auto& [id, n] : counts) {
-        claim(id, {examined[e], n, reg.cells.front()});
-        split_claims.emplace_back(id, Claim{examined[e], n, reg.cells.front()});
+      for (const auto& [id, n] : previous_ids(reg)) {
+        claim(claims, id, {examined[e], n, reg.cells.front()});
+        claims.all.emplace_back(id, Claim{examined[e], n, reg.cells.front()});
       }
     }
-    for (int id : split_ids) {
+    return claims;
+  }
+
+  // When several regions claim an id (its region split), the heir is the one overlapping most
+  // the cells where the id was first given, then the largest overlap, then the lower first cell.
+  void settle_splits(Claims& claims) const {
+    for (int id : claims.split_ids) {
       if (static_cast<std::size_t>(id) >= birth_cells.size() || birth_cells[id].empty()) continue;
       const std::vector<std::uint32_t>& birth = birth_cells[id];
-      auto it =
-          std::find_if(best.begin(), best.end(), [&](const auto& b) { return b.first == id; });
+      auto it = std::find_if(claims.best.begin(), claims.best.end(),
+                             [&](const auto& b) { return b.first == id; });
       std::size_t best_birth = common_cells(regions[it->second.region].cells, birth);
-      for (const auto& [cid, c] : split_claims) {
+      for (const auto& [cid, c] : claims.all) {
         if (cid != id || c.region == it->second.region) continue;
         const std::size_t n = common_cells(regions[c.region].cells, birth);
         const Claim& bc = it->second;
@@ -436,17 +454,26 @@ struct DeskTracker::Impl {
         }
       }
     }
-    // The previous ids that an accepted region keeps: for each region, the smallest of the ids
-    // it inherits (the others merge into it).
+  }
+
+  // The previous ids that an accepted region keeps: for each region, the smallest of the ids
+  // it inherits (the others merge into it).
+  [[nodiscard]] static std::vector<int> kept_ids(const Claims& claims) {
     std::vector<int> kept;
-    for (const auto& [id, c] : best) {
-      const bool smallest = std::none_of(best.begin(), best.end(), [&](const auto& other) {
-        return other.second.region == c.region && other.first < id;
-      });
+    for (const auto& [id, c] : claims.best) {
+      const bool smallest = std::none_of(
+          claims.best.begin(), claims.best.end(),
+          [&](const auto& other) { return other.second.region == c.region && other.first < id; });
       if (smallest) kept.push_back(id);
     }
-    // The other previous ids in play (gone, or merged into another) are lost: their cells, before
-    // they are cleared. A desk's cells are contiguous in the lists: one lookup per run of an id.
+    return kept;
+  }
+
+  // The other previous ids in play (gone, or merged into another) are lost: their cells, before
+  // they are cleared. A desk's cells are contiguous in the lists: one lookup per run of an id.
+  [[nodiscard]] std::vector<LostDesk> newly_lost_desks(const std::vector<int>& examined,
+                                                       const DestroyedRegions& old,
+                                                       const std::vector<int>& kept) const {
     std::vector<LostDesk> newly_lost;
     int run_id = 0;
     bool run_lost = false;
@@ -474,7 +501,11 @@ struct DeskTracker::Impl {
       if (regions[r].desk_id == 0) continue;
       for (std::uint32_t i : regions[r].cells) note_lost(i);
     }
-    // Clear the previous desk cells of everything examined or destroyed.
+    return newly_lost;
+  }
+
+  // Clears the previous desk cells of everything examined or destroyed.
+  void clear_desk_cells(const std::vector<int>& examined, const DestroyedRegions& old) {
     for (const auto& [cells, id] : old) {
       if (id == 0) continue;
       for (std::uint32_t i : cells) desk_layer[i] = 0;
@@ -485,13 +516,18 @@ struct DeskTracker::Impl {
       for (std::uint32_t i : reg.cells) desk_layer[i] = 0;
       reg.desk_id = 0;
     }
-    // Ids: inherited (smallest wins, others merged), or new in the order of the first cell.
+  }
+
+  // Ids of the accepted regions: inherited (smallest wins, others merged), or new in the order of
+  // the first cell (revive_or_new).
+  void assign_ids(const std::vector<int>& examined, const std::vector<char>& is_desk,
+                  const Claims& claims) {
     std::vector<std::size_t> need_new;
     for (std::size_t e = 0; e < examined.size(); ++e) {
       Region& reg = regions[examined[e]];
       if (!is_desk[e]) continue;
       std::vector<int> inherited;
-      for (const auto& [id, c] : best) {
+      for (const auto& [id, c] : claims.best) {
         if (c.region == examined[e]) inherited.push_back(id);
       }
       if (inherited.empty()) {
@@ -510,16 +546,23 @@ struct DeskTracker::Impl {
     for (std::size_t e : need_new) {
       regions[examined[e]].desk_id = revive_or_new(regions[examined[e]].cells);
     }
-    // A region that appears where a lost id was takes it back (a desk missed for some updates, or
-    // two desks that the closing joined for some updates and that part again).
-    if (!newly_lost.empty()) {
-      for (LostDesk& l : newly_lost) {
-        std::sort(l.cells.begin(), l.cells.end());
-        lost.push_back(std::move(l));
-      }
-      std::sort(lost.begin(), lost.end(),
-                [](const LostDesk& a, const LostDesk& b) { return a.id < b.id; });
+  }
+
+  // A region that appears where a lost id was takes it back (a desk missed for some updates, or
+  // two desks that the closing joined for some updates and that part again): the newly lost ids
+  // join `lost` (ascending id), each with its cells ascending.
+  void remember_lost(std::vector<LostDesk>& newly_lost) {
+    if (newly_lost.empty()) return;
+    for (LostDesk& l : newly_lost) {
+      std::sort(l.cells.begin(), l.cells.end());
+      lost.push_back(std::move(l));
     }
+    std::sort(lost.begin(), lost.end(),
+              [](const LostDesk& a, const LostDesk& b) { return a.id < b.id; });
+  }
+
+  // The accepted regions' desks (with their ids) and desk cells.
+  void write_desks(const std::vector<int>& examined, const std::vector<Desk>& accepted) {
     for (std::size_t e = 0; e < examined.size(); ++e) {
       Region& reg = regions[examined[e]];
       if (reg.desk_id == 0) continue;
@@ -527,6 +570,22 @@ struct DeskTracker::Impl {
       reg.desk.id = reg.desk_id;
       for (std::uint32_t i : reg.cells) desk_layer[i] = static_cast<std::uint16_t>(reg.desk_id);
     }
+  }
+
+  // Assigns ids to the examined regions (tracking) and rewrites their desk cells. `old` holds
+  // the cells and ids of the destroyed regions.
+  void track(const std::vector<int>& examined, const DestroyedRegions& old) {
+    std::vector<Desk> accepted(examined.size());
+    std::vector<char> is_desk(examined.size(), 0);
+    Claims claims = evaluate_and_claim(examined, accepted, is_desk);
+    settle_splits(claims);
+    const std::vector<int> kept = kept_ids(claims);
+    std::vector<LostDesk> newly_lost = newly_lost_desks(examined, old, kept);
+    clear_desk_cells(examined, old);
+    assign_ids(examined, is_desk, claims);
+    // Lost ids are remembered only now: an id lost in this update is not revived by it.
+    remember_lost(newly_lost);
+    write_desks(examined, accepted);
     std::sort(merges.begin(), merges.end(), [](const DeskMerge& a, const DeskMerge& b) {
       if (a.update != b.update) return a.update < b.update;
       if (a.into_id != b.into_id) return a.into_id < b.into_id;
@@ -579,7 +638,7 @@ struct DeskTracker::Impl {
         birth_cells.clear();
       }
     }
-    std::vector<std::pair<std::vector<std::uint32_t>, int>> old;
+    DestroyedRegions old;
     setup(slice, tree);
     desk_layer = previous_layer.empty() ? std::vector<std::uint16_t>(grid.size(), 0)
                                         : std::move(previous_layer);
@@ -595,7 +654,7 @@ struct DeskTracker::Impl {
         examined.push_back(fill_region(static_cast<std::uint32_t>(i), stack));
     }
     // Every previous desk id is given up and claimed afresh: pass its cells as destroyed.
-    std::vector<std::pair<std::vector<std::uint32_t>, int>> all_old;
+    DestroyedRegions all_old;
     {
       std::vector<std::uint32_t> cells;
       for (std::size_t i = 0; i < n; ++i) {
@@ -658,7 +717,7 @@ struct DeskTracker::Impl {
     stats.dirty_cells = dirty.size();
 
     // Regions touching a mask change are rebuilt.
-    std::vector<std::pair<std::vector<std::uint32_t>, int>> old;
+    DestroyedRegions old;
     std::vector<std::uint32_t> seeds;
     for (std::uint32_t i : mask_changed) {
       const Cell c = grid.cell_at(i);
