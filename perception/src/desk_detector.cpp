@@ -672,12 +672,12 @@ struct DeskTracker::Impl {
     ++update_index;
   }
 
-  void incremental(const mapping::HeightSlice& slice, const octomap::OcTree& tree,
-                   const std::vector<VoxelChange>& changes) {
-    (void)tree;
-    stats = {};
-    std::vector<std::uint32_t> dirty;  // cells whose counts or band state changed
-    Box band_box{grid.width, grid.height, -1, -1};
+  // Applies the voxel changes to the counts and takes the slice's changed band cells: the cells
+  // whose counts or band state changed (each once, flagged in dirty_flag, which the caller
+  // clears). `band_box` gets the box of the cells whose closing input changed.
+  std::vector<std::uint32_t> apply_changes(const mapping::HeightSlice& slice,
+                                           const std::vector<VoxelChange>& changes, Box& band_box) {
+    std::vector<std::uint32_t> dirty;
     auto mark_dirty = [&](std::size_t i) {
       if (!dirty_flag[i]) {
         dirty_flag[i] = 1;
@@ -711,13 +711,13 @@ struct DeskTracker::Impl {
         band_box.y1 = std::max(band_box.y1, c.y);
       }
     }
-    // Cells whose mask value changed.
-    std::vector<std::uint32_t> mask_changed;
-    if (!band_box.empty()) close_window(grow(band_box, 2 * radius_cells, grid), mask_changed);
-    stats.dirty_cells = dirty.size();
+    return dirty;
+  }
 
-    // Regions touching a mask change are rebuilt.
-    DestroyedRegions old;
+  // Regions touching a mask change are destroyed (into `old`) and filled afresh from their
+  // cells and the changed cells' neighbourhoods; the new regions go to `examined`.
+  void rebuild_regions(const std::vector<std::uint32_t>& mask_changed, DestroyedRegions& old,
+                       std::vector<int>& examined) {
     std::vector<std::uint32_t> seeds;
     for (std::uint32_t i : mask_changed) {
       const Cell c = grid.cell_at(i);
@@ -735,7 +735,6 @@ struct DeskTracker::Impl {
         }
       }
     }
-    std::vector<int> examined;
     std::vector<std::uint32_t> stack;
     for (std::uint32_t s : seeds) {
       if (mask[s] && label[s] < 0) {
@@ -744,7 +743,11 @@ struct DeskTracker::Impl {
         examined.push_back(r);
       }
     }
-    // Regions whose inputs changed within their cells or their ring are re-examined.
+  }
+
+  // Regions whose inputs changed within their cells or their ring are re-examined: the regions
+  // of the dirty cells and their 8 neighbours join `examined` (each once).
+  void add_regions_near(const std::vector<std::uint32_t>& dirty, std::vector<int>& examined) const {
     for (std::uint32_t i : dirty) {
       const Cell c = grid.cell_at(i);
       for (int dy = -1; dy <= 1; ++dy) {
@@ -758,6 +761,23 @@ struct DeskTracker::Impl {
         }
       }
     }
+  }
+
+  void incremental(const mapping::HeightSlice& slice, const octomap::OcTree& tree,
+                   const std::vector<VoxelChange>& changes) {
+    (void)tree;
+    stats = {};
+    Box band_box{grid.width, grid.height, -1, -1};
+    const std::vector<std::uint32_t> dirty = apply_changes(slice, changes, band_box);
+    // Cells whose mask value changed.
+    std::vector<std::uint32_t> mask_changed;
+    if (!band_box.empty()) close_window(grow(band_box, 2 * radius_cells, grid), mask_changed);
+    stats.dirty_cells = dirty.size();
+
+    DestroyedRegions old;
+    std::vector<int> examined;
+    rebuild_regions(mask_changed, old, examined);
+    add_regions_near(dirty, examined);
     for (std::uint32_t i : dirty) dirty_flag[i] = 0;
     std::sort(examined.begin(), examined.end(),
               [&](int a, int b) { return regions[a].cells.front() < regions[b].cells.front(); });
