@@ -386,210 +386,327 @@ std::size_t visible_unseen_cells(const mapping::LabelMap& map, const Eigen::Vect
                           options);
 }
 
-PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOptions& o) {
-  if (input.map == nullptr) throw Error("plan_action: no label map");
-  if (!(o.candidate_spacing_m > 0.0) || !(o.yaw_step_rad > 0.0) || !(o.robot_speed_mps > 0.0)) {
-    throw Error("plan_action: spacing, yaw step and speed must be positive");
-  }
-  const mapping::LabelMap& map = *input.map;
-  const geometry::Grid2& g = map.grid();
-  PlannedAction best;
-  PlanningStats& st = best.stats;
+namespace {
 
-  // The robot's travel times on the inflated grid: a cell is passable when the footprint fits.
+// The robot's speed map on the inflated grid (a cell is passable when the footprint fits): the
+// caller's when it is the one this would build, else one built into `own`.
+const geometry::SpeedMap& robot_speeds(const PlanningInput& input, const ActionPlanningOptions& o,
+                                       std::optional<geometry::SpeedMap>& own) {
+  const geometry::Grid2& g = input.map->grid();
   geometry::SpeedOptions so;
   so.nominal_speed_mps = o.robot_speed_mps;
   so.inflation_radius_m = o.robot_radius_m;
-  std::optional<geometry::SpeedMap> own_speeds;
   if (!usable_speeds(input.speeds, g, so))
-    own_speeds.emplace(g, mapping::occupancy_of(map.states()), so);
-  const geometry::SpeedMap& speeds = own_speeds ? *own_speeds : *input.speeds;
+    own.emplace(g, mapping::occupancy_of(input.map->states()), so);
+  return own ? *own : *input.speeds;
+}
+
+// The robot's travel times from its position.
+geometry::TravelTimeField robot_field(const geometry::SpeedMap& speeds,
+                                      const Eigen::Vector2d& robot_m) {
   geometry::FieldSources src;
-  src.points.push_back(input.robot_m);
+  src.points.push_back(robot_m);
   geometry::TravelTimeOptions to;
   to.crop_to_passable = true;  // solved once per decision, never updated
-  const geometry::TravelTimeField field(speeds, src, to);
+  return geometry::TravelTimeField(speeds, src, to);
+}
 
-  // Viewpoint counts from earlier calls (grid occlusion only).
-  ViewpointCache::Impl* vc = nullptr;
-  if (input.viewpoint_cache != nullptr && input.voxels == nullptr) {
-    vc = &input.viewpoint_cache->impl();
-    if (!(vc->grid == g) || !same_view_options(vc->options, o)) {
-      vc->desks.clear();
-      vc->grid = g;
-      vc->options = o;
+// The viewpoint counts from earlier calls (grid occlusion only), emptied when the grid or the
+// view options changed; null without a cache or with voxel occlusion.
+ViewpointCache::Impl* prepared_cache(const PlanningInput& input, const ActionPlanningOptions& o) {
+  if (input.viewpoint_cache == nullptr || input.voxels != nullptr) return nullptr;
+  ViewpointCache::Impl* vc = &input.viewpoint_cache->impl();
+  const geometry::Grid2& g = input.map->grid();
+  if (!(vc->grid == g) || !same_view_options(vc->options, o)) {
+    vc->desks.clear();
+    vc->grid = g;
+    vc->options = o;
+  }
+  return vc;
+}
+
+// What every stage of one decision reads.
+struct PlanningContext {
+  const PlanningInput& input;
+  const ActionPlanningOptions& o;
+  const mapping::LabelMap& map;
+  const geometry::SpeedMap& speeds;
+  const geometry::TravelTimeField& field;
+  ViewpointCache::Impl* vc;  // null: no counts kept between calls
+};
+
+// Every desk's cells (seen ones too), as cell centres in row-major order, from one pass over the
+// map: they measure a candidate's distance to the desk surface.
+std::map<int, std::vector<Eigen::Vector2d>> desk_surfaces(const mapping::LabelMap& map) {
+  std::map<int, std::vector<Eigen::Vector2d>> out;
+  const geometry::Grid2& g = map.grid();
+  const auto& ids = map.desk_ids();
+  int last_id = 0;
+  std::vector<Eigen::Vector2d>* last = nullptr;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] == 0) continue;
+    if (ids[i] != last_id) {
+      last_id = ids[i];
+      last = &out[last_id];
+    }
+    last->push_back(g.center_of(g.cell_at(i)));
+  }
+  return out;
+}
+
+// The box of the cells' centres (`cells` not empty).
+struct CentreBox {
+  Eigen::Vector2d lo, hi;
+};
+CentreBox centre_box(const geometry::Grid2& g, const std::vector<Cell>& cells) {
+  CentreBox b{g.center_of(cells.front()), g.center_of(cells.front())};
+  for (const Cell& c : cells) {
+    b.lo = b.lo.cwiseMin(g.center_of(c));
+    b.hi = b.hi.cwiseMax(g.center_of(c));
+  }
+  return b;
+}
+
+// Viewpoint candidates (Miake et al., thesis 3.4): a lattice of candidate_spacing_m over the
+// unseen cells' centre box grown by max_desk_distance_m; position (ix, iy) of nx x ny is
+// lo + spacing x (ix, iy).
+struct Lattice {
+  Eigen::Vector2d lo;
+  int nx, ny;
+};
+Lattice candidate_lattice(CentreBox box, const ActionPlanningOptions& o) {
+  box.lo.array() -= o.max_desk_distance_m;
+  box.hi.array() += o.max_desk_distance_m;
+  const int nx =
+      static_cast<int>(std::floor((box.hi.x() - box.lo.x()) / o.candidate_spacing_m)) + 1;
+  const int ny =
+      static_cast<int>(std::floor((box.hi.y() - box.lo.y()) / o.candidate_spacing_m)) + 1;
+  return {box.lo, nx, ny};
+}
+
+// A candidate position worth scoring: its travel time and the gain's decay factor.
+struct Admitted {
+  double travel_time_s;
+  double decay;
+};
+
+// thesis 3.4 (Miake et al.): a lattice position is a candidate between min_desk_distance_m and
+// max_desk_distance_m of the desk surface; it is scored where the footprint fits, the robot can
+// reach it and, with pruning, its bound (every unseen cell in range visible) beats `best_gain`.
+// Counts each outcome in `st`.
+std::optional<Admitted> admit_candidate(const PlanningContext& ctx, const Eigen::Vector2d& p,
+                                        const std::vector<Eigen::Vector2d>& surface,
+                                        const std::vector<Cell>& cells, double best_gain,
+                                        PlanningStats& st) {
+  const ActionPlanningOptions& o = ctx.o;
+  const geometry::Grid2& g = ctx.map.grid();
+  // sqrt is monotone: the root of the least squared distance is the least distance.
+  double dmin2 = std::numeric_limits<double>::infinity();
+  for (const auto& q : surface) dmin2 = std::min(dmin2, (q - p).squaredNorm());
+  const double dmin = std::sqrt(dmin2);
+  if (dmin < o.min_desk_distance_m || dmin > o.max_desk_distance_m) return std::nullopt;
+  ++st.candidate_positions;
+  const auto cell = g.cell_in_grid(p);
+  if (!cell || !ctx.speeds.passable(*cell) ||
+      (ctx.input.footprint != nullptr && ctx.input.footprint->collides(p))) {
+    ++st.rejected_footprint;
+    return std::nullopt;
+  }
+  const double t = ctx.field.time_at(p);
+  if (!(t < geometry::kInfiniteTime)) {
+    ++st.unreachable;
+    return std::nullopt;
+  }
+  const double decay = std::exp(-o.travel_decay_per_s * t);
+  // A candidate that cannot beat the best strictly could not replace it (ties keep the first),
+  // so skipping never changes the choice.
+  if (o.prune && static_cast<double>(in_range_count(g, p, cells, o)) * decay <= best_gain) {
+    ++st.pruned;
+    return std::nullopt;
+  }
+  ++st.evaluated;
+  return Admitted{t, decay};
+}
+
+// The viewed cells in the frustum of every head pose, in scoring order (yaw steps, then tilts).
+void count_per_pose(const std::vector<ViewedCell>& viewed, int yaws, const ActionPlanningOptions& o,
+                    std::vector<std::uint32_t>& counts) {
+  counts.clear();
+  for (int k = 0; k < yaws; ++k) {
+    const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
+    for (double tilt : o.tilts_rad) {
+      counts.push_back(static_cast<std::uint32_t>(count_in_frustum(viewed, yaw, tilt, o)));
     }
   }
+}
 
-  // thesis 3.4: Object Exploration while a detected desk has surface neither agent covered (nor,
-  // by default, predicted for the person: 4.1.1).
-  const auto unseen = unseen_desk_cells(map, covered_mask(o));
-  std::optional<std::map<int, std::vector<Eigen::Vector2d>>> surfaces;  // desk id -> cell centres
+// Miake et al.: gain = visible unseen cells x decay; a pose replaces `best` only when its gain is
+// strictly greater than `best_gain` (ties keep the first).
+void take_best_pose(const std::vector<std::uint32_t>& counts, int yaws, const Eigen::Vector2d& p,
+                    const Admitted& a, int desk_id, const ActionPlanningOptions& o,
+                    PlannedAction& best, double& best_gain) {
+  std::size_t pose_index = 0;
+  for (int k = 0; k < yaws; ++k) {
+    const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
+    for (double tilt : o.tilts_rad) {
+      const std::size_t n = counts[pose_index++];
+      const double gain = static_cast<double>(n) * a.decay;
+      if (gain > best_gain) {
+        best_gain = gain;
+        best.kind = ActionKind::kObjectExploration;
+        best.position_m = p;
+        best.yaw_rad = yaw;
+        best.tilt_rad = tilt;
+        best.target_id = desk_id;
+        best.travel_time_s = a.travel_time_s;
+        best.visible_cells = n;
+        best.gain = gain;
+      }
+    }
+  }
+}
+
+// Scores the candidate viewpoints of one desk with unseen `cells`, row by row of the lattice;
+// the counts per pose come from the viewpoint cache where it kept them.
+void explore_desk(const PlanningContext& ctx, int desk_id, const std::vector<Cell>& cells,
+                  const std::vector<Eigen::Vector2d>& surface, PlannedAction& best,
+                  double& best_gain) {
+  const ActionPlanningOptions& o = ctx.o;
+  PlanningStats& st = best.stats;
+  const CentreBox box = centre_box(ctx.map.grid(), cells);
+  // The voxel states around the desk, once for all its candidates.
+  const mapping::VoxelMap* voxels = ctx.input.voxels;
+  const auto slab = slab_for(voxels, ctx.map.grid(), cells, o.max_desk_distance_m, o);
+  const Sight sight{&ctx.map, slab.get(), voxels ? ray_end_height(o, voxels->resolution_m()) : 0.0,
+                    &st.rays_cast};
+  const Lattice lattice = candidate_lattice(box, o);
+  const int nx = lattice.nx, ny = lattice.ny;
+  ViewpointCache::Impl* vc = ctx.vc;
+  ViewpointCache::Impl::Desk* cached =
+      vc != nullptr ? &vc->entry(ctx.map, desk_id, cells, box.lo, box.hi,
+                                 static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))
+                    : nullptr;
+  std::vector<std::uint32_t> local_counts;
+  for (int iy = 0; iy < ny; ++iy) {
+    for (int ix = 0; ix < nx; ++ix) {
+      const Eigen::Vector2d p = lattice.lo + o.candidate_spacing_m * Eigen::Vector2d(ix, iy);
+      const std::optional<Admitted> a = admit_candidate(ctx, p, surface, cells, best_gain, st);
+      if (!a) continue;
+      const int yaws = static_cast<int>(std::ceil(2.0 * geometry::kPi / o.yaw_step_rad - 1e-9));
+      std::vector<std::uint32_t>& counts =
+          cached != nullptr
+              ? cached->counts[static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
+                               static_cast<std::size_t>(ix)]
+              : local_counts;
+      if (cached != nullptr && !counts.empty()) {
+        ++vc->stats.reused;
+      } else {
+        if (vc != nullptr) ++vc->stats.scored;
+        count_per_pose(in_sight(ctx.map, p, cells, sight, o), yaws, o, counts);
+      }
+      take_best_pose(counts, yaws, p, *a, desk_id, o, best, best_gain);
+    }
+  }
+}
+
+// thesis 3.4: Object Exploration while a detected desk has surface neither agent covered (nor,
+// by default, predicted for the person: 4.1.1). True when a viewpoint sees some of it (`best`
+// is then that viewpoint).
+bool plan_object_exploration(const PlanningContext& ctx, PlannedAction& best) {
+  const auto unseen = unseen_desk_cells(ctx.map, covered_mask(ctx.o));
+  // desk id -> cell centres, built for the first desk with unseen cells.
+  std::optional<std::map<int, std::vector<Eigen::Vector2d>>> surfaces;
   const std::vector<Eigen::Vector2d> no_surface;
   double best_gain = 0.0;
   for (const auto& [desk_id, cells] : unseen) {
     if (cells.empty()) continue;
-    ++st.desks_with_unseen_surface;
-    Eigen::Vector2d lo = g.center_of(cells.front());
-    Eigen::Vector2d hi = lo;
-    for (const Cell& c : cells) {
-      lo = lo.cwiseMin(g.center_of(c));
-      hi = hi.cwiseMax(g.center_of(c));
-    }
-    // All the desk's cells (seen ones too) measure the distance to its surface: every desk's
-    // cells, in row-major order, from one pass over the map.
-    if (!surfaces) {
-      surfaces.emplace();
-      const auto& ids = map.desk_ids();
-      int last_id = 0;
-      std::vector<Eigen::Vector2d>* last = nullptr;
-      for (std::size_t i = 0; i < ids.size(); ++i) {
-        if (ids[i] == 0) continue;
-        if (ids[i] != last_id) {
-          last_id = ids[i];
-          last = &(*surfaces)[last_id];
-        }
-        last->push_back(g.center_of(g.cell_at(i)));
-      }
-    }
+    ++best.stats.desks_with_unseen_surface;
+    if (!surfaces) surfaces = desk_surfaces(ctx.map);
     const auto sit = surfaces->find(desk_id);
     const std::vector<Eigen::Vector2d>& surface = sit != surfaces->end() ? sit->second : no_surface;
-    // The voxel states around the desk, once for all its candidates.
-    const auto slab = slab_for(input.voxels, g, cells, o.max_desk_distance_m, o);
-    const Sight sight{&map, slab.get(),
-                      input.voxels ? ray_end_height(o, input.voxels->resolution_m()) : 0.0,
-                      &st.rays_cast};
-    const Eigen::Vector2d cells_lo = lo, cells_hi = hi;
-    lo.array() -= o.max_desk_distance_m;
-    hi.array() += o.max_desk_distance_m;
-    const int nx = static_cast<int>(std::floor((hi.x() - lo.x()) / o.candidate_spacing_m)) + 1;
-    const int ny = static_cast<int>(std::floor((hi.y() - lo.y()) / o.candidate_spacing_m)) + 1;
-    ViewpointCache::Impl::Desk* cached =
-        vc != nullptr ? &vc->entry(map, desk_id, cells, cells_lo, cells_hi,
-                                   static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))
-                      : nullptr;
-    std::vector<std::uint32_t> local_counts;
-    for (int iy = 0; iy < ny; ++iy) {
-      for (int ix = 0; ix < nx; ++ix) {
-        const Eigen::Vector2d p = lo + o.candidate_spacing_m * Eigen::Vector2d(ix, iy);
-        // sqrt is monotone: the root of the least squared distance is the least distance.
-        double dmin2 = std::numeric_limits<double>::infinity();
-        for (const auto& q : surface) dmin2 = std::min(dmin2, (q - p).squaredNorm());
-        const double dmin = std::sqrt(dmin2);
-        if (dmin < o.min_desk_distance_m || dmin > o.max_desk_distance_m) continue;
-        ++st.candidate_positions;
-        const auto cell = g.cell_in_grid(p);
-        if (!cell || !speeds.passable(*cell) ||
-            (input.footprint != nullptr && input.footprint->collides(p))) {
-          ++st.rejected_footprint;
-          continue;
-        }
-        const double t = field.time_at(p);
-        if (!(t < geometry::kInfiniteTime)) {
-          ++st.unreachable;
-          continue;
-        }
-        const double decay = std::exp(-o.travel_decay_per_s * t);
-        // Bound: every unseen cell in range visible. A candidate that cannot beat the best
-        // strictly could not replace it (ties keep the first), so skipping never changes the
-        // choice.
-        if (o.prune && static_cast<double>(in_range_count(g, p, cells, o)) * decay <= best_gain) {
-          ++st.pruned;
-          continue;
-        }
-        ++st.evaluated;
-        const int yaws = static_cast<int>(std::ceil(2.0 * geometry::kPi / o.yaw_step_rad - 1e-9));
-        std::vector<std::uint32_t>& counts =
-            cached != nullptr
-                ? cached->counts[static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
-                                 static_cast<std::size_t>(ix)]
-                : local_counts;
-        if (cached != nullptr && !counts.empty()) {
-          ++vc->stats.reused;
-        } else {
-          if (vc != nullptr) ++vc->stats.scored;
-          const auto viewed = in_sight(map, p, cells, sight, o);
-          counts.clear();
-          for (int k = 0; k < yaws; ++k) {
-            const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
-            for (double tilt : o.tilts_rad) {
-              counts.push_back(static_cast<std::uint32_t>(count_in_frustum(viewed, yaw, tilt, o)));
-            }
-          }
-        }
-        std::size_t pose_index = 0;
-        for (int k = 0; k < yaws; ++k) {
-          const double yaw = geometry::wrap_angle(k * o.yaw_step_rad);
-          for (double tilt : o.tilts_rad) {
-            const std::size_t n = counts[pose_index++];
-            const double gain = static_cast<double>(n) * decay;
-            if (gain > best_gain) {
-              best_gain = gain;
-              best.kind = ActionKind::kObjectExploration;
-              best.position_m = p;
-              best.yaw_rad = yaw;
-              best.tilt_rad = tilt;
-              best.target_id = desk_id;
-              best.travel_time_s = t;
-              best.visible_cells = n;
-              best.gain = gain;
-            }
-          }
-        }
+    explore_desk(ctx, desk_id, cells, surface, best, best_gain);
+  }
+  return best.kind == ActionKind::kObjectExploration;
+}
+
+Reason object_exploration_reason(const PlannedAction& best, const PlanningInput& input,
+                                 const ActionPlanningOptions& o) {
+  std::ostringstream d;
+  d << "desk " << best.target_id << " has surface neither the robot saw nor the person "
+    << "searched; the viewpoint sees " << best.visible_cells << " of its unseen cells after "
+    << best.travel_time_s << " s (occlusion by the "
+    << (input.voxels ? "voxel map" : "occupancy grid") << ")";
+  return {"object-exploration", "3.4", d.str(), {}, best.gain, o.travel_decay_per_s};
+}
+
+// thesis 3.4: a cell is in the person's area when a cell flagged searched / predicted / person
+// path lies within the radius. The disk of offsets is symmetric, so that is looked up around the
+// frontier cells only (the same cells as growing every flagged cell by the disk).
+class PersonArea {
+ public:
+  PersonArea(const mapping::LabelMap& map, double radius_m)
+      : g_(map.grid()), cov_(map.coverage_layer()) {
+    const int r = static_cast<int>(std::ceil(radius_m / g_.resolution));
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx) {
+        if (std::hypot(dx, dy) * g_.resolution <= radius_m) disk_.push_back({dx, dy});
       }
     }
   }
-  if (best.kind == ActionKind::kObjectExploration) {
-    std::ostringstream d;
-    d << "desk " << best.target_id << " has surface neither the robot saw nor the person "
-      << "searched; the viewpoint sees " << best.visible_cells << " of its unseen cells after "
-      << best.travel_time_s << " s (occlusion by the "
-      << (input.voxels ? "voxel map" : "occupancy grid") << ")";
-    best.reason = {"object-exploration", "3.4", d.str(), {}, best.gain, o.travel_decay_per_s};
-    return best;
-  }
-
-  // thesis 3.4: Frontier Exploration, the nearest reachable frontier outside the person's area.
-  // A cell is in the person's area when a flagged cell lies within the radius: the disk of
-  // offsets is symmetric, so that is looked up around the frontier cells only (the same cells as
-  // growing every flagged cell by the disk).
-  const int r = static_cast<int>(std::ceil(o.person_area_radius_m / g.resolution));
-  std::vector<Cell> disk;  // offsets within the radius
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      if (std::hypot(dx, dy) * g.resolution <= o.person_area_radius_m) disk.push_back({dx, dy});
-    }
-  }
-  const auto& cov = map.coverage_layer();
-  const auto in_person_area = [&](const Cell& c) {
-    for (const Cell& d : disk) {
+  [[nodiscard]] bool contains(const Cell& c) const {
+    for (const Cell& d : disk_) {
       const Cell n{c.x + d.x, c.y + d.y};
-      if (g.contains(n) && (cov[g.index(n)] & kPersonArea) != 0) return true;
+      if (g_.contains(n) && (cov_[g_.index(n)] & kPersonArea) != 0) return true;
     }
     return false;
-  };
+  }
+
+ private:
+  const geometry::Grid2& g_;
+  const std::vector<std::uint8_t>& cov_;
+  std::vector<Cell> disk_;  // offsets within the radius
+};
+
+// A frontier's reachable cell of least travel time where the footprint fits (the first on ties);
+// the time is kInfiniteTime when there is none.
+std::pair<double, Cell> nearest_reachable_cell(const PlanningContext& ctx,
+                                               const mapping::Frontier& f) {
+  const geometry::Grid2& g = ctx.map.grid();
+  const geometry::FootprintChecker* footprint = ctx.input.footprint;
+  double tf = geometry::kInfiniteTime;
+  Cell at{};
+  for (const Cell& c : f.cells) {
+    const double tc = ctx.field.time_at(c);
+    if (tc < tf && (footprint == nullptr || !footprint->collides(g.center_of(c)))) {
+      tf = tc;
+      at = c;
+    }
+  }
+  return {tf, at};
+}
+
+// thesis 3.4: Frontier Exploration, the nearest reachable frontier outside the person's area
+// (`best` when there is one). Returns the indices of the frontiers looked at.
+std::vector<std::size_t> plan_frontier_exploration(const PlanningContext& ctx,
+                                                   PlannedAction& best) {
+  const ActionPlanningOptions& o = ctx.o;
+  const geometry::Grid2& g = ctx.map.grid();
+  const std::vector<mapping::Frontier>& frontiers = ctx.input.frontiers;
+  PlanningStats& st = best.stats;
+  const PersonArea person_area(ctx.map, o.person_area_radius_m);
   std::vector<std::size_t> looked;
   double best_t = geometry::kInfiniteTime;
-  for (std::size_t k = 0; k < input.frontiers.size(); ++k) {
-    const auto& f = input.frontiers[k];
+  for (std::size_t k = 0; k < frontiers.size(); ++k) {
+    const auto& f = frontiers[k];
     if (f.cells.empty()) continue;
     std::size_t inside = 0;
-    for (const Cell& c : f.cells) inside += g.contains(c) && in_person_area(c) ? 1 : 0;
+    for (const Cell& c : f.cells) inside += g.contains(c) && person_area.contains(c) ? 1 : 0;
     if (static_cast<double>(inside) >= o.person_area_fraction * f.cells.size()) {
       ++st.frontiers_excluded;
       continue;
     }
     looked.push_back(k);
-    // Its reachable cell of least travel time (the footprint must fit there).
-    double tf = geometry::kInfiniteTime;
-    Cell at{};
-    for (const Cell& c : f.cells) {
-      const double tc = field.time_at(c);
-      if (tc < tf && (input.footprint == nullptr || !input.footprint->collides(g.center_of(c)))) {
-        tf = tc;
-        at = c;
-      }
-    }
+    const auto [tf, at] = nearest_reachable_cell(ctx, f);
     if (!(tf < geometry::kInfiniteTime)) {
       ++st.frontiers_unreachable;
       continue;
@@ -598,13 +715,19 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
       best_t = tf;
       best.kind = ActionKind::kFrontierExploration;
       best.position_m = g.center_of(at);
-      best.yaw_rad = geometry::bearing(input.robot_m, f.centroid_world);
+      best.yaw_rad = geometry::bearing(ctx.input.robot_m, f.centroid_world);
       best.tilt_rad = 0.0;
       best.target_id = f.id;
       best.travel_time_s = tf;
       best.gain = 0.0;
     }
   }
+  return looked;
+}
+
+Reason frontier_reason(const PlannedAction& best, std::vector<std::size_t> looked,
+                       const ActionPlanningOptions& o) {
+  const PlanningStats& st = best.stats;
   std::ostringstream d;
   if (best.kind == ActionKind::kFrontierExploration) {
     d << (st.desks_with_unseen_surface == 0
@@ -612,13 +735,34 @@ PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOption
               : "no reachable viewpoint sees the uncovered desk surface")
       << "; frontier " << best.target_id << " is the nearest reachable one outside the person's "
       << "area (" << st.frontiers_excluded << " excluded)";
-    best.reason = {"frontier-exploration", "3.4", d.str(), looked, best.travel_time_s,
-                   o.person_area_fraction};
-  } else {
-    d << "no uncovered desk surface in view and no reachable frontier outside the person's area ("
-      << st.frontiers_excluded << " excluded, " << st.frontiers_unreachable << " unreachable)";
-    best.reason = {"nothing-to-do", "3.4", d.str(), looked, std::nullopt, o.person_area_fraction};
+    return {"frontier-exploration", "3.4", d.str(), std::move(looked), best.travel_time_s,
+            o.person_area_fraction};
   }
+  d << "no uncovered desk surface in view and no reachable frontier outside the person's area ("
+    << st.frontiers_excluded << " excluded, " << st.frontiers_unreachable << " unreachable)";
+  return {"nothing-to-do", "3.4", d.str(), std::move(looked), std::nullopt, o.person_area_fraction};
+}
+
+}  // namespace
+
+// thesis 3.4: Object Exploration when a viewpoint sees uncovered desk surface, else Frontier
+// Exploration (or nothing to do).
+PlannedAction plan_action(const PlanningInput& input, const ActionPlanningOptions& o) {
+  if (input.map == nullptr) throw Error("plan_action: no label map");
+  if (!(o.candidate_spacing_m > 0.0) || !(o.yaw_step_rad > 0.0) || !(o.robot_speed_mps > 0.0)) {
+    throw Error("plan_action: spacing, yaw step and speed must be positive");
+  }
+  std::optional<geometry::SpeedMap> own_speeds;
+  const geometry::SpeedMap& speeds = robot_speeds(input, o, own_speeds);
+  const geometry::TravelTimeField field = robot_field(speeds, input.robot_m);
+  const PlanningContext ctx{input, o, *input.map, speeds, field, prepared_cache(input, o)};
+  PlannedAction best;
+  if (plan_object_exploration(ctx, best)) {
+    best.reason = object_exploration_reason(best, input, o);
+    return best;
+  }
+  std::vector<std::size_t> looked = plan_frontier_exploration(ctx, best);
+  best.reason = frontier_reason(best, std::move(looked), o);
   return best;
 }
 
