@@ -761,6 +761,183 @@ Json question_json(const Question& q) {
   return j;
 }
 
+// One estimation candidate: its steps (desks and passages), stops and times.
+Json estimation_candidate_json(const RouteCandidate& c) {
+  Json steps = Json::array();
+  for (const auto& st : c.steps) {
+    if (st.is_passage()) {
+      steps.push_back(Json{{"passage", {st.at.id, st.exit->id}}});
+    } else {
+      steps.push_back(Json{{"desk", st.at.id}});
+    }
+  }
+  return Json{{"steps", steps},
+              {"stops", stops_json(c.stops())},
+              {"through_unknown", c.through_unknown()},
+              {"travel_time_s", c.travel_time_s},
+              {"stay_time_s", c.stay_time_s},
+              {"min_stay_s", c.min_stay_s},
+              {"deviation_s", c.deviation_s}};
+}
+
+// thesis 3.3.1: the routes between the last two observations (null with fewer than two);
+// `estimated` gets the candidates.
+Json estimation_json(const Scenario& s, const TravelTimeOracle& travel,
+                     std::vector<RouteCandidate>& estimated) {
+  const std::size_t n = s.observations.size();
+  if (n < 2) return nullptr;
+  EstimationProblem p;
+  p.origin = Place::point(static_cast<int>(n - 2), s.observations[n - 2].position_m);
+  p.destination = Place::point(static_cast<int>(n - 1), s.observations[n - 1].position_m);
+  p.elapsed_s = s.observations[n - 1].time_s - s.observations[n - 2].time_s;
+  p.desks = s.desks;
+  p.frontiers = s.frontiers;
+  const auto r = estimate_routes(p, travel, s.estimation);
+  Json e{{"from_observation", n - 2},
+         {"to_observation", n - 1},
+         {"elapsed_s", r.elapsed_s},
+         {"nodes_visited", r.nodes_visited},
+         {"cut", to_string(r.cut)}};
+  e["candidates"] = Json::array();
+  for (const auto& c : r.candidates) e["candidates"].push_back(estimation_candidate_json(c));
+  e["reason"] = reason_json(r.reason);
+  estimated = r.candidates;
+  return e;
+}
+
+// thesis 3.3.2: the prediction from the last observation, `since` seconds after it.
+Json prediction_json(const PredictionResult& pr, std::size_t last_index, double since) {
+  Json pj{
+      {"from_observation", last_index}, {"time_since_seen_s", since}, {"horizon_s", pr.horizon_s}};
+  pj["candidates"] = Json::array();
+  for (const auto& c : pr.candidates) {
+    pj["candidates"].push_back(Json{{"stops", stops_json(c.stops)},
+                                    {"arrival_s", c.arrival_s},
+                                    {"total_time_s", c.total_time_s},
+                                    {"first_gap_s", c.first_gap_s}});
+  }
+  pj["reason"] = reason_json(pr.reason);
+  return pj;
+}
+
+// thesis 4.1.1: the policy's decisions on the estimation and on the prediction; the question
+// asked is about the estimation first, the prediction when the estimation is settled.
+struct AskedQuestion {
+  QuestionDecision on_estimation;
+  QuestionDecision on_prediction;
+  [[nodiscard]] bool about_estimation() const { return on_estimation.question.has_value(); }
+  [[nodiscard]] const QuestionDecision& asked() const {
+    return about_estimation() ? on_estimation : on_prediction;
+  }
+};
+
+Json asked_question_json(const QuestionPolicy& policy, const AskedQuestion& q) {
+  const QuestionDecision& asked = q.asked();
+  Json j{{"policy", policy.name()}};
+  j["about"] =
+      asked.question ? Json(q.about_estimation() ? "estimation" : "prediction") : Json(nullptr);
+  j["question"] = asked.question ? question_json(*asked.question) : Json(nullptr);
+  j["estimation_reason"] = reason_json(q.on_estimation.reason);
+  j["prediction_reason"] = reason_json(q.on_prediction.reason);
+  return j;
+}
+
+// The person's answer and the candidates it selects among those the question was about.
+Json answer_json(const Answer& answer, const AskedQuestion& q,
+                 const std::vector<RouteCandidate>& estimated,
+                 const std::vector<PredictionCandidate>& predicted,
+                 const Eigen::Vector2d& person_m) {
+  Json a{{"text", text_of(answer)}};
+  if (const auto* pd = std::get_if<PointedDirection>(&answer))
+    a["pointed_deg"] = geometry::rad_to_deg(pd->yaw_rad);
+  const QuestionDecision& asked = q.asked();
+  if (!asked.question) {
+    a["selection"] = nullptr;
+    a["note"] = "no question was asked, so the answer selects nothing";
+    return a;
+  }
+  const auto stops = q.about_estimation() ? stops_of(estimated) : stops_of(predicted);
+  const auto sel = apply_answer(*asked.question, answer, stops, person_m);
+  Json sj;
+  sj["selected"] = sel.selected ? Json(*sel.selected) : Json(nullptr);
+  sj["remaining"] = sel.remaining;
+  sj["reason"] = reason_json(sel.reason);
+  a["selection"] = sj;
+  return a;
+}
+
+// thesis 3.4: the planned action, its statistics and reason.
+Json action_json(const PlannedAction& a) {
+  const PlanningStats& st = a.stats;
+  Json action{{"kind", to_string(a.kind)}};
+  action["target"] =
+      a.kind == ActionKind::kNone
+          ? Json(nullptr)
+          : Json{{"kind", a.kind == ActionKind::kObjectExploration ? "desk" : "frontier"},
+                 {"id", a.target_id}};
+  action["position"] = a.kind == ActionKind::kNone
+                           ? Json(nullptr)
+                           : Json::array({a.position_m.x(), a.position_m.y()});
+  action["yaw_deg"] = geometry::rad_to_deg(a.yaw_rad);
+  action["tilt_deg"] = geometry::rad_to_deg(a.tilt_rad);
+  action["travel_time_s"] = a.travel_time_s;
+  action["visible_cells"] = a.visible_cells;
+  action["gain"] = a.gain;
+  action["stats"] = Json{{"desks_with_unseen_surface", st.desks_with_unseen_surface},
+                         {"candidate_positions", st.candidate_positions},
+                         {"rejected_footprint", st.rejected_footprint},
+                         {"unreachable", st.unreachable},
+                         {"pruned", st.pruned},
+                         {"evaluated", st.evaluated},
+                         {"rays_cast", st.rays_cast},
+                         {"frontiers_excluded", st.frontiers_excluded},
+                         {"frontiers_unreachable", st.frontiers_unreachable}};
+  action["reason"] = reason_json(a.reason);
+  return action;
+}
+
+// The scenario's map: its source, grid, counts and coverage.
+Json map_json(const ScenarioMap& m, const Eigen::Vector2d& robot_m) {
+  const geometry::Grid2& g = m.labels.grid();
+  Json mj{{"source", m.description},
+          {"grid", {{"width", g.width}, {"height", g.height}, {"resolution_m", g.resolution}}},
+          {"desks", m.desks.size()},
+          {"frontiers", m.frontiers.size()},
+          {"voxel_occlusion", m.voxels != nullptr},
+          {"robot", {robot_m.x(), robot_m.y()}}};
+  mj["cells_searched_by_person"] = m.labels.count(mapping::kSearchedByPerson);
+  mj["cells_seen_by_robot"] = m.labels.count(mapping::kSeenByRobot);
+  return mj;
+}
+
+// thesis 3.4: the robot's next action on the scenario's map; thesis 4.3.3: "Where will you
+// search?" points at the planned viewpoint unless the scenario gives one (in `history`).
+PlannedAction plan_on_map(const Scenario& s, const ScenarioMap& m, RobotSearchHistory& history) {
+  PlanningInput in;
+  in.map = &m.labels;
+  in.frontiers = m.frontiers;
+  in.robot_m = s.robot_m;
+  in.voxels = m.voxels.get();
+  PlannedAction a = plan_action(in, s.planning);
+  if (a.kind != ActionKind::kNone) {
+    if (!s.next_viewpoint_given) history.next_viewpoint = a.position_m;
+  }
+  return a;
+}
+
+// thesis 4.2-4.4: the robot's answer to the person's question, asked from `person_m`.
+Json person_question_json(const Scenario& s, const PersonQuestion& question,
+                          const Eigen::Vector2d& person_m, const RobotSearchHistory& history) {
+  const auto ra = answer_person(s.robot_m, person_m, question, history, s.person_question_options);
+  Json pj{{"answer", to_string(ra.kind)},
+          {"face_deg", geometry::rad_to_deg(ra.face_yaw_rad)},
+          {"reason", reason_json(ra.reason)}};
+  pj["target"] = ra.target ? Json::array({ra.target->x(), ra.target->y()}) : Json(nullptr);
+  pj["viewpoint"] = ra.viewpoint ? Json(*ra.viewpoint) : Json(nullptr);
+  pj["cluster_desks"] = ra.cluster_desk_ids;
+  return pj;
+}
+
 }  // namespace
 
 std::string reason_about(const Scenario& s) {
@@ -774,162 +951,31 @@ std::string reason_about(const Scenario& s) {
   Json out;
   out["scenario"] = s.source;
   std::vector<RouteCandidate> estimated;
-  const std::size_t n = s.observations.size();
-  if (n >= 2) {
-    EstimationProblem p;
-    p.origin = Place::point(static_cast<int>(n - 2), s.observations[n - 2].position_m);
-    p.destination = Place::point(static_cast<int>(n - 1), s.observations[n - 1].position_m);
-    p.elapsed_s = s.observations[n - 1].time_s - s.observations[n - 2].time_s;
-    p.desks = s.desks;
-    p.frontiers = s.frontiers;
-    const auto r = estimate_routes(p, travel, s.estimation);
-    Json e{{"from_observation", n - 2},
-           {"to_observation", n - 1},
-           {"elapsed_s", r.elapsed_s},
-           {"nodes_visited", r.nodes_visited},
-           {"cut", to_string(r.cut)}};
-    e["candidates"] = Json::array();
-    for (const auto& c : r.candidates) {
-      Json steps = Json::array();
-      for (const auto& st : c.steps) {
-        if (st.is_passage()) {
-          steps.push_back(Json{{"passage", {st.at.id, st.exit->id}}});
-        } else {
-          steps.push_back(Json{{"desk", st.at.id}});
-        }
-      }
-      e["candidates"].push_back(Json{{"steps", steps},
-                                     {"stops", stops_json(c.stops())},
-                                     {"through_unknown", c.through_unknown()},
-                                     {"travel_time_s", c.travel_time_s},
-                                     {"stay_time_s", c.stay_time_s},
-                                     {"min_stay_s", c.min_stay_s},
-                                     {"deviation_s", c.deviation_s}});
-    }
-    e["reason"] = reason_json(r.reason);
-    estimated = r.candidates;
-    out["estimation"] = e;
-  } else {
-    out["estimation"] = nullptr;
-  }
+  out["estimation"] = estimation_json(s, travel, estimated);
 
+  const std::size_t n = s.observations.size();
   const Observation& last = s.observations.back();
   const double since = s.now_s ? *s.now_s - last.time_s : 0.0;
   const auto pr = predict_routes(Place::point(static_cast<int>(n - 1), last.position_m), since,
                                  s.desks, s.frontiers, travel, s.prediction);
-  Json pj{{"from_observation", n - 1}, {"time_since_seen_s", since}, {"horizon_s", pr.horizon_s}};
-  pj["candidates"] = Json::array();
-  for (const auto& c : pr.candidates) {
-    pj["candidates"].push_back(Json{{"stops", stops_json(c.stops)},
-                                    {"arrival_s", c.arrival_s},
-                                    {"total_time_s", c.total_time_s},
-                                    {"first_gap_s", c.first_gap_s}});
-  }
-  pj["reason"] = reason_json(pr.reason);
-  out["prediction"] = pj;
+  out["prediction"] = prediction_json(pr, n - 1, since);
 
-  // thesis 4.1.1: ask about the estimation first; the prediction when the estimation is settled.
-  const auto est_q = policy->on_estimation(estimated);
-  const auto pred_q = policy->on_prediction(pr.candidates);
-  const bool about_estimation = est_q.question.has_value();
-  const QuestionDecision& asked = about_estimation ? est_q : pred_q;
-  Json q{{"policy", policy->name()}};
-  q["about"] =
-      asked.question ? Json(about_estimation ? "estimation" : "prediction") : Json(nullptr);
-  q["question"] = asked.question ? question_json(*asked.question) : Json(nullptr);
-  q["estimation_reason"] = reason_json(est_q.reason);
-  q["prediction_reason"] = reason_json(pred_q.reason);
-  out["question"] = q;
+  AskedQuestion q{policy->on_estimation(estimated), policy->on_prediction(pr.candidates)};
+  out["question"] = asked_question_json(*policy, q);
+  out["answer"] = s.answer ? answer_json(*s.answer, q, estimated, pr.candidates, last.position_m)
+                           : Json(nullptr);
 
-  if (s.answer) {
-    Json a{{"text", text_of(*s.answer)}};
-    if (const auto* pd = std::get_if<PointedDirection>(&*s.answer))
-      a["pointed_deg"] = geometry::rad_to_deg(pd->yaw_rad);
-    if (!asked.question) {
-      a["selection"] = nullptr;
-      a["note"] = "no question was asked, so the answer selects nothing";
-    } else {
-      const auto stops = about_estimation ? stops_of(estimated) : stops_of(pr.candidates);
-      const auto sel = apply_answer(*asked.question, *s.answer, stops, last.position_m);
-      Json sj;
-      sj["selected"] = sel.selected ? Json(*sel.selected) : Json(nullptr);
-      sj["remaining"] = sel.remaining;
-      sj["reason"] = reason_json(sel.reason);
-      a["selection"] = sj;
-    }
-    out["answer"] = a;
-  } else {
-    out["answer"] = nullptr;
-  }
-
-  // thesis 3.4: the robot's next action on the map.
   RobotSearchHistory history = s.robot_history;
   Json action = nullptr;
   if (s.map) {
-    const ScenarioMap& m = *s.map;
-    PlanningInput in;
-    in.map = &m.labels;
-    in.frontiers = m.frontiers;
-    in.robot_m = s.robot_m;
-    in.voxels = m.voxels.get();
-    const PlannedAction a = plan_action(in, s.planning);
-    if (a.kind != ActionKind::kNone) {
-      // thesis 4.3.3: "Where will you search?" points at the planned viewpoint unless given.
-      if (!s.next_viewpoint_given) history.next_viewpoint = a.position_m;
-    }
-    const PlanningStats& st = a.stats;
-    action = Json{{"kind", to_string(a.kind)}};
-    action["target"] =
-        a.kind == ActionKind::kNone
-            ? Json(nullptr)
-            : Json{{"kind", a.kind == ActionKind::kObjectExploration ? "desk" : "frontier"},
-                   {"id", a.target_id}};
-    action["position"] = a.kind == ActionKind::kNone
-                             ? Json(nullptr)
-                             : Json::array({a.position_m.x(), a.position_m.y()});
-    action["yaw_deg"] = geometry::rad_to_deg(a.yaw_rad);
-    action["tilt_deg"] = geometry::rad_to_deg(a.tilt_rad);
-    action["travel_time_s"] = a.travel_time_s;
-    action["visible_cells"] = a.visible_cells;
-    action["gain"] = a.gain;
-    action["stats"] = Json{{"desks_with_unseen_surface", st.desks_with_unseen_surface},
-                           {"candidate_positions", st.candidate_positions},
-                           {"rejected_footprint", st.rejected_footprint},
-                           {"unreachable", st.unreachable},
-                           {"pruned", st.pruned},
-                           {"evaluated", st.evaluated},
-                           {"rays_cast", st.rays_cast},
-                           {"frontiers_excluded", st.frontiers_excluded},
-                           {"frontiers_unreachable", st.frontiers_unreachable}};
-    action["reason"] = reason_json(a.reason);
-    const geometry::Grid2& g = m.labels.grid();
-    Json mj{{"source", m.description},
-            {"grid", {{"width", g.width}, {"height", g.height}, {"resolution_m", g.resolution}}},
-            {"desks", m.desks.size()},
-            {"frontiers", m.frontiers.size()},
-            {"voxel_occlusion", m.voxels != nullptr},
-            {"robot", {s.robot_m.x(), s.robot_m.y()}}};
-    mj["cells_searched_by_person"] = m.labels.count(mapping::kSearchedByPerson);
-    mj["cells_seen_by_robot"] = m.labels.count(mapping::kSeenByRobot);
-    out["map"] = mj;
+    action = action_json(plan_on_map(s, *s.map, history));
+    out["map"] = map_json(*s.map, s.robot_m);
   } else {
     out["map"] = nullptr;
   }
-
-  // thesis 4.2-4.4: the robot's answer to the person's question, asked from the last position.
-  if (s.person_question) {
-    const auto ra = answer_person(s.robot_m, last.position_m, *s.person_question, history,
-                                  s.person_question_options);
-    Json pj{{"answer", to_string(ra.kind)},
-            {"face_deg", geometry::rad_to_deg(ra.face_yaw_rad)},
-            {"reason", reason_json(ra.reason)}};
-    pj["target"] = ra.target ? Json::array({ra.target->x(), ra.target->y()}) : Json(nullptr);
-    pj["viewpoint"] = ra.viewpoint ? Json(*ra.viewpoint) : Json(nullptr);
-    pj["cluster_desks"] = ra.cluster_desk_ids;
-    out["person_question"] = pj;
-  } else {
-    out["person_question"] = nullptr;
-  }
+  out["person_question"] =
+      s.person_question ? person_question_json(s, *s.person_question, last.position_m, history)
+                        : Json(nullptr);
   out["action"] = action;
   if (!s.map)
     out["action_note"] =
