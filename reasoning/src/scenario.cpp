@@ -582,11 +582,8 @@ bool flag_desk(ScenarioMap& m, int id, std::uint8_t flag) {
   }
   return any;
 }
-}  // namespace
-
-Scenario parse_scenario(const std::string& text, const std::string& source,
-                        const SceneMapBuilder& scenes) {
-  Reader r(source);
+// The YAML text as a mapping of the scenario's keys.
+YAML::Node scenario_root(const Reader& r, const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -599,70 +596,82 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
                "observations", "now_s", "estimation", "prediction", "question", "policy", "answer",
                "robot", "person_question", "map", "planning"},
               "the scenario");
-  Scenario s;
-  s.source = source;
-  if (root["walking_speed_mps"])
-    s.walking_speed_mps = r.positive(root["walking_speed_mps"], "walking_speed_mps");
-  // With a map, its desks and frontiers are the scenario's; `desks` entries annotate map desks.
-  std::shared_ptr<ScenarioMap> map;
-  if (const auto m = root["map"]) {
-    MapSpec spec = read_map_spec(r, m, source);
-    map = std::make_shared<ScenarioMap>(load_map(r, m, spec, scenes));
-    for (const MapDesk& d : map->desks) {
-      if (d.polygon_m.empty()) continue;
-      s.desks.push_back(DeskInfo{d.id, centroid_of(d.polygon_m), false});
-    }
-    s.frontiers = frontier_infos(map->frontiers);
-    if (root["frontiers"])
-      r.fail(root["frontiers"], "with a map the frontiers come from it; remove 'frontiers'");
+  return root;
+}
+
+// `map:`: the map, whose desks (with a polygon) and frontiers become the scenario's.
+std::shared_ptr<ScenarioMap> read_scenario_map(const Reader& r, const YAML::Node& n,
+                                               const std::string& source,
+                                               const SceneMapBuilder& scenes, Scenario& s) {
+  MapSpec spec = read_map_spec(r, n, source);
+  auto map = std::make_shared<ScenarioMap>(load_map(r, n, spec, scenes));
+  for (const MapDesk& d : map->desks) {
+    if (d.polygon_m.empty()) continue;
+    s.desks.push_back(DeskInfo{d.id, centroid_of(d.polygon_m), false});
   }
+  s.frontiers = frontier_infos(map->frontiers);
+  return map;
+}
+
+// The map desk a `desks` entry annotates (s.desks holds the map's desks); fails at the entry's
+// id when the map has no such desk.
+DeskInfo& map_desk(const Reader& r, const YAML::Node& d, int id, Scenario& s) {
+  DeskInfo* target = nullptr;
+  for (auto& known : s.desks)
+    if (known.id == id) target = &known;
+  if (target == nullptr) {
+    std::string list;
+    for (const auto& known : s.desks) list += (list.empty() ? "" : ", ") + std::to_string(known.id);
+    r.fail(d["id"], "no desk " + std::to_string(id) +
+                        " in the map (desks: " + (list.empty() ? "none" : list) + ")");
+  }
+  return *target;
+}
+
+// `desks:`: without a map the scenario's desks; with one, annotations of the map's desks (a
+// centre overriding the polygon's, searched).
+void read_desks(const Reader& r, const YAML::Node& desks, bool with_map, Scenario& s) {
+  if (!desks.IsSequence()) r.fail(desks, "desks must be a list");
   std::set<int> ids;
-  if (const auto desks = root["desks"]) {
-    if (!desks.IsSequence()) r.fail(desks, "desks must be a list");
-    for (const auto& d : desks) {
-      r.expect_map(d, "a desk");
-      r.only_keys(d, {"id", "centre", "searched"}, "a desk");
-      DeskInfo info;
-      info.id = r.integer(r.require(d, "id", "a desk"), "desk id");
-      if (!ids.insert(info.id).second)
-        r.fail(d["id"], "duplicate desk id " + std::to_string(info.id));
-      DeskInfo* target = &info;
-      if (map) {
-        target = nullptr;
-        for (auto& known : s.desks)
-          if (known.id == info.id) target = &known;
-        if (target == nullptr) {
-          std::string list;
-          for (const auto& known : s.desks)
-            list += (list.empty() ? "" : ", ") + std::to_string(known.id);
-          r.fail(d["id"], "no desk " + std::to_string(info.id) +
-                              " in the map (desks: " + (list.empty() ? "none" : list) + ")");
-        }
-        if (d["centre"]) target->centre_m = r.point(d["centre"], "desk centre");
-      } else {
-        info.centre_m = r.point(r.require(d, "centre", "a desk"), "desk centre");
-      }
-      if (d["searched"]) target->searched = r.boolean(d["searched"], "searched");
-      if (!map) s.desks.push_back(info);
+  for (const auto& d : desks) {
+    r.expect_map(d, "a desk");
+    r.only_keys(d, {"id", "centre", "searched"}, "a desk");
+    DeskInfo info;
+    info.id = r.integer(r.require(d, "id", "a desk"), "desk id");
+    if (!ids.insert(info.id).second)
+      r.fail(d["id"], "duplicate desk id " + std::to_string(info.id));
+    DeskInfo* target = &info;
+    if (with_map) {
+      target = &map_desk(r, d, info.id, s);
+      if (d["centre"]) target->centre_m = r.point(d["centre"], "desk centre");
+    } else {
+      info.centre_m = r.point(r.require(d, "centre", "a desk"), "desk centre");
     }
+    if (d["searched"]) target->searched = r.boolean(d["searched"], "searched");
+    if (!with_map) s.desks.push_back(info);
   }
-  ids.clear();
-  if (const auto frontiers = root["frontiers"]) {
-    if (!frontiers.IsSequence()) r.fail(frontiers, "frontiers must be a list");
-    for (const auto& f : frontiers) {
-      r.expect_map(f, "a frontier");
-      r.only_keys(f, {"id", "centre", "length_m", "exists"}, "a frontier");
-      FrontierInfo info;
-      info.id = r.integer(r.require(f, "id", "a frontier"), "frontier id");
-      if (!ids.insert(info.id).second)
-        r.fail(f["id"], "duplicate frontier id " + std::to_string(info.id));
-      info.centre_m = r.point(r.require(f, "centre", "a frontier"), "frontier centre");
-      if (f["length_m"]) info.length_m = r.non_negative(f["length_m"], "length_m");
-      if (f["exists"]) info.exists = r.boolean(f["exists"], "exists");
-      s.frontiers.push_back(info);
-    }
+}
+
+// `frontiers:` (scenarios without a map).
+void read_frontiers(const Reader& r, const YAML::Node& frontiers, Scenario& s) {
+  if (!frontiers.IsSequence()) r.fail(frontiers, "frontiers must be a list");
+  std::set<int> ids;
+  for (const auto& f : frontiers) {
+    r.expect_map(f, "a frontier");
+    r.only_keys(f, {"id", "centre", "length_m", "exists"}, "a frontier");
+    FrontierInfo info;
+    info.id = r.integer(r.require(f, "id", "a frontier"), "frontier id");
+    if (!ids.insert(info.id).second)
+      r.fail(f["id"], "duplicate frontier id " + std::to_string(info.id));
+    info.centre_m = r.point(r.require(f, "centre", "a frontier"), "frontier centre");
+    if (f["length_m"]) info.length_m = r.non_negative(f["length_m"], "length_m");
+    if (f["exists"]) info.exists = r.boolean(f["exists"], "exists");
+    s.frontiers.push_back(info);
   }
-  const auto obs = r.require(root, "observations", "the scenario");
+}
+
+// `observations:`: a non-empty list of {position, time_s}, times increasing.
+void read_observations(const Reader& r, const YAML::Node& obs, Scenario& s) {
   if (!obs.IsSequence() || obs.size() == 0)
     r.fail(obs, "observations must be a non-empty list of {position, time_s}");
   for (const auto& o : obs) {
@@ -675,6 +684,56 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
       r.fail(o["time_s"], "observation times must increase");
     s.observations.push_back(ob);
   }
+}
+
+// `policy:`: the name of a known question policy.
+std::string read_policy(const Reader& r, const YAML::Node& n) {
+  std::string policy = r.text(n, "policy");
+  if (!make_question_policy(policy)) {
+    std::string names;
+    for (const auto& name : question_policy_names()) names += (names.empty() ? "" : ", ") + name;
+    r.fail(n, "unknown policy '" + policy + "' (" + names + ")");
+  }
+  return policy;
+}
+
+// With a map: the robot starts at the map's start unless `robot` gives a position, and the
+// searched desks become coverage (thesis 3.1.1): the person's as searched, the robot's
+// (`robot.searched_desks`) as seen.
+void apply_map_coverage(const Reader& r, const YAML::Node& robot, ScenarioMap& map, Scenario& s) {
+  if (!(robot && robot["position"]) && map.robot_start_m) s.robot_m = *map.robot_start_m;
+  for (const auto& d : s.desks)
+    if (d.searched) flag_desk(map, d.id, mapping::kSearchedByPerson);
+  for (std::size_t k = 0; k < s.robot_history.searched_desk_ids.size(); ++k) {
+    const int id = s.robot_history.searched_desk_ids[k];
+    if (!flag_desk(map, id, mapping::kSeenByRobot))
+      r.fail(robot["searched_desks"][k]["id"],
+             "no desk " + std::to_string(id) + " in the map for searched_desks");
+    // Searched by the robot: prediction skips it too (3.3.2).
+    for (auto& d : s.desks)
+      if (d.id == id) d.searched = true;
+  }
+}
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& source,
+                        const SceneMapBuilder& scenes) {
+  Reader r(source);
+  YAML::Node root = scenario_root(r, text, source);
+  Scenario s;
+  s.source = source;
+  if (root["walking_speed_mps"])
+    s.walking_speed_mps = r.positive(root["walking_speed_mps"], "walking_speed_mps");
+  // With a map, its desks and frontiers are the scenario's; `desks` entries annotate map desks.
+  std::shared_ptr<ScenarioMap> map;
+  if (const auto m = root["map"]) {
+    map = read_scenario_map(r, m, source, scenes, s);
+    if (root["frontiers"])
+      r.fail(root["frontiers"], "with a map the frontiers come from it; remove 'frontiers'");
+  }
+  if (const auto desks = root["desks"]) read_desks(r, desks, map != nullptr, s);
+  if (const auto frontiers = root["frontiers"]) read_frontiers(r, frontiers, s);
+  read_observations(r, r.require(root, "observations", "the scenario"), s);
   if (root["now_s"]) {
     s.now_s = r.number(root["now_s"], "now_s");
     if (*s.now_s < s.observations.back().time_s)
@@ -686,14 +745,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   if (root["estimation"]) read_estimation(r, root["estimation"], s.estimation);
   if (root["prediction"]) read_prediction(r, root["prediction"], s.prediction);
   if (root["question"]) read_question(r, root["question"], s.question);
-  if (root["policy"]) {
-    s.policy = r.text(root["policy"], "policy");
-    if (!make_question_policy(s.policy)) {
-      std::string names;
-      for (const auto& n : question_policy_names()) names += (names.empty() ? "" : ", ") + n;
-      r.fail(root["policy"], "unknown policy '" + s.policy + "' (" + names + ")");
-    }
-  }
+  if (root["policy"]) s.policy = read_policy(r, root["policy"]);
   if (root["answer"]) s.answer = read_answer(r, root["answer"]);
   if (root["robot"]) read_robot(r, root["robot"], s, map.get());
   if (root["person_question"]) read_person_question(r, root["person_question"], s);
@@ -703,20 +755,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   }
   s.next_viewpoint_given = s.robot_history.next_viewpoint.has_value();
   if (map) {
-    const auto robot = root["robot"];
-    if (!(robot && robot["position"]) && map->robot_start_m) s.robot_m = *map->robot_start_m;
-    // Coverage (thesis 3.1.1): searched desks as the person's, the robot's searched desks as seen.
-    for (const auto& d : s.desks)
-      if (d.searched) flag_desk(*map, d.id, mapping::kSearchedByPerson);
-    for (std::size_t k = 0; k < s.robot_history.searched_desk_ids.size(); ++k) {
-      const int id = s.robot_history.searched_desk_ids[k];
-      if (!flag_desk(*map, id, mapping::kSeenByRobot))
-        r.fail(robot["searched_desks"][k]["id"],
-               "no desk " + std::to_string(id) + " in the map for searched_desks");
-      // Searched by the robot: prediction skips it too (3.3.2).
-      for (auto& d : s.desks)
-        if (d.id == id) d.searched = true;
-    }
+    apply_map_coverage(r, root["robot"], *map, s);
     s.map = std::move(map);
   }
   return s;
