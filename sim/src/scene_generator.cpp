@@ -7,6 +7,7 @@
 #include "coseek/core/random.hpp"
 #include "coseek/geometry/grid2.hpp"
 #include "coseek/sim/primitives.hpp"
+#include "scene_generator_stages.hpp"
 
 #include <optional>
 
@@ -252,83 +253,122 @@ std::vector<Slot> room_slots(const Rect& room, double wall_margin, Rng& rng, int
   return slots;
 }
 
-std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double scale) {
-  const double t = opt.wall_thickness_m, dw = opt.door_width_m;
+// Appends one generated wall from a to b (2.6 m high, light grey).
+void add_wall(Scene& scene, double thickness_m, Eigen::Vector2d a, Eigen::Vector2d b) {
+  Wall w;
+  w.from = a;
+  w.to = b;
+  w.thickness_m = thickness_m;
+  w.height_m = 2.6;
+  w.color = Rgb{200, 200, 195};
+  scene.walls.push_back(w);
+}
+
+// The floor's width and height (m): floor_area_per_desk_m2 a desk (at least 18 m2 a room) grown
+// by `scale`, with an aspect ratio drawn in [1.2, 1.6]; both sides on 0.1 m and at least 4 m.
+Eigen::Vector2d floor_size(const GeneratorOptions& opt, Rng& rng, double scale) {
   const double area = std::max(opt.desks * opt.floor_area_per_desk_m2, opt.rooms * 18.0) * scale;
   const double aspect = uniform(rng, 1.2, 1.6);
   const double W = std::max(4.0, round_to(std::sqrt(area * aspect), 0.1));
   const double H = std::max(4.0, round_to(area / W, 0.1));
+  return {W, H};
+}
 
-  Scene scene;
-  const Rgb wall_color{200, 200, 195};
-  auto add_wall = [&](Eigen::Vector2d a, Eigen::Vector2d b) {
-    Wall w;
-    w.from = a;
-    w.to = b;
-    w.thickness_m = t;
-    w.height_m = 2.6;
-    w.color = wall_color;
-    scene.walls.push_back(w);
-  };
-  add_wall({0, 0}, {W, 0});
-  add_wall({W, 0}, {W, H});
-  add_wall({W, H}, {0, H});
-  add_wall({0, H}, {0, 0});
-
-  // Rooms: split the largest room across its longer side, with a door in the new wall.
-  std::vector<Rect> rooms{{0, 0, W, H}};
-  std::vector<Door> doors;
+// Splits the largest room across its longer side with a new wall (at 40-60 % of the side, clear
+// of the doors already on the walls it meets) and puts a door in that wall. False when the room
+// is too small to split, or no tried line is clear of the doors.
+bool split_largest_room(const GeneratorOptions& opt, Rng& rng, std::vector<Rect>& rooms,
+                        std::vector<Door>& doors, Scene& scene) {
+  const double t = opt.wall_thickness_m, dw = opt.door_width_m;
   const double min_room = 3.2;
+  std::size_t big = 0;
+  for (std::size_t i = 1; i < rooms.size(); ++i) {
+    if (rooms[i].area() > rooms[big].area() + 1e-9) big = i;
+  }
+  const Rect r = rooms[big];
+  const bool vertical = r.w() >= r.h();  // a vertical wall splits a wide room
+  const double lo = vertical ? r.x0 : r.y0, hi = vertical ? r.x1 : r.y1;
+  if (hi - lo < 2 * min_room) return false;
+  std::optional<double> at;
+  for (int tries = 0; tries < 12 && !at; ++tries) {
+    const double f = uniform(rng, 0.4, 0.6);
+    const double s = round_to(lo + f * (hi - lo), 0.1);
+    if (s - lo < min_room || hi - s < min_room) continue;
+    if (near_door_on_boundary(r, doors, vertical, s, dw / 2 + t + 0.3)) continue;
+    at = s;
+  }
+  if (!at) return false;
+  const double s = *at;
+  // The door: somewhere along the new wall, clear of its ends.
+  const double a0 = vertical ? r.y0 : r.x0, a1 = vertical ? r.y1 : r.x1;
+  const double margin = 0.5 + dw / 2 + t;
+  if (a1 - a0 < 2 * margin) return false;
+  const double c = round_to(uniform(rng, a0 + margin, a1 - margin), 0.1);
+  // Wall pieces end half a thickness short of the opening (walls are extended at their ends).
+  const double e0 = r2(c - dw / 2 - t / 2), e1 = r2(c + dw / 2 + t / 2);
+  if (vertical) {
+    add_wall(scene, t, {s, a0}, {s, e0});
+    add_wall(scene, t, {s, e1}, {s, a1});
+    doors.push_back({{s, c}, true});
+    rooms[big] = {r.x0, r.y0, s, r.y1};
+    rooms.push_back({s, r.y0, r.x1, r.y1});
+  } else {
+    add_wall(scene, t, {a0, s}, {e0, s});
+    add_wall(scene, t, {e1, s}, {a1, s});
+    doors.push_back({{c, s}, false});
+    rooms[big] = {r.x0, r.y0, r.x1, s};
+    rooms.push_back({r.x0, s, r.x1, r.y1});
+  }
+  return true;
+}
+
+// The floor cut into rooms, with the doors in the walls between them.
+struct RoomLayout {
+  std::vector<Rect> rooms;  // in reading order (south to north, west to east)
+  std::vector<Door> doors;
+};
+
+// Rooms: the whole floor, then the largest room split until there are opt.rooms; the inner walls
+// go into `scene`. Empty when a split fails.
+std::optional<RoomLayout> split_rooms(const GeneratorOptions& opt, Rng& rng,
+                                      const Eigen::Vector2d& size_m, Scene& scene) {
+  RoomLayout layout;
+  layout.rooms = {{0, 0, size_m.x(), size_m.y()}};
   for (int k = 1; k < opt.rooms; ++k) {
-    std::size_t big = 0;
-    for (std::size_t i = 1; i < rooms.size(); ++i) {
-      if (rooms[i].area() > rooms[big].area() + 1e-9) big = i;
-    }
-    const Rect r = rooms[big];
-    const bool vertical = r.w() >= r.h();  // a vertical wall splits a wide room
-    const double lo = vertical ? r.x0 : r.y0, hi = vertical ? r.x1 : r.y1;
-    if (hi - lo < 2 * min_room) return std::nullopt;
-    std::optional<double> at;
-    for (int tries = 0; tries < 12 && !at; ++tries) {
-      const double f = uniform(rng, 0.4, 0.6);
-      const double s = round_to(lo + f * (hi - lo), 0.1);
-      if (s - lo < min_room || hi - s < min_room) continue;
-      if (near_door_on_boundary(r, doors, vertical, s, dw / 2 + t + 0.3)) continue;
-      at = s;
-    }
-    if (!at) return std::nullopt;
-    const double s = *at;
-    // The door: somewhere along the new wall, clear of its ends.
-    const double a0 = vertical ? r.y0 : r.x0, a1 = vertical ? r.y1 : r.x1;
-    const double margin = 0.5 + dw / 2 + t;
-    if (a1 - a0 < 2 * margin) return std::nullopt;
-    const double c = round_to(uniform(rng, a0 + margin, a1 - margin), 0.1);
-    // Wall pieces end half a thickness short of the opening (walls are extended at their ends).
-    const double e0 = r2(c - dw / 2 - t / 2), e1 = r2(c + dw / 2 + t / 2);
-    if (vertical) {
-      add_wall({s, a0}, {s, e0});
-      add_wall({s, e1}, {s, a1});
-      doors.push_back({{s, c}, true});
-      rooms[big] = {r.x0, r.y0, s, r.y1};
-      rooms.push_back({s, r.y0, r.x1, r.y1});
-    } else {
-      add_wall({a0, s}, {e0, s});
-      add_wall({e1, s}, {a1, s});
-      doors.push_back({{c, s}, false});
-      rooms[big] = {r.x0, r.y0, r.x1, s};
-      rooms.push_back({r.x0, s, r.x1, r.y1});
-    }
+    if (!split_largest_room(opt, rng, layout.rooms, layout.doors, scene)) return std::nullopt;
   }
   // Rooms in reading order (south to north, west to east) for stable desk numbering.
-  std::sort(rooms.begin(), rooms.end(), [](const Rect& a, const Rect& b) {
+  std::sort(layout.rooms.begin(), layout.rooms.end(), [](const Rect& a, const Rect& b) {
     if (a.y0 != b.y0) return a.y0 < b.y0;
     return a.x0 < b.x0;
   });
+  return layout;
+}
 
-  // Shelves and cabinets against the walls, clear of doors and of each other.
+// True when a piece of furniture of length `len`, centred at `along` on side `side` of room `r`
+// (0 south, 1 east, 2 north, 3 west), comes within 0.6 m of a door in that side's wall.
+bool near_door_on_side(const Rect& r, const std::vector<Door>& doors, int side, double along,
+                       double len, double door_width_m) {
+  const bool horizontal = side == 0 || side == 2;
+  bool blocked = false;
+  for (const Door& d : doors) {
+    const bool same_line =
+        horizontal ? (!d.vertical_wall && std::abs(d.center.y() - (side == 0 ? r.y0 : r.y1)) < 1e-6)
+                   : (d.vertical_wall && std::abs(d.center.x() - (side == 3 ? r.x0 : r.x1)) < 1e-6);
+    const double d_along = horizontal ? d.center.x() : d.center.y();
+    if (same_line && std::abs(d_along - along) < len / 2 + door_width_m / 2 + 0.6) blocked = true;
+  }
+  return blocked;
+}
+
+// Shelves and cabinets: one or two per room against a random wall, clear of doors and of each
+// other (by 0.3 m); a piece that does not fit is left out.
+void place_wall_furniture(const GeneratorOptions& opt, Rng& rng, const RoomLayout& layout,
+                          Scene& scene) {
+  const double t = opt.wall_thickness_m, dw = opt.door_width_m;
   std::vector<Rect> furniture;
-  for (std::size_t ri = 0; ri < rooms.size(); ++ri) {
-    const Rect& r = rooms[ri];
+  for (std::size_t ri = 0; ri < layout.rooms.size(); ++ri) {
+    const Rect& r = layout.rooms[ri];
     const int count = uniform_int(rng, 1, 2);
     for (int n = 0; n < count; ++n) {
       const bool shelf = uniform01(rng) < 0.6;
@@ -348,16 +388,7 @@ std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double sc
       if (side == 1) center = {r.x1 - off, along};
       if (side == 3) center = {r.x0 + off, along};
       center = Eigen::Vector2d(r2(center.x()), r2(center.y()));
-      // Clear of doors on this side's line.
-      bool blocked = false;
-      for (const Door& d : doors) {
-        const bool same_line =
-            horizontal
-                ? (!d.vertical_wall && std::abs(d.center.y() - (side == 0 ? r.y0 : r.y1)) < 1e-6)
-                : (d.vertical_wall && std::abs(d.center.x() - (side == 3 ? r.x0 : r.x1)) < 1e-6);
-        const double d_along = horizontal ? d.center.x() : d.center.y();
-        if (same_line && std::abs(d_along - along) < len / 2 + dw / 2 + 0.6) blocked = true;
-      }
+      bool blocked = near_door_on_side(r, layout.doors, side, along, len, dw);
       const double hx = (horizontal ? len : dep) / 2, hy = (horizontal ? dep : len) / 2;
       const Rect fr{center.x() - hx, center.y() - hy, center.x() + hx, center.y() + hy};
       for (const Rect& o : furniture) {
@@ -377,117 +408,166 @@ std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double sc
       scene.boxes.push_back(b);
     }
   }
+}
 
-  // Desk slots per room, then the requested number of desks spread by capacity.
-  const double wall_margin = t / 2 + 1.3;
+// `count` of a room's slots, whole groups first in a random group order (so desks stay in
+// clusters), returned in group order.
+std::vector<Slot> choose_slots(const std::vector<Slot>& slots, std::size_t count, Rng& rng) {
+  std::vector<int> groups;
+  for (const Slot& s : slots) {
+    if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
+  }
+  for (std::size_t g = 0; g + 1 < groups.size(); ++g) {
+    const std::size_t j =
+        g + static_cast<std::size_t>(uniform_int(rng, 0, static_cast<int>(groups.size() - g - 1)));
+    std::swap(groups[g], groups[j]);
+  }
+  std::vector<Slot> chosen;
+  for (int g : groups) {
+    for (const Slot& s : slots) {
+      if (s.group == g && chosen.size() < count) chosen.push_back(s);
+    }
+  }
+  std::stable_sort(chosen.begin(), chosen.end(),
+                   [](const Slot& a, const Slot& b) { return a.group < b.group; });
+  return chosen;
+}
+
+// A desk on each chosen slot (one colour per room, ids in order), each with a chair on its front
+// side with probability opt.chair_probability.
+void add_desks(const GeneratorOptions& opt, Rng& rng, const std::vector<Slot>& chosen,
+               Scene& scene) {
+  const Rgb desk_colors[3] = {{150, 110, 70}, {165, 125, 85}, {135, 100, 65}};
+  const Rgb color = desk_colors[uniform_int(rng, 0, 2)];
+  for (const Slot& s : chosen) {
+    Desk d;
+    d.id = static_cast<int>(scene.desks.size()) + 1;
+    d.center = s.center;
+    d.yaw_rad = geometry::deg_to_rad(s.yaw_deg);
+    d.color = color;
+    scene.desks.push_back(d);
+    if (uniform01(rng) < opt.chair_probability) {
+      const double half_depth = d.size_m.y() / 2;
+      Chair c;
+      c.center = s.center + s.front * (half_depth + 0.15);
+      c.center = Eigen::Vector2d(r2(c.center.x()), r2(c.center.y()));
+      // The sitter faces the desk.
+      c.yaw_rad = geometry::deg_to_rad(
+          std::round(geometry::rad_to_deg(std::atan2(-s.front.y(), -s.front.x()))));
+      scene.chairs.push_back(c);
+    }
+  }
+}
+
+// Desk slots per room, then the requested number of desks spread by capacity. False when the
+// rooms hold fewer slots than opt.desks.
+bool place_desks(const GeneratorOptions& opt, Rng& rng, const std::vector<Rect>& rooms,
+                 Scene& scene) {
+  const double wall_margin = opt.wall_thickness_m / 2 + 1.3;
   int next_group = 0;
   std::vector<std::vector<Slot>> slots(rooms.size());
+  std::vector<std::size_t> room_capacity(rooms.size());
   std::size_t capacity = 0;
   for (std::size_t i = 0; i < rooms.size(); ++i) {
     slots[i] = room_slots(rooms[i], wall_margin, rng, next_group);
+    room_capacity[i] = slots[i].size();
     capacity += slots[i].size();
   }
   const std::size_t wanted = static_cast<std::size_t>(opt.desks);
-  if (capacity < wanted) return std::nullopt;
-  std::vector<std::size_t> per_room(rooms.size(), 0);
-  {
-    std::size_t given = 0;
-    std::vector<std::pair<double, std::size_t>> frac;
-    for (std::size_t i = 0; i < rooms.size(); ++i) {
-      const double share = static_cast<double>(wanted) * static_cast<double>(slots[i].size()) /
-                           static_cast<double>(capacity);
-      per_room[i] = static_cast<std::size_t>(std::floor(share));
-      given += per_room[i];
-      frac.emplace_back(-(share - std::floor(share)), i);
-    }
-    std::sort(frac.begin(), frac.end());
-    for (std::size_t k = 0; given < wanted; k = (k + 1) % frac.size()) {
-      const std::size_t i = frac[k].second;
-      if (per_room[i] < slots[i].size()) {
-        ++per_room[i];
-        ++given;
-      }
-    }
-  }
-  const Rgb desk_colors[3] = {{150, 110, 70}, {165, 125, 85}, {135, 100, 65}};
+  if (capacity < wanted) return false;
+  const std::vector<std::size_t> per_room = detail::desks_per_room(room_capacity, wanted);
   for (std::size_t i = 0; i < rooms.size(); ++i) {
-    // Fill whole groups in a random group order, so desks stay in clusters.
-    std::vector<int> groups;
-    for (const Slot& s : slots[i]) {
-      if (groups.empty() || groups.back() != s.group) groups.push_back(s.group);
-    }
-    for (std::size_t g = 0; g + 1 < groups.size(); ++g) {
-      const std::size_t j = g + static_cast<std::size_t>(
-                                    uniform_int(rng, 0, static_cast<int>(groups.size() - g - 1)));
-      std::swap(groups[g], groups[j]);
-    }
-    std::vector<Slot> chosen;
-    for (int g : groups) {
-      for (const Slot& s : slots[i]) {
-        if (s.group == g && chosen.size() < per_room[i]) chosen.push_back(s);
-      }
-    }
-    std::stable_sort(chosen.begin(), chosen.end(),
-                     [](const Slot& a, const Slot& b) { return a.group < b.group; });
-    const Rgb color = desk_colors[uniform_int(rng, 0, 2)];
-    for (const Slot& s : chosen) {
-      Desk d;
-      d.id = static_cast<int>(scene.desks.size()) + 1;
-      d.center = s.center;
-      d.yaw_rad = geometry::deg_to_rad(s.yaw_deg);
-      d.color = color;
-      scene.desks.push_back(d);
-      if (uniform01(rng) < opt.chair_probability) {
-        const double half_depth = d.size_m.y() / 2;
-        Chair c;
-        c.center = s.center + s.front * (half_depth + 0.15);
-        c.center = Eigen::Vector2d(r2(c.center.x()), r2(c.center.y()));
-        // The sitter faces the desk.
-        c.yaw_rad = geometry::deg_to_rad(
-            std::round(geometry::rad_to_deg(std::atan2(-s.front.y(), -s.front.x()))));
-        scene.chairs.push_back(c);
-      }
-    }
+    add_desks(opt, rng, choose_slots(slots[i], per_room[i], rng), scene);
   }
+  return true;
+}
 
-  // Start poses: random free spots (clear of everything by 0.45 m), the person near the robot.
-  {
-    const ScenePrimitives prims = build_primitives(scene, {});
-    const geometry::Grid2 grid = geometry::Grid2::covering({0, 0}, {W, H}, 0.1);
-    const std::vector<std::uint8_t> blocked = rasterize_obstacles(prims, grid, 0.02, 1.9, 0.45);
-    std::vector<std::size_t> free_cells;
-    for (std::size_t i = 0; i < grid.size(); ++i) {
-      const Eigen::Vector2d p = grid.center_of(grid.cell_at(i));
-      if (!blocked[i] && p.x() > 0.5 && p.y() > 0.5 && p.x() < W - 0.5 && p.y() < H - 0.5) {
-        free_cells.push_back(i);
-      }
+// Start poses: random free spots (clear of everything by 0.45 m) on a size_m floor, the person
+// 0.8-2.5 m from the robot, headings in 45 degree steps. False when no such spots exist.
+bool place_start_poses(Rng& rng, const Eigen::Vector2d& size_m, Scene& scene) {
+  const double W = size_m.x(), H = size_m.y();
+  const ScenePrimitives prims = build_primitives(scene, {});
+  const geometry::Grid2 grid = geometry::Grid2::covering({0, 0}, {W, H}, 0.1);
+  const std::vector<std::uint8_t> blocked = rasterize_obstacles(prims, grid, 0.02, 1.9, 0.45);
+  std::vector<std::size_t> free_cells;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const Eigen::Vector2d p = grid.center_of(grid.cell_at(i));
+    if (!blocked[i] && p.x() > 0.5 && p.y() > 0.5 && p.x() < W - 0.5 && p.y() < H - 0.5) {
+      free_cells.push_back(i);
     }
-    if (free_cells.empty()) return std::nullopt;
-    auto pick = [&](const std::vector<std::size_t>& cells) {
-      const std::size_t k =
-          std::min(cells.size() - 1,
-                   static_cast<std::size_t>(uniform01(rng) * static_cast<double>(cells.size())));
-      const Eigen::Vector2d p = grid.center_of(grid.cell_at(cells[k]));
-      return Eigen::Vector2d(r2(p.x()), r2(p.y()));
-    };
-    const Eigen::Vector2d robot = pick(free_cells);
-    std::vector<std::size_t> near;
-    for (std::size_t i : free_cells) {
-      const double dist = (grid.center_of(grid.cell_at(i)) - robot).norm();
-      if (dist >= 0.8 && dist <= 2.5) near.push_back(i);
-    }
-    if (near.empty()) return std::nullopt;
-    const Eigen::Vector2d person = pick(near);
-    scene.robot_start = {robot.x(), robot.y(),
-                         geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
-    scene.person_start = {person.x(), person.y(),
-                          geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
   }
+  if (free_cells.empty()) return false;
+  auto pick = [&](const std::vector<std::size_t>& cells) {
+    const std::size_t k =
+        std::min(cells.size() - 1,
+                 static_cast<std::size_t>(uniform01(rng) * static_cast<double>(cells.size())));
+    const Eigen::Vector2d p = grid.center_of(grid.cell_at(cells[k]));
+    return Eigen::Vector2d(r2(p.x()), r2(p.y()));
+  };
+  const Eigen::Vector2d robot = pick(free_cells);
+  std::vector<std::size_t> near;
+  for (std::size_t i : free_cells) {
+    const double dist = (grid.center_of(grid.cell_at(i)) - robot).norm();
+    if (dist >= 0.8 && dist <= 2.5) near.push_back(i);
+  }
+  if (near.empty()) return false;
+  const Eigen::Vector2d person = pick(near);
+  scene.robot_start = {robot.x(), robot.y(), geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
+  scene.person_start = {person.x(), person.y(),
+                        geometry::deg_to_rad(uniform_int(rng, -3, 4) * 45.0)};
+  return true;
+}
+
+// One layout attempt: outer walls, rooms, wall furniture, desks and chairs, start poses. Empty
+// when a stage finds no room for what it must place.
+std::optional<Scene> try_layout(const GeneratorOptions& opt, Rng& rng, double scale) {
+  const Eigen::Vector2d size_m = floor_size(opt, rng, scale);
+  const double t = opt.wall_thickness_m, W = size_m.x(), H = size_m.y();
+  Scene scene;
+  add_wall(scene, t, {0, 0}, {W, 0});
+  add_wall(scene, t, {W, 0}, {W, H});
+  add_wall(scene, t, {W, H}, {0, H});
+  add_wall(scene, t, {0, H}, {0, 0});
+  const std::optional<RoomLayout> layout = split_rooms(opt, rng, size_m, scene);
+  if (!layout) return std::nullopt;
+  place_wall_furniture(opt, rng, *layout, scene);
+  if (!place_desks(opt, rng, layout->rooms, scene)) return std::nullopt;
+  if (!place_start_poses(rng, size_m, scene)) return std::nullopt;
   scene.targets.count = std::min(3, opt.desks);
   return scene;
 }
 
 }  // namespace
+
+namespace detail {
+
+// Desks over rooms by the largest-remainder rule (scene_generator_stages.hpp).
+std::vector<std::size_t> desks_per_room(const std::vector<std::size_t>& room_capacity,
+                                        std::size_t wanted) {
+  std::size_t capacity = 0;
+  for (std::size_t c : room_capacity) capacity += c;
+  std::vector<std::size_t> per_room(room_capacity.size(), 0);
+  std::size_t given = 0;
+  std::vector<std::pair<double, std::size_t>> frac;
+  for (std::size_t i = 0; i < room_capacity.size(); ++i) {
+    const double share = static_cast<double>(wanted) * static_cast<double>(room_capacity[i]) /
+                         static_cast<double>(capacity);
+    per_room[i] = static_cast<std::size_t>(std::floor(share));
+    given += per_room[i];
+    frac.emplace_back(-(share - std::floor(share)), i);
+  }
+  std::sort(frac.begin(), frac.end());
+  for (std::size_t k = 0; given < wanted; k = (k + 1) % frac.size()) {
+    const std::size_t i = frac[k].second;
+    if (per_room[i] < room_capacity[i]) {
+      ++per_room[i];
+      ++given;
+    }
+  }
+  return per_room;
+}
+
+}  // namespace detail
 
 Scene generate_scene(const GeneratorOptions& options) {
   if (options.desks < 1) throw Error("scene generator: --desks must be at least 1");
