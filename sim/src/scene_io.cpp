@@ -402,58 +402,63 @@ void validate_geometry(const Scene& scene, const Marks& marks, const Reader& rea
 }
 
 // ---------------------------------------------------------------------------------------------
+// Reading stages: each reads one top-level key of the scene file into `scene` (and where each
+// element was written into `marks`), failing at its first problem.
 
+// What "defaults" sets: the fields every desk and wall starts from.
 struct DeskDefaults {
   Desk desk;
   Wall wall;
 };
 
-Scene parse_root(const YAML::Node& root, const Reader& reader) {
-  Scene scene;
-  Marks marks;
-  if (!root.IsDefined() || root.IsNull()) reader.fail(Where{}, "the scene file is empty");
-  const MapView top(reader, root, "the scene",
-                    {"name", "description", "floor_color", "defaults", "walls", "desks", "boxes",
-                     "chairs", "targets", "robot_start", "person_start"});
+// name (required, not empty), description and floor_color.
+void parse_header(const MapView& top, const Reader& reader, Scene& scene) {
   scene.name = reader.string(top.require("name"), "name");
   if (scene.name.empty()) reader.fail(top.get("name"), "name must not be empty");
   if (top.has("description"))
     scene.description = reader.string(top.get("description"), "description");
   if (top.has("floor_color"))
     scene.floor_color = reader.color(top.get("floor_color"), "floor_color");
+}
 
+// defaults: {desk: {size, top_height, top_thickness, leg_width, color}, wall: {thickness,
+// height, color}}, every key optional.
+DeskDefaults parse_defaults(const MapView& top, const Reader& reader) {
   DeskDefaults defaults;
-  if (top.has("defaults")) {
-    const MapView dv(reader, top.get("defaults"), "defaults", {"desk", "wall"});
-    if (dv.has("desk")) {
-      const MapView d(reader, dv.get("desk"), "defaults.desk",
-                      {"size", "top_height", "top_thickness", "leg_width", "color"});
-      Desk& dd = defaults.desk;
-      if (d.has("size")) dd.size_m = reader.positive_vec2(d.get("size"), "size");
-      if (d.has("top_height")) dd.top_height_m = reader.positive(d.get("top_height"), "top_height");
-      if (d.has("top_thickness")) {
-        dd.top_thickness_m = reader.positive(d.get("top_thickness"), "top_thickness");
-      }
-      if (d.has("leg_width")) dd.leg_width_m = reader.positive(d.get("leg_width"), "leg_width");
-      if (d.has("color")) dd.color = reader.color(d.get("color"), "color");
+  if (!top.has("defaults")) return defaults;
+  const MapView dv(reader, top.get("defaults"), "defaults", {"desk", "wall"});
+  if (dv.has("desk")) {
+    const MapView d(reader, dv.get("desk"), "defaults.desk",
+                    {"size", "top_height", "top_thickness", "leg_width", "color"});
+    Desk& dd = defaults.desk;
+    if (d.has("size")) dd.size_m = reader.positive_vec2(d.get("size"), "size");
+    if (d.has("top_height")) dd.top_height_m = reader.positive(d.get("top_height"), "top_height");
+    if (d.has("top_thickness")) {
+      dd.top_thickness_m = reader.positive(d.get("top_thickness"), "top_thickness");
     }
-    if (dv.has("wall")) {
-      const MapView w(reader, dv.get("wall"), "defaults.wall", {"thickness", "height", "color"});
-      Wall& dw = defaults.wall;
-      if (w.has("thickness")) dw.thickness_m = reader.positive(w.get("thickness"), "thickness");
-      if (w.has("height")) dw.height_m = reader.positive(w.get("height"), "height");
-      if (w.has("color")) dw.color = reader.color(w.get("color"), "color");
-    }
+    if (d.has("leg_width")) dd.leg_width_m = reader.positive(d.get("leg_width"), "leg_width");
+    if (d.has("color")) dd.color = reader.color(d.get("color"), "color");
   }
+  if (dv.has("wall")) {
+    const MapView w(reader, dv.get("wall"), "defaults.wall", {"thickness", "height", "color"});
+    Wall& dw = defaults.wall;
+    if (w.has("thickness")) dw.thickness_m = reader.positive(w.get("thickness"), "thickness");
+    if (w.has("height")) dw.height_m = reader.positive(w.get("height"), "height");
+    if (w.has("color")) dw.color = reader.color(w.get("color"), "color");
+  }
+  return defaults;
+}
 
-  // Walls.
+// walls (required, at least one): {from, to, thickness?, height?, color?}, none of zero length.
+void parse_walls(const MapView& top, const Reader& reader, const Wall& defaults, Scene& scene,
+                 Marks& marks) {
   const YAML::Node walls = reader.sequence(top.require("walls"), "walls");
   marks.walls_key = where(walls.Mark());
   if (walls.size() == 0) reader.fail(walls, "walls must list at least one wall");
   for (std::size_t i = 0; i < walls.size(); ++i) {
     const std::string what = "wall " + std::to_string(i + 1);
     const MapView m(reader, walls[i], what, {"from", "to", "thickness", "height", "color"});
-    Wall w = defaults.wall;
+    Wall w = defaults;
     w.from = reader.vec2(m.require("from"), "from");
     w.to = reader.vec2(m.require("to"), "to");
     if ((w.to - w.from).norm() <= 0.0) reader.fail(m.get("to"), what + " has zero length");
@@ -463,8 +468,12 @@ Scene parse_root(const YAML::Node& root, const Reader& reader) {
     scene.walls.push_back(w);
     marks.walls.push_back(where(walls[i].Mark()));
   }
+}
 
-  // Desks.
+// desks (required, at least one): {id (unique, 1-4095), center, size?, yaw_deg?, top_height?,
+// top_thickness?, leg_width?, color?}, with a top thinner than its height and legs that fit.
+void parse_desks(const MapView& top, const Reader& reader, const Desk& defaults, Scene& scene,
+                 Marks& marks) {
   const YAML::Node desks = reader.sequence(top.require("desks"), "desks");
   marks.desks_key = where(desks.Mark());
   if (desks.size() == 0) reader.fail(desks, "desks must list at least one desk");
@@ -473,7 +482,7 @@ Scene parse_root(const YAML::Node& root, const Reader& reader) {
     const MapView m(
         reader, desks[i], "desk " + std::to_string(i + 1),
         {"id", "center", "size", "yaw_deg", "top_height", "top_thickness", "leg_width", "color"});
-    Desk d = defaults.desk;
+    Desk d = defaults;
     const YAML::Node id = m.require("id");
     d.id = reader.integer(id, "id");
     if (d.id < 1 || d.id > 4095)
@@ -504,111 +513,140 @@ Scene parse_root(const YAML::Node& root, const Reader& reader) {
     marks.desks.push_back(where(desks[i].Mark()));
     marks.desk_ids.push_back(where(id.Mark()));
   }
+}
 
-  // Boxes.
-  if (top.has("boxes")) {
-    const YAML::Node boxes = reader.sequence(top.get("boxes"), "boxes");
-    for (std::size_t i = 0; i < boxes.size(); ++i) {
-      const MapView m(reader, boxes[i], "box " + std::to_string(i + 1),
-                      {"name", "kind", "center", "size", "yaw_deg", "base_z", "color"});
-      Box b;
-      if (m.has("kind")) b.kind = reader.string(m.get("kind"), "kind");
-      b.name = m.has("name") ? reader.string(m.get("name"), "name")
-                             : b.kind + "_" + std::to_string(i + 1);
-      b.color = default_box_color(b.kind);
-      b.center = reader.vec2(m.require("center"), "center");
-      b.size_m = reader.positive_vec3(m.require("size"), "size");
-      if (m.has("yaw_deg")) b.yaw_rad = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
-      if (m.has("base_z")) b.base_z_m = reader.non_negative(m.get("base_z"), "base_z");
-      if (m.has("color")) b.color = reader.color(m.get("color"), "color");
-      scene.boxes.push_back(b);
-      marks.boxes.push_back(where(boxes[i].Mark()));
-    }
+// boxes (optional): {name?, kind?, center, size, yaw_deg?, base_z?, color?}; an unnamed box is
+// called KIND_N, and its colour defaults by kind.
+void parse_boxes(const MapView& top, const Reader& reader, Scene& scene, Marks& marks) {
+  if (!top.has("boxes")) return;
+  const YAML::Node boxes = reader.sequence(top.get("boxes"), "boxes");
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const MapView m(reader, boxes[i], "box " + std::to_string(i + 1),
+                    {"name", "kind", "center", "size", "yaw_deg", "base_z", "color"});
+    Box b;
+    if (m.has("kind")) b.kind = reader.string(m.get("kind"), "kind");
+    b.name =
+        m.has("name") ? reader.string(m.get("name"), "name") : b.kind + "_" + std::to_string(i + 1);
+    b.color = default_box_color(b.kind);
+    b.center = reader.vec2(m.require("center"), "center");
+    b.size_m = reader.positive_vec3(m.require("size"), "size");
+    if (m.has("yaw_deg")) b.yaw_rad = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
+    if (m.has("base_z")) b.base_z_m = reader.non_negative(m.get("base_z"), "base_z");
+    if (m.has("color")) b.color = reader.color(m.get("color"), "color");
+    scene.boxes.push_back(b);
+    marks.boxes.push_back(where(boxes[i].Mark()));
   }
+}
 
-  // Chairs.
-  if (top.has("chairs")) {
-    const YAML::Node chairs = reader.sequence(top.get("chairs"), "chairs");
-    for (std::size_t i = 0; i < chairs.size(); ++i) {
-      const MapView m(reader, chairs[i], "chair " + std::to_string(i + 1),
-                      {"center", "yaw_deg", "color"});
-      Chair c;
-      c.center = reader.vec2(m.require("center"), "center");
-      if (m.has("yaw_deg")) c.yaw_rad = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
-      if (m.has("color")) c.color = reader.color(m.get("color"), "color");
-      scene.chairs.push_back(c);
-    }
+// chairs (optional): {center, yaw_deg?, color?}.
+void parse_chairs(const MapView& top, const Reader& reader, Scene& scene) {
+  if (!top.has("chairs")) return;
+  const YAML::Node chairs = reader.sequence(top.get("chairs"), "chairs");
+  for (std::size_t i = 0; i < chairs.size(); ++i) {
+    const MapView m(reader, chairs[i], "chair " + std::to_string(i + 1),
+                    {"center", "yaw_deg", "color"});
+    Chair c;
+    c.center = reader.vec2(m.require("center"), "center");
+    if (m.has("yaw_deg")) c.yaw_rad = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
+    if (m.has("color")) c.color = reader.color(m.get("color"), "color");
+    scene.chairs.push_back(c);
   }
+}
 
-  // Targets.
-  if (top.has("targets")) {
-    const MapView m(reader, top.get("targets"), "targets", {"count", "radius", "color", "fixed"});
-    marks.targets = where(top.get("targets").Mark());
-    TargetOptions& t = scene.targets;
-    if (m.has("radius")) t.radius_m = reader.positive(m.get("radius"), "radius");
-    if (m.has("color")) t.color = reader.color(m.get("color"), "color");
-    if (m.has("fixed")) {
-      const YAML::Node fixed = reader.sequence(m.get("fixed"), "fixed");
-      for (std::size_t i = 0; i < fixed.size(); ++i) {
-        const MapView f(reader, fixed[i], "fixed target " + std::to_string(i + 1),
-                        {"desk", "offset"});
-        FixedTarget ft;
-        const YAML::Node desk = f.require("desk");
-        ft.desk_id = reader.integer(desk, "desk");
-        if (f.has("offset")) ft.offset_m = reader.vec2(f.get("offset"), "offset");
-        const Desk* d = scene.find_desk(ft.desk_id);
-        if (d == nullptr) {
-          reader.fail(desk, "fixed target " + std::to_string(i + 1) + " names desk " +
-                                std::to_string(ft.desk_id) + ", which does not exist");
-        }
-        const Eigen::Vector2d half = 0.5 * d->size_m - Eigen::Vector2d::Constant(t.radius_m);
-        if (std::abs(ft.offset_m.x()) > half.x() || std::abs(ft.offset_m.y()) > half.y()) {
-          reader.fail(f.has("offset") ? f.get("offset") : fixed[i],
-                      "fixed target " + std::to_string(i + 1) + " is not on desk " +
-                          std::to_string(ft.desk_id) + "'s top (offset must be within +-" +
-                          fmt_m(std::max(half.x(), 0.0)) + " x +-" +
-                          fmt_m(std::max(half.y(), 0.0)) + " m of its centre)");
-        }
-        t.fixed.push_back(ft);
-        marks.fixed.push_back(where(fixed[i].Mark()));
-      }
+// targets.fixed: {desk, offset?} on existing desks, each target (of scene.targets.radius_m)
+// fully on its desk's top; appended to scene.targets.fixed.
+void parse_fixed_targets(const YAML::Node& node, const Reader& reader, Scene& scene, Marks& marks) {
+  TargetOptions& t = scene.targets;
+  const YAML::Node fixed = reader.sequence(node, "fixed");
+  for (std::size_t i = 0; i < fixed.size(); ++i) {
+    const MapView f(reader, fixed[i], "fixed target " + std::to_string(i + 1), {"desk", "offset"});
+    FixedTarget ft;
+    const YAML::Node desk = f.require("desk");
+    ft.desk_id = reader.integer(desk, "desk");
+    if (f.has("offset")) ft.offset_m = reader.vec2(f.get("offset"), "offset");
+    const Desk* d = scene.find_desk(ft.desk_id);
+    if (d == nullptr) {
+      reader.fail(desk, "fixed target " + std::to_string(i + 1) + " names desk " +
+                            std::to_string(ft.desk_id) + ", which does not exist");
     }
-    if (m.has("count")) {
-      const YAML::Node count = m.get("count");
-      t.count = reader.integer(count, "count");
-      if (t.count < 0) reader.fail(count, "count must not be negative");
-      if (!t.fixed.empty() && t.count != static_cast<int>(t.fixed.size())) {
-        reader.fail(count, "count (" + std::to_string(t.count) +
-                               ") differs from the number of fixed targets (" +
-                               std::to_string(t.fixed.size()) + ")");
-      }
-      if (t.fixed.empty() && t.count > static_cast<int>(scene.desks.size())) {
-        reader.fail(count, "count (" + std::to_string(t.count) + ") exceeds the number of desks (" +
-                               std::to_string(scene.desks.size()) + ")");
-      }
-    } else if (!t.fixed.empty()) {
-      t.count = static_cast<int>(t.fixed.size());
-    } else {
-      t.count = std::min(t.count, static_cast<int>(scene.desks.size()));
+    const Eigen::Vector2d half = 0.5 * d->size_m - Eigen::Vector2d::Constant(t.radius_m);
+    if (std::abs(ft.offset_m.x()) > half.x() || std::abs(ft.offset_m.y()) > half.y()) {
+      reader.fail(f.has("offset") ? f.get("offset") : fixed[i],
+                  "fixed target " + std::to_string(i + 1) + " is not on desk " +
+                      std::to_string(ft.desk_id) + "'s top (offset must be within +-" +
+                      fmt_m(std::max(half.x(), 0.0)) + " x +-" + fmt_m(std::max(half.y(), 0.0)) +
+                      " m of its centre)");
     }
-  } else {
+    t.fixed.push_back(ft);
+    marks.fixed.push_back(where(fixed[i].Mark()));
+  }
+}
+
+// targets (optional): {count?, radius?, color?, fixed?}. count must match the fixed targets
+// when there are any, else not exceed the desks; by default it is the number of fixed targets,
+// or TargetOptions' count capped at the number of desks.
+void parse_targets(const MapView& top, const Reader& reader, Scene& scene, Marks& marks) {
+  if (!top.has("targets")) {
     scene.targets.count = std::min(scene.targets.count, static_cast<int>(scene.desks.size()));
+    return;
   }
+  const MapView m(reader, top.get("targets"), "targets", {"count", "radius", "color", "fixed"});
+  marks.targets = where(top.get("targets").Mark());
+  TargetOptions& t = scene.targets;
+  if (m.has("radius")) t.radius_m = reader.positive(m.get("radius"), "radius");
+  if (m.has("color")) t.color = reader.color(m.get("color"), "color");
+  if (m.has("fixed")) parse_fixed_targets(m.get("fixed"), reader, scene, marks);
+  if (m.has("count")) {
+    const YAML::Node count = m.get("count");
+    t.count = reader.integer(count, "count");
+    if (t.count < 0) reader.fail(count, "count must not be negative");
+    if (!t.fixed.empty() && t.count != static_cast<int>(t.fixed.size())) {
+      reader.fail(count, "count (" + std::to_string(t.count) +
+                             ") differs from the number of fixed targets (" +
+                             std::to_string(t.fixed.size()) + ")");
+    }
+    if (t.fixed.empty() && t.count > static_cast<int>(scene.desks.size())) {
+      reader.fail(count, "count (" + std::to_string(t.count) + ") exceeds the number of desks (" +
+                             std::to_string(scene.desks.size()) + ")");
+    }
+  } else if (!t.fixed.empty()) {
+    t.count = static_cast<int>(t.fixed.size());
+  } else {
+    t.count = std::min(t.count, static_cast<int>(scene.desks.size()));
+  }
+}
 
-  // Start poses.
-  auto pose = [&](const std::string& key, Where& mark) {
-    const YAML::Node node = top.require(key);
-    mark = where(node.Mark());
-    const MapView m(reader, node, key, {"x", "y", "yaw_deg"});
-    geometry::Pose2 p;
-    p.x = reader.number(m.require("x"), "x");
-    p.y = reader.number(m.require("y"), "y");
-    if (m.has("yaw_deg")) p.yaw = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
-    return p;
-  };
-  scene.robot_start = pose("robot_start", marks.robot_start);
-  scene.person_start = pose("person_start", marks.person_start);
+// A start pose (robot_start or person_start, required): {x, y, yaw_deg?}; `mark` gets its place.
+geometry::Pose2 parse_start_pose(const MapView& top, const Reader& reader, const std::string& key,
+                                 Where& mark) {
+  const YAML::Node node = top.require(key);
+  mark = where(node.Mark());
+  const MapView m(reader, node, key, {"x", "y", "yaw_deg"});
+  geometry::Pose2 p;
+  p.x = reader.number(m.require("x"), "x");
+  p.y = reader.number(m.require("y"), "y");
+  if (m.has("yaw_deg")) p.yaw = deg_to_rad(reader.number(m.get("yaw_deg"), "yaw_deg"));
+  return p;
+}
 
+// The whole scene file: unknown or repeated top-level keys first (in file order), then one stage
+// per key in a fixed order, then the geometric checks.
+Scene parse_root(const YAML::Node& root, const Reader& reader) {
+  Scene scene;
+  Marks marks;
+  if (!root.IsDefined() || root.IsNull()) reader.fail(Where{}, "the scene file is empty");
+  const MapView top(reader, root, "the scene",
+                    {"name", "description", "floor_color", "defaults", "walls", "desks", "boxes",
+                     "chairs", "targets", "robot_start", "person_start"});
+  parse_header(top, reader, scene);
+  const DeskDefaults defaults = parse_defaults(top, reader);
+  parse_walls(top, reader, defaults.wall, scene, marks);
+  parse_desks(top, reader, defaults.desk, scene, marks);
+  parse_boxes(top, reader, scene, marks);
+  parse_chairs(top, reader, scene);
+  parse_targets(top, reader, scene, marks);
+  scene.robot_start = parse_start_pose(top, reader, "robot_start", marks.robot_start);
+  scene.person_start = parse_start_pose(top, reader, "person_start", marks.person_start);
   validate_geometry(scene, marks, reader);
   return scene;
 }
