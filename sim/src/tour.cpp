@@ -345,102 +345,130 @@ std::vector<Eigen::Vector2d> plan_path(const NavigationGrid& nav, const Eigen::V
   return path;
 }
 
-TourPlan plan_tour(const Scene& scene, const TourOptions& options) {
-  const NavigationGrid nav = build_navigation_grid(scene, options.navigation);
-  if (!nav.free_at(scene.robot_start.position())) {
-    throw Error("scene " + scene.name + ": robot_start (" + std::to_string(scene.robot_start.x) +
-                ", " + std::to_string(scene.robot_start.y) +
-                ") is inside an obstacle inflated by the robot radius");
+// ---------------------------------------------------------------------------------------------
+// Tour stages: a viewpoint per desk, the visiting order with paths, then time sampling.
+
+namespace {
+
+// Points on the desk's top the camera must see: the centre (raised by desk_look_height_m) first,
+// then the four corners inset by 15 %.
+std::vector<Eigen::Vector3d> desk_view_marks(const Desk& desk, const TourOptions& options) {
+  const Eigen::Vector3d centre(desk.center.x(), desk.center.y(),
+                               desk.top_height_m + options.desk_look_height_m);
+  std::vector<Eigen::Vector3d> marks{centre};
+  for (const auto& corner : desk.corners()) {
+    const Eigen::Vector2d p = desk.center + 0.85 * (corner - desk.center);
+    marks.emplace_back(p.x(), p.y(), desk.top_height_m + 0.005);
   }
-  const ScenePrimitives prims = build_primitives(scene, {});
+  return marks;
+}
+
+// A reachable cell at a viewing distance from a desk, scored by how far that distance is from
+// the preferred one.
+struct ViewCandidate {
+  double score;
+  std::size_t index;  // cell index in the navigation grid
+  double edge_m;      // distance to the top's edge
+};
+
+// Reachable cells within [min_view_distance_m, max_view_distance_m] of the desk top's edge,
+// best score first (ties by cell index).
+std::vector<ViewCandidate> view_candidates(const Desk& desk, const NavigationGrid& nav,
+                                           const TourOptions& options) {
   const geometry::Grid2& g = nav.grid;
-
-  TourPlan plan;
-  std::vector<Viewpoint> candidates;  // one per viewable desk, in scene order
-  for (const Desk& desk : scene.desks) {
-    const Eigen::Vector3d centre(desk.center.x(), desk.center.y(),
-                                 desk.top_height_m + options.desk_look_height_m);
-    // Points on the top the camera must see: the centre and four corners inset by 15 %.
-    std::vector<Eigen::Vector3d> marks{centre};
-    for (const auto& corner : desk.corners()) {
-      const Eigen::Vector2d p = desk.center + 0.85 * (corner - desk.center);
-      marks.emplace_back(p.x(), p.y(), desk.top_height_m + 0.005);
+  std::vector<ViewCandidate> cands;
+  const double reach = options.max_view_distance_m + std::max(desk.size_m.x(), desk.size_m.y());
+  const Cell lo = g.cell_of(desk.center - Eigen::Vector2d::Constant(reach));
+  const Cell hi = g.cell_of(desk.center + Eigen::Vector2d::Constant(reach));
+  for (int y = std::max(0, lo.y); y <= std::min(g.height - 1, hi.y); ++y) {
+    for (int x = std::max(0, lo.x); x <= std::min(g.width - 1, hi.x); ++x) {
+      const std::size_t i = g.index({x, y});
+      if (!nav.reachable[i]) continue;
+      const double edge = distance_to_desk(desk, g.center_of({x, y}));
+      if (edge < options.min_view_distance_m || edge > options.max_view_distance_m) continue;
+      cands.push_back({std::abs(edge - options.preferred_view_distance_m), i, edge});
     }
-    struct Cand {
-      double score;
-      std::size_t index;
-      double edge_m;
-    };
-    std::vector<Cand> cands;
-    const double reach = options.max_view_distance_m + std::max(desk.size_m.x(), desk.size_m.y());
-    const Cell lo = g.cell_of(desk.center - Eigen::Vector2d::Constant(reach));
-    const Cell hi = g.cell_of(desk.center + Eigen::Vector2d::Constant(reach));
-    for (int y = std::max(0, lo.y); y <= std::min(g.height - 1, hi.y); ++y) {
-      for (int x = std::max(0, lo.x); x <= std::min(g.width - 1, hi.x); ++x) {
-        const std::size_t i = g.index({x, y});
-        if (!nav.reachable[i]) continue;
-        const double edge = distance_to_desk(desk, g.center_of({x, y}));
-        if (edge < options.min_view_distance_m || edge > options.max_view_distance_m) continue;
-        cands.push_back({std::abs(edge - options.preferred_view_distance_m), i, edge});
-      }
-    }
-    std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) {
-      return std::tie(a.score, a.index) < std::tie(b.score, b.index);
-    });
-    // The first candidate (closest to the preferred distance) that sees all marks; else the
-    // one that sees most, as long as it sees the centre.
-    int best_seen = 0;
-    std::optional<Cand> best;
-    for (const Cand& c : cands) {
-      const Eigen::Vector2d p = g.center_of(g.cell_at(c.index));
-      Pose2 base{p.x(), p.y(), std::atan2(desk.center.y() - p.y(), desk.center.x() - p.x())};
-      const Eigen::Vector2d mount = base.transform({options.head.forward_offset_m, 0.0});
-      const Eigen::Vector3d eye(mount.x(), mount.y(), options.head.mount_height_m);
-      int seen = 0;
-      bool centre_seen = false;
-      for (std::size_t m = 0; m < marks.size(); ++m) {
-        // Stop just short of the mark so that the desk top itself does not count.
-        const Eigen::Vector3d end = eye + 0.995 * (marks[m] - eye);
-        bool clear = true;
-        for (const BoxPrimitive& b : prims.boxes) {
-          const ElementKind kind = label_kind(b.label);
-          if (kind == ElementKind::kFloor) continue;
-          if ((kind == ElementKind::kDeskTop || kind == ElementKind::kDeskLeg) &&
-              label_index(b.label) == desk.id) {
-            continue;
-          }
-          if (segment_hits_box(eye, end, b)) {
-            clear = false;
-            break;
-          }
-        }
-        if (clear) {
-          ++seen;
-          if (m == 0) centre_seen = true;
-        }
-      }
-      if (!centre_seen) continue;
-      if (seen > best_seen) {
-        best_seen = seen;
-        best = c;
-      }
-      if (seen == static_cast<int>(marks.size())) break;
-    }
-    if (!best) {
-      plan.unviewable_desks.push_back(desk.id);
-      continue;
-    }
-    Viewpoint v;
-    v.desk_id = desk.id;
-    const Eigen::Vector2d p = g.center_of(g.cell_at(best->index));
-    v.base = Pose2{p.x(), p.y(), std::atan2(desk.center.y() - p.y(), desk.center.x() - p.x())};
-    v.distance_to_edge_m = best->edge_m;
-    aim_head(v.base, centre, options.head, v.pan_rad, v.tilt_rad);
-    candidates.push_back(v);
   }
+  std::sort(cands.begin(), cands.end(), [](const ViewCandidate& a, const ViewCandidate& b) {
+    return std::tie(a.score, a.index) < std::tie(b.score, b.index);
+  });
+  return cands;
+}
 
-  // Nearest next by grid path length.
-  Eigen::Vector2d here = scene.robot_start.position();
+// How many of `marks` the eye sees past every obstacle but the desk's own top and legs;
+// centre_seen tells whether marks[0] is among them. Each sight line stops just short of its
+// mark so that the desk top itself does not count.
+int count_marks_seen(const Eigen::Vector3d& eye, const std::vector<Eigen::Vector3d>& marks,
+                     const ScenePrimitives& prims, int desk_id, bool& centre_seen) {
+  int seen = 0;
+  centre_seen = false;
+  for (std::size_t m = 0; m < marks.size(); ++m) {
+    const Eigen::Vector3d end = eye + 0.995 * (marks[m] - eye);
+    bool clear = true;
+    for (const BoxPrimitive& b : prims.boxes) {
+      const ElementKind kind = label_kind(b.label);
+      if (kind == ElementKind::kFloor) continue;
+      if ((kind == ElementKind::kDeskTop || kind == ElementKind::kDeskLeg) &&
+          label_index(b.label) == desk_id) {
+        continue;
+      }
+      if (segment_hits_box(eye, end, b)) {
+        clear = false;
+        break;
+      }
+    }
+    if (clear) {
+      ++seen;
+      if (m == 0) centre_seen = true;
+    }
+  }
+  return seen;
+}
+
+// Base pose on the centre of cell `index`, facing the desk's centre.
+Pose2 facing_desk(const geometry::Grid2& g, std::size_t index, const Desk& desk) {
+  const Eigen::Vector2d p = g.center_of(g.cell_at(index));
+  return Pose2{p.x(), p.y(), std::atan2(desk.center.y() - p.y(), desk.center.x() - p.x())};
+}
+
+// The desk's viewpoint: the first candidate (closest to the preferred distance) that sees all
+// marks; else the one that sees most, as long as it sees the centre. Empty when none sees the
+// centre.
+std::optional<Viewpoint> choose_viewpoint(const Desk& desk, const NavigationGrid& nav,
+                                          const ScenePrimitives& prims,
+                                          const TourOptions& options) {
+  const geometry::Grid2& g = nav.grid;
+  const std::vector<Eigen::Vector3d> marks = desk_view_marks(desk, options);
+  int best_seen = 0;
+  std::optional<ViewCandidate> best;
+  for (const ViewCandidate& c : view_candidates(desk, nav, options)) {
+    const Pose2 base = facing_desk(g, c.index, desk);
+    const Eigen::Vector2d mount = base.transform({options.head.forward_offset_m, 0.0});
+    const Eigen::Vector3d eye(mount.x(), mount.y(), options.head.mount_height_m);
+    bool centre_seen = false;
+    const int seen = count_marks_seen(eye, marks, prims, desk.id, centre_seen);
+    if (!centre_seen) continue;
+    if (seen > best_seen) {
+      best_seen = seen;
+      best = c;
+    }
+    if (seen == static_cast<int>(marks.size())) break;
+  }
+  if (!best) return std::nullopt;
+  Viewpoint v;
+  v.desk_id = desk.id;
+  v.base = facing_desk(g, best->index, desk);
+  v.distance_to_edge_m = best->edge_m;
+  aim_head(v.base, marks.front(), options.head, v.pan_rad, v.tilt_rad);
+  return v;
+}
+
+// Orders the viewpoints nearest next by grid path length from `start` and appends them, with
+// the string-pulled path to each, to plan.viewpoints and plan.paths.
+void visit_nearest_next(const NavigationGrid& nav, const Eigen::Vector2d& start,
+                        const std::vector<Viewpoint>& candidates, TourPlan& plan) {
+  const geometry::Grid2& g = nav.grid;
+  Eigen::Vector2d here = start;
   std::vector<char> visited(candidates.size(), 0);
   std::vector<double> dist;
   std::vector<std::int64_t> parent;
@@ -464,8 +492,11 @@ TourPlan plan_tour(const Scene& scene, const TourOptions& options) {
     plan.paths.push_back(std::move(path));
     here = v.base.position();
   }
+}
 
-  // Time sampling.
+// Time sampling of the plan: along each path turn and drive, looking ahead until within
+// look_ahead_m of the viewpoint, then at the desk; at the viewpoint face the desk and dwell.
+Trajectory sample_tour(const Scene& scene, const TourPlan& plan, const TourOptions& options) {
   const MotionOptions& motion = options.motion;
   MotionBuilder builder(scene.robot_start, motion);
   auto looking_ahead = [&](const Pose2&, double) {
@@ -500,7 +531,31 @@ TourPlan plan_tour(const Scene& scene, const TourOptions& options) {
     builder.turn_to(v.base.yaw, 0.0, head);
     builder.wait(options.dwell_s, head);
   }
-  plan.trajectory = builder.finish(options.head);
+  return builder.finish(options.head);
+}
+
+}  // namespace
+
+TourPlan plan_tour(const Scene& scene, const TourOptions& options) {
+  const NavigationGrid nav = build_navigation_grid(scene, options.navigation);
+  if (!nav.free_at(scene.robot_start.position())) {
+    throw Error("scene " + scene.name + ": robot_start (" + std::to_string(scene.robot_start.x) +
+                ", " + std::to_string(scene.robot_start.y) +
+                ") is inside an obstacle inflated by the robot radius");
+  }
+  const ScenePrimitives prims = build_primitives(scene, {});
+  TourPlan plan;
+  std::vector<Viewpoint> candidates;  // one per viewable desk, in scene order
+  for (const Desk& desk : scene.desks) {
+    std::optional<Viewpoint> v = choose_viewpoint(desk, nav, prims, options);
+    if (!v) {
+      plan.unviewable_desks.push_back(desk.id);
+      continue;
+    }
+    candidates.push_back(*v);
+  }
+  visit_nearest_next(nav, scene.robot_start.position(), candidates, plan);
+  plan.trajectory = sample_tour(scene, plan, options);
   return plan;
 }
 
