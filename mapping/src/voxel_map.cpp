@@ -404,6 +404,26 @@ void radix_sort(std::vector<Code>& codes, std::vector<Code>& buffer) {
   }
 }
 
+// What VoxelMap::integrate's stages share about a frame: the tree, the sensor (its voxel, when it
+// is on the map) and the options that decide the updates.
+struct FrameContext {
+  const octomap::OcTree& tree;
+  octomap::point3d origin;
+  octomap::OcTreeKey key_origin;
+  bool origin_ok;
+  double max_range;  // < 0: unlimited
+  bool per_point;    // RayCasting::kPerPoint: a ray to every point, not one per endpoint voxel
+};
+
+// Where a frame's voxels are flagged: in the dense FrameGrid over the key box [lo, hi] (`dense`),
+// else in the hash sets. With a range limit the box is known up front and the points are marked
+// as they are tested (`single_pass`); otherwise lo / hi gather the endpoints' keys first.
+struct FramePlan {
+  bool dense = false;
+  bool single_pass = false;
+  int lo[3], hi[3];
+};
+
 }  // namespace
 
 struct VoxelMap::Scratch {
@@ -419,7 +439,185 @@ struct VoxelMap::Scratch {
   std::vector<std::uint64_t> keys;
   std::vector<Code> codes;
   std::vector<Code> buffer;
+
+  // VoxelMap::integrate's stages, in order (always inlined into it).
+  FramePlan plan_frame(const FrameContext& frame);
+  void collect_endpoints(const FrameContext& frame, const std::vector<Eigen::Vector3f>& points,
+                         FramePlan& plan, IntegrationStats& stats);
+  void cast_free_rays(const FrameContext& frame, bool dense, IntegrationStats& stats);
+  void sort_updates(IntegrationStats& stats);
+  // Parts of collect_endpoints.
+  void add_point(const FrameContext& frame, const Eigen::Vector3f& q, FramePlan& plan,
+                 IntegrationStats& stats);
+  void mark(const FrameContext& frame, const FramePlan& plan, const Endpoint& e);
+#if COSEEK_VOXEL_AVX2
+  std::size_t add_points_avx2(const FrameContext& frame, const std::vector<Eigen::Vector3f>& points,
+                              FramePlan& plan, IntegrationStats& stats);
+#endif
 };
+
+// The frame's key box when the range is limited (the origin's voxel +- the range, plus spare
+// keys for rays that overshoot by rounding) and whether dense flags can cover it.
+__attribute__((always_inline)) inline FramePlan VoxelMap::Scratch::plan_frame(
+    const FrameContext& frame) {
+  FramePlan plan;
+  if (frame.origin_ok && frame.max_range >= 0.0) {
+    const int reach = static_cast<int>(std::ceil(frame.max_range / frame.tree.getResolution())) + 3;
+    for (int i = 0; i < 3; ++i) {
+      plan.lo[i] = frame.key_origin[i] - reach;
+      plan.hi[i] = frame.key_origin[i] + reach;
+    }
+    plan.single_pass = plan.dense = grid.reset(plan.lo, plan.hi);
+  }
+  return plan;
+}
+
+// Flags an endpoint's voxel (occupied, or truncated when cut at max range); the first endpoint in
+// a voxel (every one with per-point casting) gets a ray.
+__attribute__((always_inline)) inline void VoxelMap::Scratch::mark(const FrameContext& frame,
+                                                                   const FramePlan& plan,
+                                                                   const Endpoint& e) {
+  bool first;
+  if (plan.dense) {
+    const std::size_t i = grid.index_of(e.key);
+    first = e.truncated ? grid.mark_truncated(i) : grid.mark_occupied(i);
+  } else {
+    first = (e.truncated ? truncated : occupied).insert(detail::pack(e.key));
+  }
+  if (first && !e.truncated) occupied_keys.push_back(e.key);
+  if (first || frame.per_point) rays.push_back(e);
+}
+
+// One point's endpoint, with the same tests and float arithmetic as OcTree::computeUpdate:
+// dropped when not finite or off the map (or off the box in one pass), cut at max range.
+void VoxelMap::Scratch::add_point(const FrameContext& frame, const Eigen::Vector3f& q,
+                                  FramePlan& plan, IntegrationStats& stats) {
+  if (!q.allFinite()) {
+    ++stats.dropped_nonfinite;
+    return;
+  }
+  const octomap::point3d& origin = frame.origin;
+  const double max_range = frame.max_range;
+  const octomap::point3d p(q.x(), q.y(), q.z());
+  Endpoint e{p, {}, false};
+  if (!(max_range < 0.0 || (p - origin).norm() <= max_range)) {
+    ++stats.beyond_max_range;
+    e.target = origin + (p - origin).normalized() * static_cast<float>(max_range);
+    e.truncated = true;
+  }
+  octomap::OcTreeKey key;
+  if (!frame.tree.coordToKeyChecked(e.target, key) || (plan.single_pass && !grid.contains(key))) {
+    ++stats.dropped_outside_map;
+    return;
+  }
+  e.key = key;
+  if (plan.single_pass) {
+    mark(frame, plan, e);
+    return;
+  }
+  for (int i = 0; i < 3; ++i) {
+    plan.lo[i] = std::min(plan.lo[i], static_cast<int>(key[i]));
+    plan.hi[i] = std::max(plan.hi[i], static_cast<int>(key[i]));
+  }
+  endpoints.push_back(e);
+}
+
+#if COSEEK_VOXEL_AVX2
+// add_point's tests four points at a time (one pass only), for the points up to the last multiple
+// of four; those beyond the range still take add_point. Returns how many points it took.
+__attribute__((always_inline)) inline std::size_t VoxelMap::Scratch::add_points_avx2(
+    const FrameContext& frame, const std::vector<Eigen::Vector3f>& points, FramePlan& plan,
+    IntegrationStats& stats) {
+  const std::size_t n = points.size();
+  classes.resize(n);
+  keys.resize(n);
+  const std::size_t done =
+      classify_points_avx2(points.data(), n, frame.origin, frame.max_range,
+                           1.0 / frame.tree.getResolution(), classes.data(), keys.data());
+  for (std::size_t i = 0; i < done; ++i) {
+    const Eigen::Vector3f& q = points[i];
+    switch (classes[i]) {
+      case kNonFinite:
+        ++stats.dropped_nonfinite;
+        continue;
+      case kOffMap:
+        ++stats.dropped_outside_map;
+        continue;
+      case kBeyondRange:
+        add_point(frame, q, plan, stats);
+        continue;
+      default:
+        break;
+    }
+    const octomap::OcTreeKey k = detail::unpack(keys[i]);
+    if (!grid.contains(k)) {
+      ++stats.dropped_outside_map;
+      continue;
+    }
+    mark(frame, plan, Endpoint{octomap::point3d(q.x(), q.y(), q.z()), k, false});
+  }
+  return done;
+}
+#endif
+
+// Every point's endpoint tested and its voxel flagged (occupied wins over truncated). In two
+// passes (no range limit) the endpoints are collected first, then flagged over the box of their
+// keys (two keys of margin), densely when that box is small enough.
+__attribute__((always_inline)) inline void VoxelMap::Scratch::collect_endpoints(
+    const FrameContext& frame, const std::vector<Eigen::Vector3f>& points, FramePlan& plan,
+    IntegrationStats& stats) {
+  for (int i = 0; i < 3; ++i) plan.lo[i] = plan.hi[i] = frame.origin_ok ? frame.key_origin[i] : 0;
+  std::size_t first_scalar = 0;
+#if COSEEK_VOXEL_AVX2
+  static const bool kAvx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
+  if (plan.single_pass && kAvx2) first_scalar = add_points_avx2(frame, points, plan, stats);
+#endif
+  for (std::size_t i = first_scalar; i < points.size(); ++i)
+    add_point(frame, points[i], plan, stats);
+  if (!plan.single_pass) {
+    for (int i = 0; i < 3; ++i) {
+      plan.lo[i] -= 2;
+      plan.hi[i] += 2;
+    }
+    plan.dense = !endpoints.empty() && grid.reset(plan.lo, plan.hi);
+    if (!plan.dense) {
+      occupied.clear();
+      free.clear();
+      truncated.clear();
+    }
+    for (const Endpoint& e : endpoints) mark(frame, plan, e);
+  }
+}
+
+// Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
+__attribute__((always_inline)) inline void VoxelMap::Scratch::cast_free_rays(
+    const FrameContext& frame, bool dense, IntegrationStats& stats) {
+  stats.rays_cast = rays.size();
+  if (dense) {
+    for (const Endpoint& e : rays)
+      cast_ray_dense(frame.tree, frame.origin, frame.key_origin, e.target, e.key, grid, free_keys);
+  } else {
+    for (const Endpoint& e : rays) {
+      cast_ray(frame.tree, frame.origin, frame.key_origin, e.target, e.key,
+               [&](const octomap::OcTreeKey& k) {
+                 const std::uint64_t packed = detail::pack(k);
+                 if (!occupied.contains(packed) && free.insert(packed)) free_keys.push_back(k);
+               });
+    }
+  }
+}
+
+// The frame's updates as codes (free first, then occupied), sorted in Morton order.
+__attribute__((always_inline)) inline void VoxelMap::Scratch::sort_updates(
+    IntegrationStats& stats) {
+  stats.free_updates = free_keys.size();
+  stats.occupied_updates = occupied_keys.size();
+  codes.reserve(free_keys.size() + occupied_keys.size());
+  for (const auto& k : free_keys) codes.push_back(code_of(k, false));
+  for (const auto& k : occupied_keys) codes.push_back(code_of(k, true));
+  if (codes.empty()) return;
+  radix_sort(codes, buffer);
+}
 
 namespace {
 
@@ -519,6 +717,8 @@ void VoxelMap::apply_sensor_model() {
   tree_->setOccupancyThres(options_.occupancy_threshold);
 }
 
+// A frame in stages: the frame's key box, the endpoints tested and flagged, the free rays cast,
+// the updates sorted and applied in one batch (see docs/mapping_voxel.md).
 IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_world,
                                      const Eigen::Vector3d& sensor_origin_world) {
   IntegrationStats stats;
@@ -531,145 +731,21 @@ IntegrationStats VoxelMap::integrate(const std::vector<Eigen::Vector3f>& points_
   s.rays.clear();
   s.codes.clear();
 
-  const octomap::point3d origin(static_cast<float>(sensor_origin_world.x()),
-                                static_cast<float>(sensor_origin_world.y()),
-                                static_cast<float>(sensor_origin_world.z()));
-  octomap::OcTreeKey key_origin;
-  const bool origin_ok = tree_->coordToKeyChecked(origin, key_origin);
-  const double max_range = options_.max_range_m;
-  const bool per_point = options_.ray_casting == RayCasting::kPerPoint;
-
-  // Distinct voxels are marked in dense flags over the frame's key box, or in hash sets when that
-  // box is huge (unlimited range with far points). With a range limit the box is known up front
-  // (the origin's voxel +- the range, plus spare keys for rays that overshoot by rounding) and the
-  // points are marked in one pass; otherwise they are collected first to find the box.
-  bool dense = false;
-  bool single_pass = false;
-  int lo[3], hi[3];
-  if (origin_ok && max_range >= 0.0) {
-    const int reach = static_cast<int>(std::ceil(max_range / tree_->getResolution())) + 3;
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = key_origin[i] - reach;
-      hi[i] = key_origin[i] + reach;
-    }
-    single_pass = dense = s.grid.reset(lo, hi);
-  }
-  auto mark = [&](const Endpoint& e) __attribute__((always_inline)) {
-    bool first;
-    if (dense) {
-      const std::size_t i = s.grid.index_of(e.key);
-      first = e.truncated ? s.grid.mark_truncated(i) : s.grid.mark_occupied(i);
-    } else {
-      first = (e.truncated ? s.truncated : s.occupied).insert(detail::pack(e.key));
-    }
-    if (first && !e.truncated) s.occupied_keys.push_back(e.key);
-    if (first || per_point) s.rays.push_back(e);
-  };
-
-  // Endpoints, with the same tests and float arithmetic as OcTree::computeUpdate.
-  for (int i = 0; i < 3; ++i) lo[i] = hi[i] = origin_ok ? key_origin[i] : 0;
-  octomap::OcTreeKey key;
-  auto add_point = [&](const Eigen::Vector3f& q) {
-    if (!q.allFinite()) {
-      ++stats.dropped_nonfinite;
-      return;
-    }
-    const octomap::point3d p(q.x(), q.y(), q.z());
-    Endpoint e{p, {}, false};
-    if (!(max_range < 0.0 || (p - origin).norm() <= max_range)) {
-      ++stats.beyond_max_range;
-      e.target = origin + (p - origin).normalized() * static_cast<float>(max_range);
-      e.truncated = true;
-    }
-    if (!tree_->coordToKeyChecked(e.target, key) || (single_pass && !s.grid.contains(key))) {
-      ++stats.dropped_outside_map;
-      return;
-    }
-    e.key = key;
-    if (single_pass) {
-      mark(e);
-      return;
-    }
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min(lo[i], static_cast<int>(key[i]));
-      hi[i] = std::max(hi[i], static_cast<int>(key[i]));
-    }
-    s.endpoints.push_back(e);
-  };
-  std::size_t first_scalar = 0;
-#if COSEEK_VOXEL_AVX2
-  static const bool kAvx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
-  if (single_pass && kAvx2) {
-    // The same tests four points at a time; points beyond the range take add_point.
-    const std::size_t n = points_world.size();
-    s.classes.resize(n);
-    s.keys.resize(n);
-    first_scalar =
-        classify_points_avx2(points_world.data(), n, origin, max_range,
-                             1.0 / tree_->getResolution(), s.classes.data(), s.keys.data());
-    for (std::size_t i = 0; i < first_scalar; ++i) {
-      const Eigen::Vector3f& q = points_world[i];
-      switch (s.classes[i]) {
-        case kNonFinite:
-          ++stats.dropped_nonfinite;
-          continue;
-        case kOffMap:
-          ++stats.dropped_outside_map;
-          continue;
-        case kBeyondRange:
-          add_point(q);
-          continue;
-        default:
-          break;
-      }
-      const octomap::OcTreeKey k = detail::unpack(s.keys[i]);
-      if (!s.grid.contains(k)) {
-        ++stats.dropped_outside_map;
-        continue;
-      }
-      mark(Endpoint{octomap::point3d(q.x(), q.y(), q.z()), k, false});
-    }
-  }
-#endif
-  for (std::size_t i = first_scalar; i < points_world.size(); ++i) add_point(points_world[i]);
-  if (!single_pass) {
-    for (int i = 0; i < 3; ++i) {
-      lo[i] -= 2;
-      hi[i] += 2;
-    }
-    dense = !s.endpoints.empty() && s.grid.reset(lo, hi);
-    if (!dense) {
-      s.occupied.clear();
-      s.free.clear();
-      s.truncated.clear();
-    }
-    for (const Endpoint& e : s.endpoints) mark(e);
-  }
-
-  // Free space: one discrete ray per distinct endpoint voxel (or per point). Occupied wins.
-  if (origin_ok) {
-    stats.rays_cast = s.rays.size();
-    if (dense) {
-      for (const Endpoint& e : s.rays)
-        cast_ray_dense(*tree_, origin, key_origin, e.target, e.key, s.grid, s.free_keys);
-    } else {
-      for (const Endpoint& e : s.rays) {
-        cast_ray(*tree_, origin, key_origin, e.target, e.key, [&](const octomap::OcTreeKey& k) {
-          const std::uint64_t packed = detail::pack(k);
-          if (!s.occupied.contains(packed) && s.free.insert(packed)) s.free_keys.push_back(k);
-        });
-      }
-    }
-  }
-  if (dense) s.grid.clear();
-
-  stats.free_updates = s.free_keys.size();
-  stats.occupied_updates = s.occupied_keys.size();
-  s.codes.reserve(s.free_keys.size() + s.occupied_keys.size());
-  for (const auto& k : s.free_keys) s.codes.push_back(code_of(k, false));
-  for (const auto& k : s.occupied_keys) s.codes.push_back(code_of(k, true));
+  FrameContext frame{*tree_,
+                     octomap::point3d(static_cast<float>(sensor_origin_world.x()),
+                                      static_cast<float>(sensor_origin_world.y()),
+                                      static_cast<float>(sensor_origin_world.z())),
+                     {},
+                     false,
+                     options_.max_range_m,
+                     options_.ray_casting == RayCasting::kPerPoint};
+  frame.origin_ok = tree_->coordToKeyChecked(frame.origin, frame.key_origin);
+  FramePlan plan = s.plan_frame(frame);
+  s.collect_endpoints(frame, points_world, plan, stats);
+  if (frame.origin_ok) s.cast_free_rays(frame, plan.dense, stats);
+  if (plan.dense) s.grid.clear();
+  s.sort_updates(stats);
   if (s.codes.empty()) return stats;
-  radix_sort(s.codes, s.buffer);
 
   const Code* begin = s.codes.data();
   const Code* end = begin + s.codes.size();
