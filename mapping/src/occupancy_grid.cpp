@@ -333,12 +333,75 @@ __attribute__((target("avx2,bmi,bmi2,lzcnt,popcnt"))) ScanUpdate OccupancyGrid::
 }
 #endif
 
+// The scan's box: the sensor and every beam's end point (world, m).
+struct OccupancyGrid::ScanBox {
+  double lo_x, lo_y, hi_x, hi_y;
+};
+
+// The scan's geometry once the grid covers it: the grid's size, the sensor (world, in cell units
+// relative to the grid's origin as traverse_ray has it, and its cell).
+struct OccupancyGrid::ScanFrame {
+  unsigned w, h;
+  Eigen::Vector2d origin;
+  double inv_res, ux, uy;
+  geometry::Cell start;
+  [[nodiscard]] bool inside(const geometry::Cell& c) const {
+    return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
+  }
+};
+
+// What the traversals count: the misses listed, the cells of the runs computed, the block
+// crossings with nothing listed.
+struct OccupancyGrid::WalkCounts {
+  std::size_t miss_count = 0, visited = 0, skipped = 0;
+};
+
+// integrate()'s body in stages, each always inlined so that both builds compile one body: the
+// beams' ends, the grid grown to cover them, the block masks fetched ahead, the hits, every beam's
+// traversal planned, the beams traversed (the misses listed), the misses applied.
 __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     const LaserScan& scan) {
   ScanUpdate result;
   changed_.clear();
   changed_box_ = CellBox{};
   ensure_direction_table(scan);
+  const std::size_t n = scan.ranges_m.size();
+  const ScanBox box = compute_beam_ends(scan, result);
+  if (options_.grow_on_demand) {
+    result.grew = grow_to_cover({box.lo_x, box.lo_y}, {box.hi_x, box.hi_y}, options_.grow_margin_m);
+  } else if (grid_.width == 0) {
+    throw Error("occupancy grid: no bounds and grow_on_demand is off");
+  }
+  ScanFrame frame;
+  frame.w = static_cast<unsigned>(grid_.width);
+  frame.h = static_cast<unsigned>(grid_.height);
+  prefetch_block_masks(box, frame);
+  std::size_t updated = apply_hits(n, frame);
+  frame.origin = scan.world_T_laser.position();
+  frame.inv_res = 1.0 / grid_.resolution;
+  frame.ux = (frame.origin.x() - grid_.origin_x) * frame.inv_res;
+  frame.uy = (frame.origin.y() - grid_.origin_y) * frame.inv_res;
+  frame.start = grid_.cell_of(frame.origin);
+  plan_beams(scan, frame);
+  WalkCounts counts;
+  traverse_beams(n, frame, counts);
+  updated += apply_misses(counts.miss_count);
+  // Leave every block's per-scan mask clear for the next scan.
+  BlockMasks* const blocks = blocks_.data();
+  for (const std::uint32_t b : touched_blocks_) blocks[b].done = 0;
+  touched_blocks_.clear();
+  result.changed = changed_box_;
+  result.cells_updated = updated;
+  result.cells_visited = counts.visited;
+  result.blocks_skipped = counts.skipped;
+  return result;
+}
+
+// Per beam, without branches: its kind, length (m) and end point. An ignored beam (NaN, or below
+// range_min) gets length 0 and ends at the origin, which leaves the box as it is. Counts the used
+// and the ignored beams.
+__attribute__((always_inline)) inline OccupancyGrid::ScanBox OccupancyGrid::compute_beam_ends(
+    const LaserScan& scan, ScanUpdate& result) {
   const std::size_t n = scan.ranges_m.size();
   const geometry::Pose2& pose = scan.world_T_laser;
   const Eigen::Vector2d origin = pose.position();
@@ -348,8 +411,6 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
   end_x_.resize(n);
   end_y_.resize(n);
   cell_scratch_.resize(n);
-  // Per beam, without branches: its kind, length (m) and end point. An ignored beam (NaN, or
-  // below range_min) gets length 0 and ends at the origin, which leaves the box as it is.
   const double ox = origin.x(), oy = origin.y();
   const double range_min = scan.range_min_m, range_max = scan.range_max_m;
   const float* const ranges = scan.ranges_m.data();
@@ -380,49 +441,53 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
   }
   result.beams_ignored = ignored;
   result.beams_used = n - ignored;
-  if (options_.grow_on_demand) {
-    result.grew = grow_to_cover({lo_x, lo_y}, {hi_x, hi_y}, options_.grow_margin_m);
-  } else if (grid_.width == 0) {
-    throw Error("occupancy grid: no bounds and grow_on_demand is off");
-  }
+  return {lo_x, lo_y, hi_x, hi_y};
+}
 
-  const unsigned w = static_cast<unsigned>(grid_.width), h = static_cast<unsigned>(grid_.height);
-  std::size_t updated = 0;
-  auto inside = [&](const geometry::Cell& c) {
-    return static_cast<unsigned>(c.x) < w && static_cast<unsigned>(c.y) < h;
-  };
-  BlockMasks* const blocks = blocks_.data();
-  // The block masks of the scan's box, loads issued ahead when they fill at most 4,096 cache
-  // lines: between scans other work evicts them, and the traversal meets them one beam at a time.
-  {
-    const geometry::Cell a = grid_.cell_of({lo_x, lo_y}), b = grid_.cell_of({hi_x, hi_y});
-    const int bw = static_cast<int>(blocks_w_), bh = static_cast<int>((h + 7) >> 3);
-    const int bx0 = std::clamp(a.x >> 3, 0, bw - 1), bx1 = std::clamp(b.x >> 3, 0, bw - 1);
-    const int by0 = std::clamp(a.y >> 3, 0, bh - 1), by1 = std::clamp(b.y >> 3, 0, bh - 1);
-    constexpr int kPerLine = 64 / sizeof(BlockMasks);
-    if (bw > 0 && bh > 0 && (by1 - by0 + 1) * ((bx1 - bx0) / kPerLine + 1) <= 4096) {
-      for (int by = by0; by <= by1; ++by) {
-        const BlockMasks* const row = blocks + static_cast<std::size_t>(by) * blocks_w_;
-        for (int bx = bx0; bx <= bx1 + kPerLine - 1; bx += kPerLine) {
-          __builtin_prefetch(row + std::min(bx, bx1), 1);
-        }
+// The block masks of the scan's box, loads issued ahead when they fill at most 4,096 cache lines:
+// between scans other work evicts them, and the traversal meets them one beam at a time.
+__attribute__((always_inline)) inline void OccupancyGrid::prefetch_block_masks(const ScanBox& box,
+                                                                               const ScanFrame& f) {
+  const BlockMasks* const blocks = blocks_.data();
+  const geometry::Cell a = grid_.cell_of({box.lo_x, box.lo_y});
+  const geometry::Cell b = grid_.cell_of({box.hi_x, box.hi_y});
+  const int bw = static_cast<int>(blocks_w_), bh = static_cast<int>((f.h + 7) >> 3);
+  const int bx0 = std::clamp(a.x >> 3, 0, bw - 1), bx1 = std::clamp(b.x >> 3, 0, bw - 1);
+  const int by0 = std::clamp(a.y >> 3, 0, bh - 1), by1 = std::clamp(b.y >> 3, 0, bh - 1);
+  constexpr int kPerLine = 64 / sizeof(BlockMasks);
+  if (bw > 0 && bh > 0 && (by1 - by0 + 1) * ((bx1 - bx0) / kPerLine + 1) <= 4096) {
+    for (int by = by0; by <= by1; ++by) {
+      const BlockMasks* const row = blocks + static_cast<std::size_t>(by) * blocks_w_;
+      for (int bx = bx0; bx <= bx1 + kPerLine - 1; bx += kPerLine) {
+        __builtin_prefetch(row + std::min(bx, bx1), 1);
       }
     }
   }
-  // End cells (the hits' cells' loads issued ahead: they are far apart in memory).
+}
+
+// The end cells (the hits' cells' loads issued ahead: they are far apart in memory), then the
+// hits, before any miss: they take precedence over misses of the same scan. Returns the hits
+// applied (one per cell).
+__attribute__((always_inline)) inline std::size_t OccupancyGrid::apply_hits(std::size_t n,
+                                                                            const ScanFrame& f) {
+  const std::uint8_t* const kind = kind_scratch_.data();
+  const double* const end_x = end_x_.data();
+  const double* const end_y = end_y_.data();
+  BlockMasks* const blocks = blocks_.data();
+  const unsigned w = f.w;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind[i] == kBeamIgnored) continue;
     const geometry::Cell c = grid_.cell_of({end_x[i], end_y[i]});
     cell_scratch_[i] = c;
-    if (kind[i] == kBeamHit && inside(c)) {
+    if (kind[i] == kBeamHit && f.inside(c)) {
       __builtin_prefetch(cells_.data() + static_cast<std::size_t>(c.y) * w + c.x, 1);
     }
   }
-  // Hits first: they take precedence over misses of the same scan.
+  std::size_t updated = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (kind[i] != kBeamHit) continue;
     const geometry::Cell c = cell_scratch_[i];
-    if (!inside(c)) continue;
+    if (!f.inside(c)) continue;
     const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
     const std::size_t b = block_of(x, y);
     const std::uint64_t bit = bit_of(x, y);
@@ -433,11 +498,21 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     update_cell(y * w + x, hit_);
     ++updated;
   }
-  const double inv_res = 1.0 / grid_.resolution;
-  const double ux = (origin.x() - grid_.origin_x) * inv_res;
-  const double uy = (origin.y() - grid_.origin_y) * inv_res;
-  const geometry::Cell start = grid_.cell_of(origin);
-  PackedCell* const pc = cells_.data();
+  return updated;
+}
+
+// Each beam's traversal planned first, in one pass (their divisions then overlap instead of
+// waiting between the traversals' unpredictable branches): not at all, clipped (partly outside
+// the grid), or walked from the first cell that no coarser neighbour is sure to cross.
+__attribute__((always_inline)) inline void OccupancyGrid::plan_beams(const LaserScan& scan,
+                                                                     const ScanFrame& f) {
+  const std::size_t n = scan.ranges_m.size();
+  const std::uint8_t* const kind = kind_scratch_.data();
+  const double* const length = length_scratch_.data();
+  const double* const end_x = end_x_.data();
+  const double* const end_y = end_y_.data();
+  const double inv_res = f.inv_res, ux = f.ux, uy = f.uy;
+  const geometry::Cell start = f.start;
   const double angle_step = std::abs(scan.angle_increment_rad);
   // Distance (m) from the sensor within which beam i's cells are all crossed by the beams it
   // sits between: beams 0, n - 1 and every 64th are traversed whole; beam i = odd * 2^k lies
@@ -454,17 +529,15 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     const double neighbours_m = std::min(length[l], length[r]) - 0.01 * grid_.resolution;
     return std::min(angular_m, neighbours_m);
   };
-  // Each beam's traversal planned first, in one pass (their divisions then overlap instead of
-  // waiting between the traversals' unpredictable branches).
   plan_scratch_.resize(n);
   BeamPlan* const plan = plan_scratch_.data();
-  const bool start_inside = inside(start);
+  const bool start_inside = f.inside(start);
   for (std::size_t i = 0; i < n; ++i) {
     BeamPlan& p = plan[i];
     p.how = kPlanNone;
     if (kind[i] == kBeamIgnored) continue;
     const geometry::Cell end = cell_scratch_[i];
-    if (!start_inside || !inside(end)) {
+    if (!start_inside || !f.inside(end)) {
       p.how = kPlanClipped;  // partly outside the grid
       continue;
     }
@@ -479,9 +552,9 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     if (skip_m > 0.0) {
       const double length_m = length[i];
       if (skip_m >= length_m) continue;  // every cell before the end is covered
-      const double f = skip_m / length_m;
-      from.x = static_cast<int>(std::floor(ux + f * dx));
-      from.y = static_cast<int>(std::floor(uy + f * dy));
+      const double frac = skip_m / length_m;
+      from.x = static_cast<int>(std::floor(ux + frac * dx));
+      from.y = static_cast<int>(std::floor(uy + frac * dy));
       // Between the end cells despite rounding.
       if ((end.x - from.x) * sx_sign < 0) from.x = end.x;
       if ((from.x - start.x) * sx_sign < 0) from.x = start.x;
@@ -496,116 +569,137 @@ __attribute__((always_inline)) inline ScanUpdate OccupancyGrid::integrate_scan(
     p.inv_dx = end.x != from.x ? 1.0 / dx : 0.0;
     p.inv_dy = end.y != from.y ? 1.0 / dy : 0.0;
   }
-  std::size_t visited = 0, skipped = 0;
-  // Cells a miss changes, collected first and updated after the traversal.
-  std::size_t miss_count = 0;
+}
+
+// Every planned beam traversed in beam order: its cells a miss changes are listed in misses_ (to
+// be updated after the traversal) and marked done in their blocks.
+__attribute__((always_inline)) inline void OccupancyGrid::traverse_beams(std::size_t n,
+                                                                         const ScanFrame& f,
+                                                                         WalkCounts& counts) {
+  std::size_t miss_count = 0, visited = 0, skipped = 0;
+  const BeamPlan* const plan = plan_scratch_.data();
   for (std::size_t i = 0; i < n; ++i) {
     const BeamPlan& p = plan[i];
     if (p.how == kPlanNone) continue;
     const geometry::Cell end = cell_scratch_[i];
     if (p.how == kPlanClipped) {
-      // The general traversal with a bounds check per cell.
-      traverse_ray(
-          grid_, origin, Eigen::Vector2d(end_x[i], end_y[i]), [&](const geometry::Cell& c) {
-            if (c == end) return false;  // the end cell: a hit (done above) or the range limit
-            ++visited;
-            if (!inside(c)) return true;
-            const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
-            BlockMasks& b = blocks[block_of(x, y)];
-            const std::uint64_t bit = bit_of(x, y);
-            if (!(b.live & ~b.done & bit)) return true;  // at the lower clamp, or updated already
-            if (b.done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(&b - blocks));
-            b.done |= bit;
-            if (miss_count == misses_.size()) misses_.resize(2 * misses_.size() + 1024);
-            misses_[miss_count++] = {y * w + x, static_cast<std::uint32_t>(
-                                                    (&b - blocks) << 6 | ((y & 7) << 3) | (x & 7))};
-            return true;
-          });
-      continue;
-    }
-    // The traversal of traverse_ray (x first on ties; t at a boundary computed from its
-    // coordinate, never accumulated), the end cell excluded, computed per 8 x 8 block instead of
-    // stepped. The beam's cells are a monotone staircase: the cell after k steps along one axis
-    // and j along the other. With t of every boundary exact, step k in x comes before step j in
-    // y exactly when t_x(k) <= t_y(j) (ties to x), so the row reached at any x boundary is a
-    // count of y boundaries, and the other way round. The beam goes through the block columns
-    // of its major axis; in each the rows (minor) it spans follow from one count at the column's
-    // far boundary, and the blocks there are looked at; in a block with cells a miss would still
-    // change, each of the beam's minor lines gives the run of major cells it holds (one more
-    // count), and only the cells of those runs with their bit set are listed, in beam order.
-    BlockWalk<BlockMasks, MissEntry, PackedCell> walk{
-        blocks, blocks_w_, w, pc, &misses_, miss_count, visited, skipped, &touched_blocks_};
-    const BeamAxis<1> xp{p.from_x, end.x, ux, p.inv_dx, p.dx};
-    const BeamAxis<-1> xn{p.from_x, end.x, ux, p.inv_dx, p.dx};
-    const BeamAxis<1> yp{p.from_y, end.y, uy, p.inv_dy, p.dy};
-    const BeamAxis<-1> yn{p.from_y, end.y, uy, p.inv_dy, p.dy};
-    const int quadrant = (end.x > start.x ? 0 : 1) | (end.y > start.y ? 0 : 2);
-    if (std::abs(end.x - p.from_x) >= std::abs(end.y - p.from_y)) {
-      switch (quadrant) {
-        case 0:
-          walk.run<true>(xp, yp);
-          break;
-        case 1:
-          walk.run<true>(xn, yp);
-          break;
-        case 2:
-          walk.run<true>(xp, yn);
-          break;
-        default:
-          walk.run<true>(xn, yn);
-          break;
-      }
+      list_clipped_misses(i, end, f, miss_count, visited);
     } else {
-      switch (quadrant) {
-        case 0:
-          walk.run<false>(yp, xp);
-          break;
-        case 1:
-          walk.run<false>(yp, xn);
-          break;
-        case 2:
-          walk.run<false>(yn, xp);
-          break;
-        default:
-          walk.run<false>(yn, xn);
-          break;
-      }
+      walk_beam(p, end, f, miss_count, visited, skipped);
     }
-    miss_count = walk.miss_count;
-    visited = walk.visited;
-    skipped = walk.skipped;
   }
-  // The misses, in traversal order (the cells' loads issued ahead: they are far apart in memory).
-  {
-    const float miss = miss_, lo_min = min_, occ = occupied_;
-    const std::size_t count = miss_count;
-    const MissEntry* const list = misses_.data();
-    constexpr std::size_t kAhead = 16;
-    for (std::size_t k = 0; k < count; ++k) {
-      if (k + kAhead < count) __builtin_prefetch(pc + list[k + kAhead].index, 1);
-      const std::uint32_t idx = list[k].index;
-      PackedCell& c = pc[idx];
-      const std::uint8_t old = c.state;
-      float l = c.log_odds + miss;  // 0 while unknown
-      l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
-      c.log_odds = l;
-      // At the lower clamp now: no later miss changes it (branch-free: it is unpredictable).
-      const std::uint64_t clamped = l <= lo_min;
-      blocks[list[k].block_bit >> 6].live &= ~(clamped << (list[k].block_bit & 63));
-      const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
-      c.state = now;
-      if (now != old) record_change(idx);
+  counts.miss_count = miss_count;
+  counts.visited = visited;
+  counts.skipped = skipped;
+}
+
+// A beam partly outside the grid: the general traversal with a bounds check per cell.
+__attribute__((always_inline)) inline void OccupancyGrid::list_clipped_misses(
+    std::size_t i, const geometry::Cell& end, const ScanFrame& f, std::size_t& miss_count,
+    std::size_t& visited) {
+  BlockMasks* const blocks = blocks_.data();
+  const unsigned w = f.w;
+  traverse_ray(
+      grid_, f.origin, Eigen::Vector2d(end_x_[i], end_y_[i]), [&](const geometry::Cell& c) {
+        if (c == end) return false;  // the end cell: a hit (done above) or the range limit
+        ++visited;
+        if (!f.inside(c)) return true;
+        const unsigned x = static_cast<unsigned>(c.x), y = static_cast<unsigned>(c.y);
+        BlockMasks& b = blocks[block_of(x, y)];
+        const std::uint64_t bit = bit_of(x, y);
+        if (!(b.live & ~b.done & bit)) return true;  // at the lower clamp, or updated already
+        if (b.done == 0) touched_blocks_.push_back(static_cast<std::uint32_t>(&b - blocks));
+        b.done |= bit;
+        if (miss_count == misses_.size()) misses_.resize(2 * misses_.size() + 1024);
+        misses_[miss_count++] = {
+            y * w + x, static_cast<std::uint32_t>((&b - blocks) << 6 | ((y & 7) << 3) | (x & 7))};
+        return true;
+      });
+}
+
+// A beam inside the grid, walked from its planned start cell: the traversal of traverse_ray (x
+// first on ties; t at a boundary computed from its coordinate, never accumulated), the end cell
+// excluded, computed per 8 x 8 block instead of stepped. The beam's cells are a monotone
+// staircase: the cell after k steps along one axis and j along the other. With t of every
+// boundary exact, step k in x comes before step j in y exactly when t_x(k) <= t_y(j) (ties to
+// x), so the row reached at any x boundary is a count of y boundaries, and the other way round.
+// The beam goes through the block columns of its major axis; in each the rows (minor) it spans
+// follow from one count at the column's far boundary, and the blocks there are looked at; in a
+// block with cells a miss would still change, each of the beam's minor lines gives the run of
+// major cells it holds (one more count), and only the cells of those runs with their bit set are
+// listed, in beam order.
+__attribute__((always_inline)) inline void OccupancyGrid::walk_beam(
+    const BeamPlan& p, const geometry::Cell& end, const ScanFrame& f, std::size_t& miss_count,
+    std::size_t& visited, std::size_t& skipped) {
+  BlockWalk<BlockMasks, MissEntry, PackedCell> walk{blocks_.data(), blocks_w_, f.w,
+                                                    cells_.data(),  &misses_,  miss_count,
+                                                    visited,        skipped,   &touched_blocks_};
+  const BeamAxis<1> xp{p.from_x, end.x, f.ux, p.inv_dx, p.dx};
+  const BeamAxis<-1> xn{p.from_x, end.x, f.ux, p.inv_dx, p.dx};
+  const BeamAxis<1> yp{p.from_y, end.y, f.uy, p.inv_dy, p.dy};
+  const BeamAxis<-1> yn{p.from_y, end.y, f.uy, p.inv_dy, p.dy};
+  const geometry::Cell start = f.start;
+  const int quadrant = (end.x > start.x ? 0 : 1) | (end.y > start.y ? 0 : 2);
+  if (std::abs(end.x - p.from_x) >= std::abs(end.y - p.from_y)) {
+    switch (quadrant) {
+      case 0:
+        walk.run<true>(xp, yp);
+        break;
+      case 1:
+        walk.run<true>(xn, yp);
+        break;
+      case 2:
+        walk.run<true>(xp, yn);
+        break;
+      default:
+        walk.run<true>(xn, yn);
+        break;
     }
-    updated += count;
+  } else {
+    switch (quadrant) {
+      case 0:
+        walk.run<false>(yp, xp);
+        break;
+      case 1:
+        walk.run<false>(yp, xn);
+        break;
+      case 2:
+        walk.run<false>(yn, xp);
+        break;
+      default:
+        walk.run<false>(yn, xn);
+        break;
+    }
   }
-  // Leave every block's per-scan mask clear for the next scan.
-  for (const std::uint32_t b : touched_blocks_) blocks[b].done = 0;
-  touched_blocks_.clear();
-  result.changed = changed_box_;
-  result.cells_updated = updated;
-  result.cells_visited = visited;
-  result.blocks_skipped = skipped;
-  return result;
+  miss_count = walk.miss_count;
+  visited = walk.visited;
+  skipped = walk.skipped;
+}
+
+// The listed misses, in traversal order (the cells' loads issued ahead: they are far apart in
+// memory). Returns how many were applied.
+__attribute__((always_inline)) inline std::size_t OccupancyGrid::apply_misses(std::size_t count) {
+  PackedCell* const pc = cells_.data();
+  BlockMasks* const blocks = blocks_.data();
+  const float miss = miss_, lo_min = min_, occ = occupied_;
+  const MissEntry* const list = misses_.data();
+  constexpr std::size_t kAhead = 16;
+  for (std::size_t k = 0; k < count; ++k) {
+    if (k + kAhead < count) __builtin_prefetch(pc + list[k + kAhead].index, 1);
+    const std::uint32_t idx = list[k].index;
+    PackedCell& c = pc[idx];
+    const std::uint8_t old = c.state;
+    float l = c.log_odds + miss;  // 0 while unknown
+    l = l < lo_min ? lo_min : l;  // a miss only lowers the log-odds
+    c.log_odds = l;
+    // At the lower clamp now: no later miss changes it (branch-free: it is unpredictable).
+    const std::uint64_t clamped = l <= lo_min;
+    blocks[list[k].block_bit >> 6].live &= ~(clamped << (list[k].block_bit & 63));
+    const std::uint8_t now = l >= occ ? kOccupiedByte : kFreeByte;
+    c.state = now;
+    if (now != old) record_change(idx);
+  }
+  return count;
 }
 
 MapFile OccupancyGrid::to_map_file(const MapFileOptions& options) const {

@@ -209,6 +209,21 @@ class OccupancyGrid {
   };
   std::vector<BeamPlan> plan_scratch_;
   bool avx2_kernels_ = false;  // integrate() runs the AVX2 build
+
+  // integrate_scan()'s stages, in order (always inlined into it; see occupancy_grid.cpp).
+  struct ScanBox;
+  struct ScanFrame;
+  struct WalkCounts;
+  ScanBox compute_beam_ends(const LaserScan& scan, ScanUpdate& result);
+  void prefetch_block_masks(const ScanBox& box, const ScanFrame& f);
+  std::size_t apply_hits(std::size_t n, const ScanFrame& f);
+  void plan_beams(const LaserScan& scan, const ScanFrame& f);
+  void traverse_beams(std::size_t n, const ScanFrame& f, WalkCounts& counts);
+  void list_clipped_misses(std::size_t i, const geometry::Cell& end, const ScanFrame& f,
+                           std::size_t& miss_count, std::size_t& visited);
+  void walk_beam(const BeamPlan& p, const geometry::Cell& end, const ScanFrame& f,
+                 std::size_t& miss_count, std::size_t& visited, std::size_t& skipped);
+  std::size_t apply_misses(std::size_t count);
 };
 
 }  // namespace coseek::mapping
