@@ -17,6 +17,10 @@ foreach(suite ${suites})
   add_executable(${exe} ${test_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/per_process_tmp.cpp)
   target_compile_options(${exe} PRIVATE -Wall -Wextra -Wpedantic)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # The robot's parts with invariants of their own are tested through its private headers.
+  if(suite STREQUAL "robot")
+    target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/robot/src)
+  endif()
   # The robot suite runs the robot on recorded data, as behind a real robot's drivers: it links
   # everything but the simulator (it may run the coseek executable to record a sequence).
   if(suite STREQUAL "robot" OR suite STREQUAL "core")
