@@ -8,6 +8,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "coseek/core/error.hpp"
@@ -121,6 +122,47 @@ std::function<void(std::size_t, std::size_t)> Progress::callback() {
   };
 }
 
+// A command word that names no command ("coseek frobnicate", "coseek bench frob"): CLI11 would
+// only say that a subcommand is required. Returns the message, or nothing when the words are known.
+std::optional<std::string> unknown_command(CLI::App& app, int argc, char** argv) {
+  CLI::App* node = &app;
+  std::string path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') {
+      if (node == &app) continue;  // global flags before the command
+      return std::nullopt;         // the command's own options: CLI11 checks them
+    }
+    const std::vector<CLI::App*> subs = node->get_subcommands([](CLI::App*) { return true; });
+    if (subs.empty()) return std::nullopt;  // a command's positional argument
+    CLI::App* next = nullptr;
+    std::string known;
+    for (CLI::App* s : subs) {
+      if (s->get_name() == word) next = s;
+      known += (known.empty() ? "" : ", ") + s->get_name();
+    }
+    if (next == nullptr) return "unknown command '" + path + word + "' (commands: " + known + ")";
+    node = next;
+    path += word + " ";
+  }
+  return std::nullopt;
+}
+
+// Every unsigned option refuses a negative value (CLI11 would wrap -1 to the largest value).
+void refuse_negative_unsigned(CLI::App& app) {
+  for (CLI::Option* o : app.get_options()) {
+    if (o->get_type_name().rfind("UINT", 0) != 0) continue;
+    o->check(CLI::Validator(
+        [](std::string& value) {
+          return !value.empty() && value[0] == '-' ? "must not be negative, got " + value
+                                                   : std::string();
+        },
+        "", "non-negative"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    refuse_negative_unsigned(*sub);
+}
+
 // Builds the CLI11 tree from the registry, parses, runs the chosen command. Exit codes: 0 success,
 // 2 bad input or arguments, 1 internal failure.
 int run_main(int argc, char** argv) {
@@ -166,6 +208,12 @@ int run_main(int argc, char** argv) {
     bool has_run = false;
     for (auto& r : runs) has_run |= r.first == sub;
     if (!has_run) sub->require_subcommand(1);
+  }
+
+  refuse_negative_unsigned(app);
+  if (const std::optional<std::string> unknown = unknown_command(app, argc, argv)) {
+    std::cerr << "coseek: error: " << *unknown << "\n(run with --help for usage)\n";
+    return 2;
   }
 
   try {

@@ -39,4 +39,26 @@ TEST(Cli, UnknownOptionIsBadArguments) {
   EXPECT_NE(r.output.find("--no-such-option"), std::string::npos) << r.output;
 }
 
+TEST(Cli, UnknownCommandIsNamed) {
+  Result r = run("frobnicate");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("coseek: error: unknown command 'frobnicate'"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("version"), std::string::npos) << r.output;  // the commands listed
+  r = run("-q bench frob");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("unknown command 'bench frob'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("sensors"), std::string::npos) << r.output;
+}
+
+TEST(Cli, NegativeValuesOfUnsignedOptionsAreRefused) {
+  for (const std::string args : {"run --seed -1 --out /nonexistent/x",
+                                 "record --scene office "
+                                 "--frames -1 --out /nonexistent/x"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_NE(r.output.find("must not be negative, got -1"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace
