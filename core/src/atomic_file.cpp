@@ -24,6 +24,9 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
     throw Error::in_file(path.string(), "cannot write: directory " + path.parent_path().string() +
                                             " does not exist");
   }
+  if (fs::is_directory(path)) {
+    throw Error::in_file(path.string(), "cannot write: it is a directory; give a file name");
+  }
   const fs::path tmp = temporary_beside(path);
   try {
     {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "datasets/test_dirs.hpp"
 #include "support/run_coseek.hpp"
 
 namespace {
@@ -58,6 +59,17 @@ TEST(Cli, NegativeValuesOfUnsignedOptionsAreRefused) {
     const Result r = run(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_NE(r.output.find("must not be negative, got -1"), std::string::npos) << r.output;
+  }
+}
+
+TEST(Cli, ADirectoryGivenAsAnOutputFileIsBadInput) {
+  const std::string dir = coseek::test::scratch_dir("cli_out_dir").string();
+  for (const std::string args : {"scene render office --out " + dir,
+                                 "scene generate --seed 1 --desks 4 --rooms 1 --out " + dir}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(dir + ": cannot write: it is a directory"), std::string::npos)
+        << r.output;
   }
 }
 
