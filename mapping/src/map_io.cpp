@@ -125,6 +125,7 @@ class PgmHeader {
 
 PgmImage read_pgm(const fs::path& path) {
   const std::string file = path.string();
+  if (fs::is_directory(path)) throw Error::in_file(file, "is a directory, not a map image");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error::in_file(file, "cannot open the map image");
   const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -146,7 +147,7 @@ PgmImage read_pgm(const fs::path& path) {
   }
   const std::size_t count =
       static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
-  img.pixels.resize(count);
+  // The pixels are allocated only once the file is known to hold what the header claims.
   auto scale = [maxval](long v) -> std::uint8_t {
     if (maxval == 255) return static_cast<std::uint8_t>(v);
     return static_cast<std::uint8_t>((v * 255 + maxval / 2) / maxval);
@@ -166,6 +167,7 @@ PgmImage read_pgm(const fs::path& path) {
                                      std::to_string(img.height) + ", found " +
                                      std::to_string(data.size() - pos));
     }
+    img.pixels.resize(count);
     for (std::size_t i = 0; i < count; ++i) {
       long v = static_cast<unsigned char>(data[pos + i * bytes_per]);
       if (bytes_per == 2) v = v * 256 + static_cast<unsigned char>(data[pos + i * 2 + 1]);
@@ -176,6 +178,15 @@ PgmImage read_pgm(const fs::path& path) {
       img.pixels[i] = scale(v);
     }
   } else {
+    // Each value takes at least a digit and a separator.
+    const std::size_t body = data.size() - std::min(data.size(), header.pos());
+    if (body < 2 * count - 1) {
+      throw Error::in_file(file, "truncated PGM: expected " + std::to_string(count) +
+                                     " pixel values for " + std::to_string(img.width) + "x" +
+                                     std::to_string(img.height) + ", the file holds " +
+                                     std::to_string(body) + " bytes after the header");
+    }
+    img.pixels.resize(count);
     for (std::size_t i = 0; i < count; ++i) {
       header.skip();
       if (header.pos() >= data.size()) {
@@ -215,7 +226,12 @@ MapFile read_map(const fs::path& yaml_path) {
   auto as_double = [&](const YAML::Node& n, const std::string& what) {
     try {
       if (!n.IsScalar()) throw YAML::BadConversion(n.Mark());
-      return n.as<double>();
+      const double v = n.as<double>();
+      if (!std::isfinite(v)) {
+        throw Error::at_line(file, yaml_line(n),
+                             "'" + what + "' must be finite, got " + n.Scalar());
+      }
+      return v;
     } catch (const YAML::Exception&) {
       throw Error::at_line(file, yaml_line(n), "'" + what + "' must be a number");
     }

@@ -195,6 +195,29 @@ TEST(MapIo, YamlBadTypeNamesFileAndLine) {
   EXPECT_NE(msg.find("'negate' must be 0 or 1"), std::string::npos) << msg;
 }
 
+// What a file claims is checked against what it holds before anything is allocated: a header of
+// 100000 x 100000 pixels over a few bytes is a truncated image, not 10 GB of memory.
+TEST(MapIo, ClaimsBeyondTheFileAndNonFiniteNumbersAreBadInput) {
+  const fs::path dir = scratch("claims");
+  const std::string yaml = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n";
+  for (const std::string pgm : {std::string("P5\n100000 100000\n255\n") + '\xfe',
+                                std::string("P2\n100000 100000\n255\n0 0 0\n")}) {
+    write_text(dir / "m.pgm", pgm);
+    write_text(dir / "m.yaml", yaml);
+    const std::string msg = error_of(dir / "m.yaml");
+    EXPECT_NE(msg.find((dir / "m.pgm").string() + ": truncated PGM"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("100000x100000"), std::string::npos) << msg;
+  }
+  write_text(dir / "m.yaml", "image: .\nresolution: 0.05\norigin: [0, 0, 0]\n");
+  std::string msg = error_of(dir / "m.yaml");
+  EXPECT_NE(msg.find("is a directory, not a map image"), std::string::npos) << msg;
+  write_text(dir / "m.pgm", std::string("P5\n1 1\n255\n") + '\xfe');
+  write_text(dir / "m.yaml", "image: m.pgm\nresolution: 0.05\norigin: [.nan, 0, 0]\n");
+  msg = error_of(dir / "m.yaml");
+  EXPECT_EQ(msg.rfind((dir / "m.yaml").string() + ":3: ", 0), 0u) << msg;
+  EXPECT_NE(msg.find("'origin x' must be finite, got .nan"), std::string::npos) << msg;
+}
+
 TEST(MapIo, MissingImageAndFailedWriteLeaveNoHalfFiles) {
   const fs::path dir = scratch("missing");
   write_text(dir / "m.yaml", "image: nothere.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
