@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -106,6 +107,9 @@ int run(const FmmArgs& a) {
     throw coseek::Error("--speed must be a positive number (m/s)");
   }
   if (a.order != 1 && a.order != 2) throw coseek::Error("--order must be 1 or 2");
+  // Both outputs are checked before either is written: no T.npy without its picture.
+  coseek::check_output_file(a.out);
+  if (!a.png.empty()) coseek::check_output_file(a.png);
   std::vector<Eigen::Vector2d> points;
   for (const std::string& s : a.sources) points.push_back(parse_point(s));
   const coseek::mapping::MapFile map = coseek::mapping::read_map(a.map);
@@ -134,7 +138,15 @@ int run(const FmmArgs& a) {
   const std::vector<double> img_t = image_order(field.times(), grid);
   coseek::write_file_atomically(
       a.out, [&](std::ostream& o) { coseek::write_npy(o, img_t, grid.height, grid.width); }, true);
-  if (!a.png.empty()) write_png(a.png, img_t, grid, occ);
+  if (!a.png.empty()) {
+    try {
+      write_png(a.png, img_t, grid, occ);
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(a.out, ec);  // the picture failed: no half of the output stays
+      throw;
+    }
+  }
   if (a.stats) {
     nlohmann::json j = {{"solve_ms", solve_ms},  {"reachable_cells", field.reachable_cells()},
                         {"cells", grid.size()},  {"width", grid.width},

@@ -18,8 +18,7 @@ fs::path temporary_beside(const fs::path& path) {
 }
 }  // namespace
 
-void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write,
-                           bool binary) {
+void check_output_file(const fs::path& path) {
   if (path.has_parent_path() && !fs::exists(path.parent_path())) {
     throw Error::in_file(path.string(), "cannot write: directory " + path.parent_path().string() +
                                             " does not exist");
@@ -27,6 +26,11 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
   if (fs::is_directory(path)) {
     throw Error::in_file(path.string(), "cannot write: it is a directory; give a file name");
   }
+}
+
+void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write,
+                           bool binary) {
+  check_output_file(path);
   const fs::path tmp = temporary_beside(path);
   try {
     {

@@ -144,6 +144,18 @@ TEST(FmmCommand, TravelTimesOnARosMap) {
                             " --source 1,x --out " + (dir / "bad.npy").string())),
             2);
   EXPECT_FALSE(fs::exists(dir / "bad.npy"));
+  // A picture that cannot be written (no such directory, or a directory) is exit 2 and leaves
+  // no .npy either; so is a directory given as the .npy.
+  for (const std::string outputs :
+       {" --out " + (dir / "bad.npy").string() + " --png " + (dir / "missing" / "t.png").string(),
+        " --out " + (dir / "bad.npy").string() + " --png " + dir.string(),
+        " --out " + dir.string()}) {
+    EXPECT_EQ(WEXITSTATUS(run(bin + " fmm --map " + (dir / "map.yaml").string() + " --source " +
+                              src + outputs)),
+              2)
+        << outputs;
+    EXPECT_FALSE(fs::exists(dir / "bad.npy")) << outputs;
+  }
 }
 
 TEST(FmmCommand, AgreesWithScikitFmmOnTheBenchmarkGrids) {

@@ -10,6 +10,10 @@
 
 namespace coseek {
 
+// Throws coseek::Error naming `path` when a file cannot be written there: its directory does not
+// exist, or it is a directory. Commands that write several files check them all first.
+void check_output_file(const std::filesystem::path& path);
+
 // Calls write(stream) on a temporary file next to `path`, flushes, then renames it to `path`.
 // On any exception the temporary file is removed and the exception rethrown.
 void write_file_atomically(const std::filesystem::path& path,
