@@ -1,8 +1,11 @@
 #include "coseek/datasets/pcd_sequence.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -196,6 +199,41 @@ std::uint32_t read_u32(std::istream& in) {
 }
 
 // Checks that the body holds all points (PCL would otherwise fail with a console message only).
+// Every value of an ASCII point line is a number of its field's type (PCL's reader would take
+// "banana" as 0): F a decimal or nan/inf, I an integer, U a non-negative integer. Errors name the
+// value's line and column.
+void check_ascii_values(const std::string& file, int number, const std::string& line,
+                        const std::vector<PcdField>& fields) {
+  std::size_t pos = 0;
+  for (const PcdField& f : fields) {
+    for (int k = 0; k < f.count; ++k) {
+      while (pos < line.size() && std::isspace(static_cast<unsigned char>(line[pos]))) ++pos;
+      std::size_t end = pos;
+      while (end < line.size() && !std::isspace(static_cast<unsigned char>(line[end]))) ++end;
+      const std::string value = line.substr(pos, end - pos);
+      char* stop = nullptr;
+      errno = 0;
+      bool ok = false;
+      if (f.type == 'F') {
+        (void)std::strtod(value.c_str(), &stop);
+        ok = stop == value.c_str() + value.size();
+      } else {
+        (void)std::strtoll(value.c_str(), &stop, 10);
+        ok = stop == value.c_str() + value.size() && errno == 0 &&
+             (f.type == 'I' || value.find('-') == std::string::npos);
+      }
+      if (!ok || value.empty()) {
+        const char* kind = f.type == 'F'   ? "a number"
+                           : f.type == 'I' ? "an integer"
+                                           : "a non-negative integer";
+        throw Error::at(file, number, static_cast<int>(pos) + 1,
+                        "field " + f.name + " must be " + kind + ", got '" + value + "'");
+      }
+      pos = end;
+    }
+  }
+}
+
 void check_body(const fs::path& path, const PcdHeader& h) {
   const std::string file = path.string();
   const std::uintmax_t file_size = fs::file_size(path);
@@ -240,6 +278,7 @@ void check_body(const fs::path& path, const PcdHeader& h) {
             file, number,
             "expected " + std::to_string(expected) + " values, got " + std::to_string(tok.size()));
       }
+      check_ascii_values(file, number, line, h.fields);
       ++rows;
     }
     if (rows < h.points) {

@@ -204,6 +204,24 @@ TEST(Pcd, BadFilesGiveErrorsNamingTheFile) {
   test::put_file(no_z,
                  "FIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n");
   expect_error(no_z, {no_z.string() + ":1:", "no field 'z'"});
+
+  // ASCII values are numbers of their field's type, named by line and column; nan is a value.
+  std::string ascii = head;
+  ascii.replace(ascii.find("SIZE 4 4"), 8, "SIZE 4 4 4");
+  const std::string body = "1 2 3\n";
+  ascii.replace(ascii.find(body), body.size(), "1.0 banana 2.0\n");
+  const fs::path banana = dir / "banana.pcd";
+  test::put_file(banana, ascii);
+  expect_error(banana, {banana.string() + ":11:5:", "field y must be a number, got 'banana'"});
+  ascii.replace(ascii.find("1.0 banana 2.0"), 14, "nan nan nan");
+  const fs::path nans = dir / "nans.pcd";
+  test::put_file(nans, ascii);
+  EXPECT_EQ(read_pcd(nans).points.size(), 1u);
+  const fs::path negative = dir / "negative.pcd";
+  test::put_file(negative,
+                 "FIELDS x y z n\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                 "POINTS 1\nDATA ascii\n1 2 3 -4\n");
+  expect_error(negative, {negative.string() + ":9:7:", "field n must be a non-negative integer"});
 }
 
 }  // namespace
