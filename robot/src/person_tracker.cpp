@@ -6,9 +6,9 @@ namespace coseek::robot {
 
 std::optional<PersonSighting> PersonTracker::add(double time_s, const Eigen::Vector2d& position_m,
                                                  bool talking) {
-  const std::optional<PersonSighting> before = last_;
-  last_ = PersonSighting{time_s, position_m, talking};
-  sightings_.push_back(*last_);
+  std::optional<PersonSighting> before;
+  if (!sightings_.empty()) before = sightings_.back();
+  sightings_.push_back(PersonSighting{time_s, position_m, talking});
   return before;
 }
 

@@ -37,10 +37,13 @@ class PersonTracker {
  public:
   // Adds a sighting; returns the one before (none for the first).
   std::optional<PersonSighting> add(double time_s, const Eigen::Vector2d& position_m, bool talking);
-  [[nodiscard]] const std::optional<PersonSighting>& last() const { return last_; }
+  // The last sighting; null before the first.
+  [[nodiscard]] const PersonSighting* last() const {
+    return sightings_.empty() ? nullptr : &sightings_.back();
+  }
   // The last sighting is at most `period_s` old (the person is in view at that camera rate).
   [[nodiscard]] bool seen_within(double time_s, double period_s) const {
-    return last_ && time_s - last_->time_s <= period_s + 1e-6;
+    return !sightings_.empty() && time_s - sightings_.back().time_s <= period_s + 1e-6;
   }
 
   // The stays the sightings show at `desks` not yet seen searched, in the desks' order; those
@@ -68,7 +71,6 @@ class PersonTracker {
                                                         const StayRule& rule) const;
 
   std::vector<PersonSighting> sightings_;
-  std::optional<PersonSighting> last_;  // sightings_.back()
   std::map<int, StayScan> stay_scans_;
   std::set<int> seen_searching_;  // desks the robot saw the person search
   bool in_last_frame_ = false;

@@ -111,7 +111,7 @@ RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& senso
 
 void RobotAgent::set_talking(bool talking) {
   impl_->talking = talking;
-  if (talking) impl_->activity = Activity::kTalking;
+  if (talking) impl_->activity = RobotActivity::kTalking;
 }
 
 void RobotAgent::told_target_found(const Eigen::Vector3d& position, double time_s) {

@@ -117,8 +117,6 @@ struct PendingQuestion {
   std::vector<std::size_t> remaining;  // candidates still open (empty: all)
 };
 
-using Activity = RobotActivity;
-
 // The desk the person said it searches next (an answer or its own pointing question).
 struct ToldIntention {
   int desk = 0;
@@ -211,7 +209,7 @@ struct RobotAgent::Impl {
   reasoning::RobotSearchHistory history;
   std::optional<reasoning::PlannedAction> action;
   PathFollower route;  // the path to the current goal
-  Activity activity = Activity::kIdle;
+  RobotActivity activity = RobotActivity::kIdle;
   double next_decision_s = 0.0;
   bool decide_now = true;
   DecisionTrigger decide_reason = DecisionTrigger::kStart;

@@ -41,7 +41,7 @@ bool RobotAgent::Impl::plan_path_to(const Eigen::Vector2d& goal) {
 void RobotAgent::Impl::reached_goal(double t) {
   at_goal = true;
   route.clear();
-  if (activity == Activity::kApproachingPerson) return;
+  if (activity == RobotActivity::kApproachingPerson) return;
   if (!action) return;
   reasoning::record_reached(history, *action);
   event(t, "viewpoint-reached",
@@ -49,7 +49,7 @@ void RobotAgent::Impl::reached_goal(double t) {
          {"target", action->target_id},
          {"position_m", {pose.x, pose.y}}});
   if (action->kind == reasoning::ActionKind::kObjectExploration) {
-    activity = Activity::kViewingDesk;
+    activity = RobotActivity::kViewingDesk;
     dwell_until_s = t + options.viewpoint_dwell_s;
   } else {
     // The laser's blind sector is behind: face the frontier, then decide again.
@@ -85,7 +85,7 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
   const auto t0 = Clock::now();
   // A question waits: walk to the person (thesis 4.1: the robot approaches to ask).
   if (dialogue.pending && robot_may_ask(condition) && person_track.last()) {
-    activity = Activity::kApproachingPerson;
+    activity = RobotActivity::kApproachingPerson;
     const Eigen::Vector2d target = person_track.last()->position_m;
     if ((target - pose.position()).norm() > 0.8 * options.ask_distance_m) {
       plan_path_to(target);
@@ -105,10 +105,10 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
     ++counters.decisions;
     return;
   }
-  if (activity == Activity::kApproachingPerson) activity = Activity::kIdle;
+  if (activity == RobotActivity::kApproachingPerson) activity = RobotActivity::kIdle;
 
   // Dwelling at a desk viewpoint: periodic decisions wait; at the timeout the attempt counts.
-  if (activity == Activity::kViewingDesk && action) {
+  if (activity == RobotActivity::kViewingDesk && action) {
     DeskRecord& rec = desk_records[action->target_id];
     if (!rec.searched && t < dwell_until_s && periodic) return;
     if (!rec.searched && t >= dwell_until_s) {
@@ -156,14 +156,14 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
     at_goal = false;
     if (next.kind == reasoning::ActionKind::kNone) {
       route.clear();
-      activity = Activity::kIdle;
+      activity = RobotActivity::kIdle;
     } else {
       activity = next.kind == reasoning::ActionKind::kObjectExploration
-                     ? Activity::kGoingToDesk
-                     : Activity::kExploringFrontier;
+                     ? RobotActivity::kGoingToDesk
+                     : RobotActivity::kExploringFrontier;
       if (!plan_path_to(next.position_m)) {
         fields["path"] = "none";
-        activity = Activity::kIdle;
+        activity = RobotActivity::kIdle;
       }
       if ((next.position_m - pose.position()).norm() < PathFollower::kWaypointReachedM)
         reached_goal(t);
@@ -186,10 +186,10 @@ void RobotAgent::Impl::move(double t, double dt) {
   }
   if (!route.active()) {
     // Nothing to do: turn slowly to look around.
-    if (activity == Activity::kIdle) pose.yaw = geometry::wrap_angle(pose.yaw + 0.3 * dt);
+    if (activity == RobotActivity::kIdle) pose.yaw = geometry::wrap_angle(pose.yaw + 0.3 * dt);
     return;
   }
-  if (activity == Activity::kApproachingPerson && person_track.last() &&
+  if (activity == RobotActivity::kApproachingPerson && person_track.last() &&
       (person_track.last()->position_m - pose.position()).norm() <= 0.8 * options.ask_distance_m) {
     route.clear();
     return;
@@ -206,7 +206,8 @@ void RobotAgent::Impl::move(double t, double dt) {
 
 void RobotAgent::Impl::aim(double t, double dt) {
   double want_pan = 0.0, want_tilt = kDriveTiltRad;
-  const bool near_person = talking || activity == Activity::kApproachingPerson || dialogue.asked;
+  const bool near_person =
+      talking || activity == RobotActivity::kApproachingPerson || dialogue.asked;
   if (near_person && person_track.last()) {
     aim_head(pose,
              {person_track.last()->position_m.x(), person_track.last()->position_m.y(),
@@ -216,7 +217,7 @@ void RobotAgent::Impl::aim(double t, double dt) {
              (at_goal || (action->position_m - pose.position()).norm() < 1.5)) {
     want_pan = geometry::wrap_angle(action->yaw_rad - pose.yaw);
     want_tilt = action->tilt_rad;
-  } else if (activity == Activity::kExploringFrontier || activity == Activity::kIdle) {
+  } else if (activity == RobotActivity::kExploringFrontier || activity == RobotActivity::kIdle) {
     // A slow sweep while exploring: desks beside the path come into view.
     want_pan = 0.7 * std::sin(2.0 * geometry::kPi * t / 8.0);
   }

@@ -337,7 +337,7 @@ void RobotAgent::Impl::update_desk_status(double t, RobotStepResult& result) {
     s.polygon = d.polygon;
     s.centre_m = geometry::polygon_centroid(poly);
     if (action && action->kind == reasoning::ActionKind::kObjectExploration &&
-        (activity == Activity::kGoingToDesk || activity == Activity::kViewingDesk))
+        (activity == RobotActivity::kGoingToDesk || activity == RobotActivity::kViewingDesk))
       s.target_desk_id = action->target_id;
     result.searched_desks.push_back(s);
     history.searched_desks.push_back(d.polygon);

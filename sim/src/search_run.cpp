@@ -424,7 +424,7 @@ void SearchRun::add_distances() {
 void SearchRun::finish(double t, std::unique_ptr<robot::RobotAgent>* robot_out) {
   if (dialogue_) end_dialogue(t);
   m_.time_s = r3(t);
-  m_.completed = !result_.targets.empty() && found_count_ == result_.targets.size();
+  m_.completed = all_found();
   m_.robot_distance_m = r3(m_.robot_distance_m);
   m_.human_distance_m = r3(m_.human_distance_m);
   m_.total_distance_m = r3(m_.robot_distance_m + m_.human_distance_m);

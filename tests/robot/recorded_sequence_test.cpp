@@ -13,7 +13,6 @@
 #include <string>
 #include <vector>
 
-#include "coseek/core/event_log.hpp"
 #include "coseek/datasets/detection_eval.hpp"
 #include "coseek/datasets/scene_truth.hpp"
 #include "coseek/datasets/tum.hpp"
@@ -57,6 +56,8 @@ class ReplaySensors final : public RobotSensors {
   }
   [[nodiscard]] std::size_t scans_given() const { return scans_given_.size(); }
   [[nodiscard]] std::size_t frames_given() const { return frames_given_.size(); }
+  [[nodiscard]] std::size_t scans_recorded() const { return scans_.size(); }
+  [[nodiscard]] std::size_t frames_recorded() const { return sequence_.size(); }
 
   std::optional<geometry::Pose2> base_pose(double time_s) override {
     const std::size_t i = latest_scan(time_s);
@@ -98,14 +99,12 @@ class ReplaySensors final : public RobotSensors {
 struct Replay {
   std::vector<perception::Desk> desks;
   std::vector<RobotSearchedDesk> searched;
-  std::size_t scans = 0, frames = 0, scans_in_sequence = 0, frames_in_sequence = 0;
-  std::size_t events = 0;
+  std::size_t scans_given = 0, frames_given = 0, scans_recorded = 0, frames_recorded = 0;
 };
 
 Replay replay_office_tour() {
   ReplaySensors sensors(office_tour());
-  EventLog log;
-  RobotAgent robot(geometry::Pose2{}, Condition::kNone, RobotOptions{}, 7, &log);
+  RobotAgent robot(geometry::Pose2{}, Condition::kNone, RobotOptions{}, 7, nullptr);
   Replay out;
   const double end_s = sensors.end_s();
   for (int k = 0; 0.1 * k <= end_s + 1e-9; ++k) {
@@ -113,11 +112,10 @@ Replay replay_office_tour() {
     out.searched.insert(out.searched.end(), r.searched_desks.begin(), r.searched_desks.end());
   }
   out.desks = robot.desks();
-  out.scans = robot.counters().scans;
-  out.frames = robot.counters().frames;
-  out.scans_in_sequence = sensors.scans_given();
-  out.frames_in_sequence = sensors.frames_given();
-  out.events = log.size();
+  out.scans_given = sensors.scans_given();
+  out.frames_given = sensors.frames_given();
+  out.scans_recorded = sensors.scans_recorded();
+  out.frames_recorded = sensors.frames_recorded();
   return out;
 }
 
@@ -127,9 +125,8 @@ TEST(RecordedSequence, TheRobotMapsTheOfficeDetectsItsDesksAndCountsEachSearchOn
   const datasets::SceneTruth truth = datasets::read_scene_truth(office_tour() / "scene_truth.json");
   ASSERT_FALSE(truth.desks.empty());
   // Every recorded scan and frame reached the robot (at its own rates, which the recording has).
-  EXPECT_GT(r.scans, 100u);
-  EXPECT_GT(r.frames, 20u);
-  EXPECT_GE(r.frames_in_sequence + 1, datasets::TumSequence::open(office_tour()).size());
+  EXPECT_EQ(r.scans_given, r.scans_recorded);
+  EXPECT_EQ(r.frames_given, r.frames_recorded);
   // Its desks are the scene's: every one of them detected (IoU >= 0.5), nothing else.
   const datasets::DeskEvaluation e = datasets::evaluate_desks(r.desks, truth);
   EXPECT_EQ(e.recall(), 1.0) << e.matches.size() << " of " << e.truth_desks;

@@ -28,7 +28,7 @@ TEST(PersonTracker, AddKeepsTheLastSightingAndReturnsTheOneBefore) {
   const auto before = t.add(1.5, {3, 0}, false);
   ASSERT_TRUE(before.has_value());
   EXPECT_EQ(before->time_s, 1.0);
-  ASSERT_TRUE(t.last().has_value());
+  ASSERT_NE(t.last(), nullptr);
   EXPECT_EQ(t.last()->position_m, Eigen::Vector2d(3, 0));
   EXPECT_TRUE(t.seen_within(2.0, 0.5));
   EXPECT_FALSE(t.seen_within(2.01, 0.5));
