@@ -267,12 +267,12 @@ void check_body(const fs::path& path, const PcdHeader& h) {
     std::string line;
     std::size_t rows = 0;
     int number = h.data_line;
+    std::size_t expected = 0;
+    for (const auto& f : h.fields) expected += static_cast<std::size_t>(f.count);
     while (std::getline(in, line)) {
       ++number;
       const auto tok = detail::split_ws(line);
       if (tok.empty()) continue;
-      std::size_t expected = 0;
-      for (const auto& f : h.fields) expected += static_cast<std::size_t>(f.count);
       if (tok.size() != expected) {
         throw Error::at_line(
             file, number,

@@ -34,7 +34,7 @@ void SequenceDetection::run(const std::filesystem::path& dir,
   // desks and targets (the mapping is timed by the pipeline's own statistics).
   truth_ = map_sequence(pipeline_, dir, progress,
                         [this](const perception::RgbdFrame& f) { after_frame(f, 0.0); });
-  finish();
+  finish_detection();  // map_sequence finished the map
 }
 
 void SequenceDetection::integrate_frame(const perception::RgbdFrame& frame) {
@@ -71,6 +71,10 @@ void SequenceDetection::after_frame(const perception::RgbdFrame& frame, double i
 
 void SequenceDetection::finish() {
   pipeline_.finish();
+  finish_detection();
+}
+
+void SequenceDetection::finish_detection() {
   if (pipeline_.slice() != nullptr) {
     if (!options_.track_desks) tracker_.recompute(*pipeline_.slice(), pipeline_.voxel_map().tree());
     tracker_.write_to(pipeline_.label_map());

@@ -86,6 +86,8 @@ class SequenceDetection {
 
  private:
   void after_frame(const perception::RgbdFrame& frame, double integrate_ms);
+  // finish() after the map's own finish: desks, their ids in the LabelMap, objects to desks.
+  void finish_detection();
 
   SequenceDetectionOptions options_;
   perception::MapPipeline pipeline_;
