@@ -58,6 +58,22 @@ person:
   # helped most when the robot had been out of sight).
   long_unseen_s: 60.0
   explore_replan_s: 2.0         # least time between two exploration goals
+  # What it knows of the room (docs/person_model.md, "Walking"): false = it plans on the walls and
+  # furniture it has seen, the rest taken as open floor (a person new to the office)
+  knows_floor_plan: true
+  # Attention and memory: the chance it notices a robot search it has in view (one draw per visit)
+  # and the mean time it keeps a belief about the robot (exponential; 0 = never forgets)
+  notice_probability: 1.0
+  memory_mean_s: 0.0
+  # thesis 5.4 hypothesis, off: allowed to ask, it watches the robot more
+  asking_raises_attention: false
+  raised_notice_probability: 1.0
+  # Traits per trial (own seeded stream): never asks of its own accord (thesis 5.4: some
+  # refrained), spread of its ask-back probability, most it walks out of its way to ask
+  never_ask_probability: 0.0
+  ask_back_spread: 0.0
+  detour_max_m: 0.0
+  rechoose_after_dialogue: false  # thesis 5.4: picks a closer target after asking
 
 # ---- robot: the robot agent (sim/robot_agent.hpp) ----
 robot:

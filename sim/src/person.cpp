@@ -58,7 +58,7 @@ Eigen::Vector2d nearest_top_point(const Desk& d, const Eigen::Vector2d& p, doubl
   return d.center + Eigen::Vector2d(c * lx - s * ly, s * lx + c * ly);
 }
 
-enum class Mode { kIdle, kWalkToDesk, kSearching, kExploring, kDone };
+enum class Mode { kIdle, kWalkToDesk, kSearching, kExploring, kApproachRobot, kDone };
 enum class RobotBelief { kUnknown, kWillSearch, kSearched };
 
 struct DeskState {
@@ -67,6 +67,7 @@ struct DeskState {
   bool unreachable = false;
   bool asked = false;  // "Have you searched there?" asked about it already
   RobotBelief robot = RobotBelief::kUnknown;
+  double belief_until_s = std::numeric_limits<double>::infinity();  // forgotten then
   std::vector<std::size_t> spots;      // nav cells from which it can be searched
   std::vector<Eigen::Vector2d> marks;  // points of the top the person may see
 };
@@ -96,13 +97,22 @@ struct SimulatedPerson::Impl {
   std::vector<Target> targets;
   PersonOptions options;
   coseek::Rng rng;
+  coseek::Rng attention_rng;  // noticing the robot's searches
+  coseek::Rng memory_rng;     // how long a belief is kept
+  PersonTraits traits;
+  bool traits_to_log = false;  // logged at the first step
   EventLog* log = nullptr;
+  bool may_ask = false;
 
   // Walking: inflated true obstacles, the cells reachable from the start.
   Grid2 nav_grid;
   std::vector<std::uint8_t> blocked;
   std::vector<std::uint8_t> reachable;
-  geometry::SpeedMap speeds;
+  geometry::SpeedMap speeds;  // what it plans on: the true obstacles, or those it has seen
+  // Without the floor plan: the walking cells it has seen blocked, and the sight cells seen (or
+  // hit by a ray) since it last learnt from them.
+  std::vector<std::uint8_t> known_blocked;
+  std::vector<std::size_t> fresh_sight;
   // Sight: tall occluders, and what the person has seen.
   Grid2 sight_grid;
   std::vector<geometry::Occupancy> occluders;
@@ -135,6 +145,12 @@ struct SimulatedPerson::Impl {
   double last_question_s = kNever;
   double last_dialogue_end_s = kNever;
   std::optional<int> asked_desk;
+  int notice_desk = -1;  // the desk of the robot's visit it has drawn noticing for
+  bool noticed = false;  // ... and whether it noticed
+  double approach_start_s = kNever;
+  double last_approach_s = kNever;
+  Eigen::Vector2d approach_from = Eigen::Vector2d::Zero();
+  double approach_walked_m = 0.0;
 
   std::vector<std::pair<double, Eigen::Vector2d>> history;  // position every second
   double next_history_s = 0.0;
@@ -167,6 +183,9 @@ struct SimulatedPerson::Impl {
     DeskState& d = desks[index];
     if (static_cast<int>(d.robot) >= static_cast<int>(b)) return false;
     d.robot = b;
+    if (options.memory_mean_s > 0.0) {
+      d.belief_until_s = t - options.memory_mean_s * std::log(1.0 - coseek::uniform01(memory_rng));
+    }
     emit(t, "person-belief",
          Json{{"desk", desk_id(index)},
               {"belief", b == RobotBelief::kSearched ? "robot-searched" : "robot-will-search"},
@@ -199,6 +218,13 @@ struct SimulatedPerson::Impl {
     reachable.assign(nav_grid.size(), 0);
     for (std::size_t i = 0; i < nav_grid.size(); ++i) {
       reachable[i] = std::isfinite(from_start.time_at(nav_grid.cell_at(i))) ? 1 : 0;
+    }
+    if (!options.knows_floor_plan) {
+      // It plans on what it has seen: at first every cell is open floor.
+      known_blocked.assign(nav_grid.size(), 0);
+      speeds = geometry::SpeedMap(
+          nav_grid, std::vector<geometry::Occupancy>(nav_grid.size(), geometry::Occupancy::kFree),
+          so);
     }
 
     // Occluders: walls and boxes reaching occluder_min_height_m, grown by 0.75 cell so that a
@@ -252,12 +278,121 @@ struct SimulatedPerson::Impl {
   }
 
   // ---- perception ----
+  void mark_seen(std::size_t i) {
+    if (seen[i]) return;
+    seen[i] = 1;
+    if (!known_blocked.empty()) fresh_sight.push_back(i);
+  }
+
+  // Without the floor plan: the obstacles among the cells just seen join its walking map; a path
+  // that now crosses one is planned again. Returns true when something new was learnt.
+  bool learn_obstacles(double t) {
+    if (known_blocked.empty()) return false;
+    std::vector<geometry::SpeedMap::Change> changes;
+    for (const std::size_t si : fresh_sight) {
+      const auto c = nav_grid.cell_in_grid(sight_grid.center_of(sight_grid.cell_at(si)));
+      if (!c) continue;
+      const std::size_t i = nav_grid.index(*c);
+      if (!blocked[i] || known_blocked[i]) continue;
+      known_blocked[i] = 1;
+      changes.push_back({*c, geometry::Occupancy::kOccupied});
+    }
+    fresh_sight.clear();
+    if (changes.empty()) return false;
+    speeds.apply(changes);
+    if (path_crosses_known_obstacle()) replan(t, "obstacle-seen");
+    return true;
+  }
+
+  // The rest of the path, sampled every half cell, runs through a cell it knows blocked.
+  [[nodiscard]] bool path_crosses_known_obstacle() const {
+    Eigen::Vector2d a = pose.position();
+    const double step = 0.5 * nav_grid.resolution;
+    for (std::size_t k = path_next; k < path.size(); ++k) {
+      const Eigen::Vector2d b = path[k];
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+      for (int j = 1; j <= n; ++j) {
+        const auto c = nav_grid.cell_in_grid(a + (b - a) * (static_cast<double>(j) / n));
+        if (c && known_blocked[nav_grid.index(*c)]) return true;
+      }
+      a = b;
+    }
+    return false;
+  }
+
+  // A new path to the same goal on what it knows now (walking to a desk, exploring or
+  // approaching the robot); a goal it cannot reach any more makes it choose again.
+  void replan(double t, const char* reason) {
+    if (mode != Mode::kWalkToDesk && mode != Mode::kExploring && mode != Mode::kApproachRobot) {
+      return;
+    }
+    const geometry::TravelTimeField field(speeds, {{pose.position()}, {}});
+    const auto c = nav_grid.cell_in_grid(goal);
+    if (!c || !std::isfinite(field.time_at(*c))) {
+      need_choice = true;
+      emit(t, "person-replan",
+           Json{{"reason", reason}, {"goal", point_json(goal)}, {"reachable", false}});
+      return;
+    }
+    start_path(field, goal);
+    emit(t, "person-replan",
+         Json{{"reason", reason}, {"goal", point_json(goal)}, {"reachable", true}});
+  }
+
+  // Without the floor plan, walking into an obstacle it had not seen (hidden by a taller one, or
+  // behind it): every blocked cell within its body radius of `p` becomes known.
+  void bump_into(double t, const Eigen::Vector2d& p) {
+    const double r = options.body_radius_m + nav_grid.resolution;
+    const Cell lo = nav_grid.cell_of(p - Eigen::Vector2d::Constant(r));
+    const Cell hi = nav_grid.cell_of(p + Eigen::Vector2d::Constant(r));
+    std::vector<geometry::SpeedMap::Change> changes;
+    for (int y = std::max(0, lo.y); y <= std::min(nav_grid.height - 1, hi.y); ++y) {
+      for (int x = std::max(0, lo.x); x <= std::min(nav_grid.width - 1, hi.x); ++x) {
+        const std::size_t i = nav_grid.index({x, y});
+        if (!blocked[i] || known_blocked[i]) continue;
+        known_blocked[i] = 1;
+        changes.push_back({{x, y}, geometry::Occupancy::kOccupied});
+      }
+    }
+    speeds.apply(changes);
+    replan(t, "bumped");
+  }
+
+  // A belief about the robot is forgotten once its time is up (memory_mean_s).
+  void forget_expired(double t) {
+    if (options.memory_mean_s <= 0.0) return;
+    for (std::size_t k = 0; k < desks.size(); ++k) {
+      DeskState& d = desks[k];
+      if (d.robot == RobotBelief::kUnknown || t < d.belief_until_s) continue;
+      emit(t, "person-forgot",
+           Json{{"desk", desk_id(static_cast<int>(k))},
+                {"belief",
+                 d.robot == RobotBelief::kSearched ? "robot-searched" : "robot-will-search"}});
+      d.robot = RobotBelief::kUnknown;
+      d.belief_until_s = std::numeric_limits<double>::infinity();
+      if (mode == Mode::kExploring || mode == Mode::kIdle) need_choice = true;
+    }
+  }
+
+  // Noticing the robot at a desk: one draw per visit (the robot looking at that desk from near
+  // it while in view), with the probability of the person's attention.
+  [[nodiscard]] bool notices_visit(double t, int desk_index) {
+    if (desk_index != notice_desk) {
+      notice_desk = desk_index;
+      const double p = options.asking_raises_attention && may_ask
+                           ? options.raised_notice_probability
+                           : options.notice_probability;
+      noticed = p >= 1.0 || (p > 0.0 && coseek::uniform01(attention_rng) < p);
+      if (!noticed) emit(t, "person-missed-robot", Json{{"desk", desk_id(desk_index)}});
+    }
+    return noticed;
+  }
   void mark_seen_disc(const Eigen::Vector2d& c, double r) {
     const Cell lo = sight_grid.cell_of(c - Eigen::Vector2d::Constant(r));
     const Cell hi = sight_grid.cell_of(c + Eigen::Vector2d::Constant(r));
     for (int y = std::max(0, lo.y); y <= std::min(sight_grid.height - 1, hi.y); ++y) {
       for (int x = std::max(0, lo.x); x <= std::min(sight_grid.width - 1, hi.x); ++x) {
-        if ((sight_grid.center_of({x, y}) - c).norm() <= r) seen[sight_grid.index({x, y})] = 1;
+        if ((sight_grid.center_of({x, y}) - c).norm() <= r) mark_seen(sight_grid.index({x, y}));
       }
     }
   }
@@ -276,8 +411,14 @@ struct SimulatedPerson::Impl {
       const Eigen::Vector2d dir(std::cos(a), std::sin(a));
       for (int k = 0; k <= samples; ++k) {
         const Cell c = sight_grid.cell_of(eye + (k * step) * dir);
-        if (occluded_cell(c)) break;
-        seen[sight_grid.index(c)] = 1;
+        if (occluded_cell(c)) {
+          // The occluder itself is seen (a wall it looks at), though not the space behind it.
+          if (!known_blocked.empty() && sight_grid.contains(c)) {
+            fresh_sight.push_back(sight_grid.index(c));
+          }
+          break;
+        }
+        mark_seen(sight_grid.index(c));
       }
     }
   }
@@ -289,6 +430,7 @@ struct SimulatedPerson::Impl {
       mark_seen_disc(pose.position(), 0.5);
       mark_seen_fov();
       seen_from = pose;
+      learn_obstacles(t);
     }
     for (std::size_t k = 0; k < desks.size(); ++k) {
       DeskState& d = desks[k];
@@ -308,15 +450,20 @@ struct SimulatedPerson::Impl {
       asked_where_since_sighting = false;
     }
     robot_in_view = in_view;
-    if (!in_view) return;
-    robot_last_seen_s = t;
-    if (robot.looking_at_desk) {
+    int visit = -1;  // the desk the robot is seen searching
+    if (in_view && robot.looking_at_desk) {
       const auto it = std::find_if(scene.desks.begin(), scene.desks.end(),
                                    [&](const Desk& d) { return d.id == *robot.looking_at_desk; });
       if (it != scene.desks.end() &&
           edge_distance(*it, robot.pose.position()) <= options.saw_robot_at_desk_m) {
-        set_belief(static_cast<int>(it - scene.desks.begin()), RobotBelief::kSearched, "saw", t);
+        visit = static_cast<int>(it - scene.desks.begin());
       }
+    }
+    if (visit < 0) notice_desk = -1;
+    if (!in_view) return;
+    robot_last_seen_s = t;
+    if (visit >= 0 && notices_visit(t, visit)) {
+      set_belief(visit, RobotBelief::kSearched, "saw", t);
     }
   }
 
@@ -435,7 +582,7 @@ struct SimulatedPerson::Impl {
 
   // ---- motion ----
   // Walks up to speed * dt along the path, stopping early at a corner.
-  void walk(double dt) {
+  void walk(double t, double dt) {
     double budget = options.speed_mps * dt;
     while (budget > 1e-12 && path_next < path.size()) {
       const Eigen::Vector2d p = pose.position();
@@ -447,6 +594,13 @@ struct SimulatedPerson::Impl {
       }
       const double move = std::min(budget, len);
       const Eigen::Vector2d q = p + d * (move / len);
+      if (!known_blocked.empty()) {
+        const auto c = nav_grid.cell_in_grid(q);
+        if (c && blocked[nav_grid.index(*c)] && !known_blocked[nav_grid.index(*c)]) {
+          bump_into(t, q);
+          return;
+        }
+      }
       pose.x = q.x();
       pose.y = q.y();
       pose.yaw = std::atan2(d.y(), d.x());
@@ -479,6 +633,76 @@ struct SimulatedPerson::Impl {
     goal_desk = -1;
     mode = all_found() ? Mode::kDone : Mode::kIdle;
     need_choice = true;
+  }
+
+  // ---- walking toward the robot to ask ----
+  // What it would ask now, if anything (want_to_ask's rules, without its side effects).
+  [[nodiscard]] const char* would_ask() const {
+    if (robot_unseen_gap_s >= options.long_unseen_s && !asked_where_since_sighting) {
+      return "robot-long-unseen";
+    }
+    if (goal_desk >= 0 && mode == Mode::kWalkToDesk &&
+        desks[goal_desk].robot == RobotBelief::kUnknown && !desks[goal_desk].asked) {
+      return "next-desk-uncertain";
+    }
+    if (mode == Mode::kExploring || mode == Mode::kIdle) return "exploring";
+    return nullptr;
+  }
+
+  // At a sight update: a person who may ask, wants to, and sees the robot beyond attention range
+  // walks toward it when the walk fits its detour trait (thesis 5.4: participants approached the
+  // robot to ask); under way it follows the robot until within range, or gives up.
+  void update_approach(double t, const RobotAppearance& robot) {
+    const Eigen::Vector2d r = robot.pose.position();
+    const double dist = (r - pose.position()).norm();
+    const double reach_m = std::max(0.0, options.attention_range_m - 0.5);
+    if (mode == Mode::kApproachRobot) {
+      if (!robot_in_view) {
+        end_approach(t, "lost-sight");
+      } else if (dist <= reach_m) {
+        end_approach(t, "in-range");
+      } else if (approach_walked_m > traits.detour_m + 0.5) {
+        end_approach(t, "too-far");
+      } else {
+        const geometry::TravelTimeField field(speeds, {{pose.position()}, {}});
+        const auto c = nav_grid.cell_in_grid(r);
+        if (!c || !std::isfinite(field.time_at(*c))) {
+          end_approach(t, "unreachable");
+        } else {
+          start_path(field, r);
+        }
+      }
+      return;
+    }
+    if (!may_ask || !traits.asks || traits.detour_m <= 0.0 || !robot_in_view) return;
+    if (mode != Mode::kWalkToDesk && mode != Mode::kExploring && mode != Mode::kIdle) return;
+    if (dist <= options.attention_range_m || dist - reach_m > traits.detour_m) return;
+    if (t - std::max(last_question_s, last_dialogue_end_s) < options.ask_cooldown_s) return;
+    if (t - last_approach_s < options.ask_cooldown_s) return;
+    const char* reason = would_ask();
+    if (reason == nullptr) return;
+    const geometry::TravelTimeField field(speeds, {{pose.position()}, {}});
+    const auto c = nav_grid.cell_in_grid(r);
+    if (!c || !std::isfinite(field.time_at(*c))) return;
+    mode = Mode::kApproachRobot;
+    goal_desk = -1;
+    approach_start_s = t;
+    approach_walked_m = 0.0;
+    approach_from = pose.position();
+    start_path(field, r);
+    emit(t, "person-approach-robot",
+         Json{{"distance_m", round_mm(dist)},
+              {"detour_m", round_mm(traits.detour_m)},
+              {"reason", reason}});
+  }
+
+  void end_approach(double t, const char* outcome) {
+    emit(t, "person-approach-end",
+         Json{{"outcome", outcome}, {"walked_m", round_mm(approach_walked_m)}});
+    mode = Mode::kIdle;
+    path.clear();
+    need_choice = true;
+    last_approach_s = t;
   }
 
   // ---- answers ----
@@ -542,7 +766,20 @@ SimulatedPerson::SimulatedPerson(const Scene& scene, std::vector<Target> targets
   m.targets = std::move(targets);
   m.options = options;
   m.rng.seed(seed);
+  m.attention_rng.seed(coseek::derive_seed(seed, "attention"));
+  m.memory_rng.seed(coseek::derive_seed(seed, "memory"));
   m.log = log;
+  // Traits of this trial, from their own stream (three draws, always in this order).
+  coseek::Rng traits_rng(coseek::derive_seed(seed, "traits"));
+  const double u_asks = coseek::uniform01(traits_rng);
+  const double u_back = coseek::uniform01(traits_rng);
+  const double u_detour = coseek::uniform01(traits_rng);
+  m.traits.asks = u_asks >= options.never_ask_probability;
+  m.traits.ask_back_probability = std::clamp(
+      options.ask_back_probability + options.ask_back_spread * (2.0 * u_back - 1.0), 0.0, 1.0);
+  m.traits.detour_m = options.detour_max_m * u_detour;
+  m.traits_to_log = options.never_ask_probability > 0.0 || options.ask_back_spread > 0.0 ||
+                    options.detour_max_m > 0.0;
   m.pose = scene.person_start;
   m.target_found.assign(m.targets.size(), false);
   m.build(scene);
@@ -555,19 +792,30 @@ SimulatedPerson& SimulatedPerson::operator=(SimulatedPerson&&) noexcept = defaul
 PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAppearance& robot) {
   Impl& m = *impl_;
   PersonStepResult out;
+  if (m.traits_to_log) {
+    m.emit(time_s, "person-traits",
+           Json{{"asks", m.traits.asks},
+                {"ask_back_probability", round_mm(m.traits.ask_back_probability)},
+                {"detour_m", round_mm(m.traits.detour_m)}});
+    m.traits_to_log = false;
+  }
   if (time_s >= m.next_history_s) {
     m.history.emplace_back(time_s, m.pose.position());
     m.next_history_s = time_s + 1.0;
   }
+  bool sighted = false;
   if (time_s + 1e-9 >= m.next_sight_s) {
     m.perceive(time_s, robot);
+    m.forget_expired(time_s);
     m.next_sight_s = time_s + 1.0 / std::max(m.options.sight_rate_hz, 1e-3);
+    sighted = true;
   }
   if (m.mode == Mode::kDone || m.all_found()) {
     m.mode = Mode::kDone;
     return out;
   }
   if (m.talking) return out;  // stands still while talking (a search pauses)
+  if (sighted) m.update_approach(time_s, robot);
 
   if (m.mode == Mode::kExploring) {
     const Cell sc = m.sight_grid.cell_of(m.goal);
@@ -575,11 +823,13 @@ PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAp
     if (goal_seen && time_s - m.last_choice_s >= m.options.explore_replan_s) m.need_choice = true;
   }
   if (m.mode == Mode::kIdle && time_s - m.last_choice_s >= 1.0) m.need_choice = true;
-  if (m.need_choice && m.mode != Mode::kSearching) m.choose(time_s);
+  if (m.need_choice && m.mode != Mode::kSearching && m.mode != Mode::kApproachRobot) {
+    m.choose(time_s);
+  }
 
   switch (m.mode) {
     case Mode::kWalkToDesk:
-      m.walk(dt_s);
+      m.walk(time_s, dt_s);
       if (m.arrived()) {
         const Desk& desk = m.scene.desks[m.goal_desk];
         m.pose.yaw = geometry::bearing(m.pose.position(), desk.center);
@@ -595,9 +845,16 @@ PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAp
       if (m.search_left_s <= 1e-9) m.finish_search(time_s, out);
       break;
     case Mode::kExploring:
-      m.walk(dt_s);
+      m.walk(time_s, dt_s);
       if (m.arrived()) m.need_choice = true;
       break;
+    case Mode::kApproachRobot: {
+      const Eigen::Vector2d before = m.pose.position();
+      m.walk(time_s, dt_s);
+      m.approach_walked_m += (m.pose.position() - before).norm();
+      if (m.arrived()) m.end_approach(time_s, "arrived");
+      break;
+    }
     case Mode::kIdle:
     case Mode::kDone:
       break;
@@ -606,7 +863,17 @@ PersonStepResult SimulatedPerson::step(double time_s, double dt_s, const RobotAp
 }
 
 void SimulatedPerson::set_talking(bool talking) { impl_->talking = talking; }
-void SimulatedPerson::dialogue_ended(double time_s) { impl_->last_dialogue_end_s = time_s; }
+void SimulatedPerson::set_may_ask(bool may_ask) { impl_->may_ask = may_ask; }
+
+void SimulatedPerson::dialogue_ended(double time_s) {
+  Impl& m = *impl_;
+  m.last_dialogue_end_s = time_s;
+  // thesis 5.4: after asking, people chose a target closer to where they stood.
+  if (m.options.rechoose_after_dialogue &&
+      (m.mode == Mode::kWalkToDesk || m.mode == Mode::kExploring || m.mode == Mode::kIdle)) {
+    m.need_choice = true;
+  }
+}
 
 reasoning::Answer SimulatedPerson::answer(const RobotQuestion& question,
                                           const Eigen::Vector2d& robot_m, double time_s) {
@@ -694,9 +961,9 @@ std::optional<reasoning::PersonQuestion> SimulatedPerson::want_to_ask(double tim
   }
   if (just_answered) {
     // thesis 5.4: after answering, people often asked back, needed or not.
-    if (coseek::uniform01(m.rng) >= m.options.ask_back_probability) return std::nullopt;
+    if (coseek::uniform01(m.rng) >= m.traits.ask_back_probability) return std::nullopt;
   } else {
-    if (!m.robot_in_view) return std::nullopt;
+    if (!m.traits.asks || !m.robot_in_view) return std::nullopt;
     // Time spent talking is no time searching: the cooldown counts from the last dialogue's end,
     // whoever asked.
     if (time_s - std::max(m.last_question_s, m.last_dialogue_end_s) < m.options.ask_cooldown_s) {
@@ -811,11 +1078,14 @@ std::string SimulatedPerson::activity() const {
       return "searching";
     case Mode::kExploring:
       return "exploring";
+    case Mode::kApproachRobot:
+      return "approaching-robot";
     default:
       return "idle";
   }
 }
 
 const PersonOptions& SimulatedPerson::options() const { return impl_->options; }
+const PersonTraits& SimulatedPerson::traits() const { return impl_->traits; }
 
 }  // namespace coseek::sim

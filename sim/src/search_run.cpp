@@ -264,6 +264,7 @@ SearchRun::SearchRun(const Scene& scene, const RunOptions& options, const RunPro
       found_(result_.targets.size(), false),
       last_robot_(robot_->pose().position()),
       last_person_(person_.pose().position()) {
+  person_.set_may_ask(robot::person_may_ask(options.condition));
   log_start();
 }
 

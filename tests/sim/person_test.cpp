@@ -12,76 +12,12 @@
 #include "coseek/core/error.hpp"
 #include "coseek/geometry/angles.hpp"
 #include "coseek/sim/primitives.hpp"
+#include "person_scenes.hpp"
 
 namespace coseek::sim {
 namespace {
 
-using Json = nlohmann::json;
-
-Wall wall(double x0, double y0, double x1, double y1, double height_m = 2.5) {
-  Wall w;
-  w.from = {x0, y0};
-  w.to = {x1, y1};
-  w.thickness_m = 0.1;
-  w.height_m = height_m;
-  return w;
-}
-
-Desk desk(int id, double x, double y, double yaw_rad = 0.0) {
-  Desk d;
-  d.id = id;
-  d.center = {x, y};
-  d.yaw_rad = yaw_rad;
-  return d;
-}
-
-Box box(double x, double y, double sx, double sy, double height_m) {
-  Box b;
-  b.name = "box";
-  b.center = {x, y};
-  b.size_m = {sx, sy, height_m};
-  return b;
-}
-
-// A 10 m x 6 m room.
-Scene room() {
-  Scene s;
-  s.name = "room";
-  s.walls = {wall(0, 0, 10, 0), wall(10, 0, 10, 6), wall(10, 6, 0, 6), wall(0, 6, 0, 0)};
-  s.person_start = {1.0, 3.0, 0.0};
-  s.robot_start = {1.0, 1.0, 0.0};
-  return s;
-}
-
-Target apple_on(const Scene& s, int desk_id) {
-  Target t;
-  t.desk_id = desk_id;
-  const Desk* d = s.find_desk(desk_id);
-  t.center = {d->center.x(), d->center.y(), d->top_height_m + t.radius_m};
-  return t;
-}
-
-// The robot far away in a corner, looking at nothing (out of the person's way).
-RobotAppearance robot_away(const Scene& s) {
-  RobotAppearance r;
-  r.pose = s.robot_start;
-  return r;
-}
-
-std::vector<Json> events(const EventLog& log, const std::string& type) {
-  std::vector<Json> out;
-  for (const std::string& line : log.lines()) {
-    Json j = Json::parse(line);
-    if (j["type"] == type) out.push_back(j);
-  }
-  return out;
-}
-
-std::set<int> seen_desks(const EventLog& log) {
-  std::set<int> out;
-  for (const Json& j : events(log, "person-saw-desk")) out.insert(j["desk"].get<int>());
-  return out;
-}
+using namespace coseek::sim::testing;  // NOLINT: the shared scenes
 
 Scene shipped(const std::string& name) {
   return load_scene(std::string(COSEEK_SOURCE_DIR) + "/datasets/scenes/" + name + ".yaml");
@@ -181,40 +117,46 @@ TEST(SimulatedPerson, NeverSearchesDeskItCannotReach) {
 
 // Every position lies on free floor: outside every obstacle grown by the body radius (less one
 // cell of the walking raster), checked on a fine raster; the distance is the sum of the steps.
+// With the floor plan and without it (it then meets walls as it sees them, or bumps into them).
 TEST(SimulatedPerson, NeverWalksThroughWallsOnTheOffice) {
-  const Scene s = shipped("office");
-  PersonOptions o;
-  const ScenePrimitives prims = build_primitives(s, {});
-  const geometry::Grid2 fine =
-      geometry::Grid2::covering(s.min_corner() - Eigen::Vector2d::Constant(1),
-                                s.max_corner() + Eigen::Vector2d::Constant(1), 0.02);
-  const std::vector<std::uint8_t> hit =
-      rasterize_obstacles(prims, fine, 0.02, 1.9, o.body_radius_m - o.nav_resolution_m);
-  // No apple on any desk (a desk id that does not exist): the person searches everything.
-  Target none;
-  none.desk_id = 9999;
-  EventLog log;
-  SimulatedPerson p(s, {none}, o, 11, &log);
-  Eigen::Vector2d last = p.pose().position();
-  double walked = 0.0;
-  for (double t = 0.0; t < 400.0; t += 0.1) {
-    (void)p.step(t, 0.1, robot_away(s));
-    const Eigen::Vector2d now = p.pose().position();
-    const double step = (now - last).norm();
-    EXPECT_LE(step, o.speed_mps * 0.1 + 1e-9);
-    walked += step;
-    const auto c = fine.cell_in_grid(now);
-    ASSERT_TRUE(c);
-    ASSERT_FALSE(hit[fine.index(*c)]) << "at t=" << t << " (" << now.x() << ", " << now.y() << ")";
-    last = now;
+  for (const bool knows_floor_plan : {true, false}) {
+    SCOPED_TRACE(knows_floor_plan ? "knows the floor plan" : "plans on what it has seen");
+    const Scene s = shipped("office");
+    PersonOptions o;
+    o.knows_floor_plan = knows_floor_plan;
+    const ScenePrimitives prims = build_primitives(s, {});
+    const geometry::Grid2 fine =
+        geometry::Grid2::covering(s.min_corner() - Eigen::Vector2d::Constant(1),
+                                  s.max_corner() + Eigen::Vector2d::Constant(1), 0.02);
+    const std::vector<std::uint8_t> hit =
+        rasterize_obstacles(prims, fine, 0.02, 1.9, o.body_radius_m - o.nav_resolution_m);
+    // No apple on any desk (a desk id that does not exist): the person searches everything.
+    Target none;
+    none.desk_id = 9999;
+    EventLog log;
+    SimulatedPerson p(s, {none}, o, 11, &log);
+    Eigen::Vector2d last = p.pose().position();
+    double walked = 0.0;
+    for (double t = 0.0; t < 400.0; t += 0.1) {
+      (void)p.step(t, 0.1, robot_away(s));
+      const Eigen::Vector2d now = p.pose().position();
+      const double step = (now - last).norm();
+      EXPECT_LE(step, o.speed_mps * 0.1 + 1e-9);
+      walked += step;
+      const auto c = fine.cell_in_grid(now);
+      ASSERT_TRUE(c);
+      ASSERT_FALSE(hit[fine.index(*c)])
+          << "at t=" << t << " (" << now.x() << ", " << now.y() << ")";
+      last = now;
+    }
+    EXPECT_NEAR(p.distance_m(), walked, 1e-6);
+    // It searched every desk of the office (all reachable) exactly once.
+    std::vector<int> searched = p.searched_desks();
+    std::sort(searched.begin(), searched.end());
+    EXPECT_EQ(searched.size(), s.desks.size());
+    EXPECT_EQ(std::set<int>(searched.begin(), searched.end()).size(), searched.size());
+    EXPECT_GT(p.distance_m(), 20.0);
   }
-  EXPECT_NEAR(p.distance_m(), walked, 1e-6);
-  // It searched every desk of the office (all reachable) exactly once.
-  std::vector<int> searched = p.searched_desks();
-  std::sort(searched.begin(), searched.end());
-  EXPECT_EQ(searched.size(), s.desks.size());
-  EXPECT_EQ(std::set<int>(searched.begin(), searched.end()).size(), searched.size());
-  EXPECT_GT(p.distance_m(), 20.0);
 }
 
 TEST(SimulatedPerson, AnswersDidYouSearchHereTruthfully) {

@@ -54,6 +54,30 @@ struct PersonOptions {
   // Not seeing the robot for this long makes the person ask "Where have you searched?".
   double long_unseen_s = 60.0;
   double explore_replan_s = 2.0;  // least time between two exploration goals
+
+  // ---- What it knows of the room (docs/person_model.md, "Walking") ----
+  // false: it plans its walks on the walls and furniture it has seen, the rest taken as open
+  // floor, and meets an obstacle when it sees it (or walks into it); true: on the true floor plan.
+  bool knows_floor_plan = true;
+  // ---- Attention and memory ("Beliefs about the robot") ----
+  // Chance that it notices a robot search it has in view (drawn once per visit of the robot to a
+  // desk), and the mean time it keeps a belief about the robot (exponential; 0 = never forgets).
+  double notice_probability = 1.0;
+  double memory_mean_s = 0.0;
+  // thesis 5.4 hypothesis, off by default: allowed to ask, it watches the robot more and notices
+  // its searches with this probability instead.
+  bool asking_raises_attention = false;
+  double raised_notice_probability = 1.0;
+  // ---- Traits drawn per trial ("Traits") ----
+  // The chance that this person never asks of its own accord (thesis 5.4: some refrained), the
+  // spread of its ask-back probability (uniform, ask_back_probability +- this), and the most it
+  // walks out of its way toward a robot it sees beyond attention range to ask (uniform in
+  // [0, this]).
+  double never_ask_probability = 0.0;
+  double ask_back_spread = 0.0;
+  double detour_max_m = 0.0;
+  // thesis 5.4: after a dialogue it chooses its next target again from where it stands.
+  bool rechoose_after_dialogue = false;
 };
 
 // Every tunable field by name, for the `person:` section of the YAML config and `--set`. A field
@@ -82,7 +106,23 @@ void visit_options(PersonOptions& o, Visitor&& v) {
   v("indicated_desk_radius_m", o.indicated_desk_radius_m);
   v("long_unseen_s", o.long_unseen_s);
   v("explore_replan_s", o.explore_replan_s);
+  v("knows_floor_plan", o.knows_floor_plan);
+  v("notice_probability", o.notice_probability);
+  v("memory_mean_s", o.memory_mean_s);
+  v("asking_raises_attention", o.asking_raises_attention);
+  v("raised_notice_probability", o.raised_notice_probability);
+  v("never_ask_probability", o.never_ask_probability);
+  v("ask_back_spread", o.ask_back_spread);
+  v("detour_max_m", o.detour_max_m);
+  v("rechoose_after_dialogue", o.rechoose_after_dialogue);
 }
+
+// The person's traits of one trial, drawn from the options' distributions (its own stream).
+struct PersonTraits {
+  bool asks = true;                   // asks of its own accord
+  double ask_back_probability = 0.5;  // after answering the robot (bidirectional)
+  double detour_m = 0.0;              // walks this far out of its way to ask the robot
+};
 
 // What the person can perceive of the robot this step (the world's truth; the person uses it only
 // when the robot is in its view).
@@ -116,6 +156,9 @@ class SimulatedPerson {
   // stands still (the run calls set_talking).
   PersonStepResult step(double time_s, double dt_s, const RobotAppearance& robot);
   void set_talking(bool talking);
+  // Whether this condition lets the person ask (the run sets it once): it then walks toward a
+  // robot it wants to ask, and with asking_raises_attention watches it more.
+  void set_may_ask(bool may_ask);
   // A dialogue (either way) ended: the question cooldown counts from here.
   void dialogue_ended(double time_s);
 
@@ -140,9 +183,11 @@ class SimulatedPerson {
   [[nodiscard]] const std::vector<int>& searched_desks() const;  // in order, true ids, no repeats
   // The desk the person is heading to or searching now (true id), if any: the oracle's feed.
   [[nodiscard]] std::optional<int> next_desk() const;
-  // What the person is doing: "walking-to-desk", "searching", "exploring", "talking", "idle".
+  // What the person is doing: "walking-to-desk", "searching", "exploring", "approaching-robot",
+  // "talking", "idle".
   [[nodiscard]] std::string activity() const;
   [[nodiscard]] const PersonOptions& options() const;
+  [[nodiscard]] const PersonTraits& traits() const;
 
  private:
   struct Impl;
