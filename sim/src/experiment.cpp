@@ -11,9 +11,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -84,6 +86,10 @@ std::string fixed(double v, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
+}
+
+std::string signed_fixed(double v, int decimals) {
+  return (std::isfinite(v) && v > 0.0 ? "+" : "") + fixed(v, decimals);
 }
 
 // p-values as the thesis prints them: six decimals, small ones in scientific notation.
@@ -167,6 +173,50 @@ std::size_t metric_index(const TrialTable& table, const std::string& name) {
     if (table.metrics[i] == name) return i;
   }
   return table.metrics.size();
+}
+
+// A condition's change against None over the trials both ran (paired by trial): the mean paired
+// difference with its 95 % Student-t interval, and both relative to None's mean.
+struct PairedChange {
+  std::size_t n = 0;
+  double mean_difference = 0.0;
+  double ci95_low = 0.0, ci95_high = 0.0;
+  double reference_mean = 0.0;
+  [[nodiscard]] double relative(double v) const { return 100.0 * v / reference_mean; }
+};
+
+std::optional<PairedChange> paired_change(const TrialTable& table, robot::Condition c,
+                                          std::size_t metric) {
+  std::map<long long, double> reference;
+  for (const TrialRow& r : table.rows) {
+    if (r.condition == robot::Condition::kNone) reference[r.trial] = r.values[metric];
+  }
+  std::map<long long, double> values;
+  for (const TrialRow& r : table.rows) {
+    if (r.condition == c && reference.count(r.trial)) values[r.trial] = r.values[metric];
+  }
+  if (values.size() < 2) return std::nullopt;
+  std::vector<double> diffs, ref;
+  for (const auto& [trial, v] : values) {  // map order: by trial
+    diffs.push_back(v - reference[trial]);
+    ref.push_back(reference[trial]);
+  }
+  PairedChange out;
+  out.n = diffs.size();
+  out.mean_difference = mean(diffs);
+  std::tie(out.ci95_low, out.ci95_high) = mean_confidence_interval(diffs, 0.95);
+  out.reference_mean = mean(ref);
+  return out;
+}
+
+// The thesis's Table 5.1 change of a condition against None, in percent (NaN: not in the thesis).
+double thesis_change_percent(robot::Condition c, std::size_t thesis_metric) {
+  double none = std::nan(""), value = std::nan("");
+  for (const ThesisRow& row : kThesisTable51) {
+    if (row.condition == robot::Condition::kNone) none = row.values[thesis_metric];
+    if (row.condition == c) value = row.values[thesis_metric];
+  }
+  return 100.0 * (value - none) / none;
 }
 
 Json test_json(const TTestResult& r) {
@@ -711,6 +761,39 @@ TrialTable parse_trials_csv(const std::string& text, const std::string& file_nam
   return table;
 }
 
+// Each condition's change against None in percent, paired by trial, with its 95 % interval, the
+// thesis's change beside it.
+void change_table(std::ostringstream& md, const TrialTable& table,
+                  const std::vector<robot::Condition>& present) {
+  if (std::find(present.begin(), present.end(), robot::Condition::kNone) == present.end()) return;
+  md << "## Change against None (paired by trial)\n\n| Communication |";
+  for (const ThesisMetric& tm : kThesisMetrics) md << " " << tm.title << " | thesis |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < std::size(kThesisMetrics); ++i) md << "---|---|";
+  md << "\n";
+  for (robot::Condition c : present) {
+    if (c == robot::Condition::kNone) continue;
+    md << "| " << display_name(c) << " |";
+    for (std::size_t k = 0; k < std::size(kThesisMetrics); ++k) {
+      const std::size_t m = metric_index(table, kThesisMetrics[k].name);
+      const auto ch = m == table.metrics.size() ? std::nullopt : paired_change(table, c, m);
+      if (!ch) {
+        md << " n/a |";
+      } else {
+        md << " " << signed_fixed(ch->relative(ch->mean_difference), 1) << " % ["
+           << signed_fixed(ch->relative(ch->ci95_low), 1) << ", "
+           << signed_fixed(ch->relative(ch->ci95_high), 1) << "] |";
+      }
+      const double thesis = thesis_change_percent(c, k);
+      md << " " << (std::isfinite(thesis) ? signed_fixed(thesis, 1) + " %" : "-") << " |";
+    }
+    md << "\n";
+  }
+  md << "\nMean of (condition - None) over the same trial seeds, in percent of None's mean, with "
+        "its 95 % interval (Student t, df = n - 1). An interval that excludes 0 is a change at "
+        "the 5 % level (two-sided).\n\n";
+}
+
 std::string summary_to_json(const TrialTable& table,
                             const std::vector<robot::Condition>& conditions) {
   const std::vector<robot::Condition> present = present_conditions(table, conditions);
@@ -757,6 +840,37 @@ std::string summary_to_json(const TrialTable& table,
     tests[key] = per_condition;
   }
   j["tests"] = tests;
+
+  Json changes = Json::object();
+  if (has_reference) {
+    for (robot::Condition c : present) {
+      if (c == robot::Condition::kNone) continue;
+      Json metrics = Json::object();
+      for (std::size_t m = 0; m < table.metrics.size(); ++m) {
+        const auto ch = paired_change(table, c, m);
+        if (!ch) continue;
+        Json e;
+        e["n"] = ch->n;
+        e["mean_difference"] = ch->mean_difference;
+        e["ci95"] = Json::array({ch->ci95_low, ch->ci95_high});
+        e["relative_percent"] = ch->relative(ch->mean_difference);
+        e["relative_ci95_percent"] =
+            Json::array({ch->relative(ch->ci95_low), ch->relative(ch->ci95_high)});
+        for (std::size_t k = 0; k < std::size(kThesisMetrics); ++k) {
+          if (table.metrics[m] == kThesisMetrics[k].name) {
+            e["thesis_relative_percent"] = thesis_change_percent(c, k);
+          }
+        }
+        metrics[table.metrics[m]] = e;
+      }
+      changes[to_string(c)] = metrics;
+    }
+  }
+  j["change_vs_none"] = {
+      {"definition",
+       "condition - none over the trials both ran (paired by trial): mean, Student-t 95 % "
+       "interval, and both in percent of none's mean"},
+      {"conditions", changes}};
   return j.dump(2) + "\n";
 }
 
@@ -810,6 +924,7 @@ std::string summary_to_markdown(const TrialTable& table,
     }
   }
   md << "\nThesis: 21 participants in VR, one search task per condition each (thesis 5.4).\n\n";
+  change_table(md, table, present);
 
   // The robot's searches of the desk it chose to look at against incidental ones (its camera
   // covered the desk while it looked at another, drove or approached the person).

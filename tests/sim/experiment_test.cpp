@@ -375,6 +375,39 @@ TEST(Experiment, CsvRoundTripAndErrors) {
   EXPECT_EQ(message("seed,trial\n"), "t.csv:1:1: header must start with trial,seed,condition");
 }
 
+// The change against None, paired by trial, on a table worked by hand: None 10, 20, 30 and
+// Robot-only 9, 17, 28 (trials listed out of order, and a trial only None ran, which is left out):
+// differences -1, -3, -2, mean -2, sd 1, 95 % interval -2 -+ t(0.975, 2) / sqrt(3), where with
+// two degrees of freedom Student's quantile has the closed form t(p) = (2p - 1) / sqrt(2p(1 - p))
+// (4.303 in the tables); in percent of None's mean over the paired trials (20).
+TEST(Experiment, ChangeAgainstNonePairedByTrial) {
+  TrialTable t;
+  t.metrics = {"time_s"};
+  t.rows.push_back({2, 3, robot::Condition::kRobotOnly, {28.0}});
+  t.rows.push_back({0, 1, robot::Condition::kNone, {10.0}});
+  t.rows.push_back({1, 2, robot::Condition::kNone, {20.0}});
+  t.rows.push_back({0, 1, robot::Condition::kRobotOnly, {9.0}});
+  t.rows.push_back({2, 3, robot::Condition::kNone, {30.0}});
+  t.rows.push_back({1, 2, robot::Condition::kRobotOnly, {17.0}});
+  t.rows.push_back({3, 4, robot::Condition::kNone, {1000.0}});
+  const nlohmann::json j = nlohmann::json::parse(
+      summary_to_json(t, {robot::Condition::kNone, robot::Condition::kRobotOnly}));
+  const nlohmann::json& c = j["change_vs_none"]["conditions"]["robot_only"]["time_s"];
+  const double p = 0.975;
+  const double half = (2.0 * p - 1.0) / std::sqrt(2.0 * p * (1.0 - p)) / std::sqrt(3.0);
+  EXPECT_EQ(c["n"], 3);
+  EXPECT_NEAR(c["mean_difference"].get<double>(), -2.0, 1e-12);
+  EXPECT_NEAR(c["ci95"][0].get<double>(), -2.0 - half, 1e-9);
+  EXPECT_NEAR(c["ci95"][1].get<double>(), -2.0 + half, 1e-9);
+  EXPECT_NEAR(c["relative_percent"].get<double>(), -10.0, 1e-10);
+  EXPECT_NEAR(c["relative_ci95_percent"][0].get<double>(), 100.0 * (-2.0 - half) / 20.0, 1e-8);
+  // Thesis Table 5.1: (148.00 - 156.33) / 156.33.
+  EXPECT_NEAR(c["thesis_relative_percent"].get<double>(), 100.0 * (148.0 - 156.33) / 156.33, 1e-9);
+  const std::string md =
+      summary_to_markdown(t, {robot::Condition::kNone, robot::Condition::kRobotOnly}, "hand");
+  EXPECT_NE(md.find("| Robot-only | -10.0 % [-22.4, +2.4] | -5.3 % |"), std::string::npos) << md;
+}
+
 TEST(Experiment, OptionsHash) {
   RunOptions a;
   RunOptions b;
