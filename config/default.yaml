@@ -1,6 +1,8 @@
 # coseek defaults a user may tune (`coseek run --config FILE`, `--set section.key=value`). Every
 # component takes an options struct whose in-class defaults are the values below; units are in the
 # names. Each value says where it comes from: the thesis (section), the issue, or a measured reason.
+# Every value is checked when it is read (a number out of its range is refused naming the key, exit
+# 2); the valid ranges are listed in docs/experiments_cli.md.
 
 # ---- run: the search run (sim/search_run.hpp) ----
 run:
@@ -99,3 +101,62 @@ robot:
   approach_timeout_s: 30.0      # gives up walking to the person (1 m/s against 0.3 m/s)
   obstacle_min_z_m: 0.35        # voxel band added to the laser plane (0.3 m): chair seats, desk tops
   obstacle_max_z_m: 1.5         # up to the HSR's height while driving
+  # ---- reasoning ----
+  question_policy: thesis       # thesis 4.1.1: ask whenever several candidates remain (or: never)
+
+# ---- The robot's reasoning (reasoning/*.hpp; docs/reasoning.md), one section per options struct.
+# The robot's speed, radius and camera range above are its planning's too (one value each).
+
+# ---- estimation: the person's past route between two sightings (thesis 3.3.1) ----
+estimation:
+  desk_search_time_s: 5.0       # per desk on a route; the thesis gives no value: assumed
+  desk_match_fraction: 0.2      # thesis 3.3.1: a desk-only route fits when |T - elapsed| < 20 %
+  overrun_fraction: 0.2         # thesis 3.3.1: a visit order is pruned when T > 120 % of elapsed
+  max_nodes: 20000              # visit orders per estimation (deterministic cut): a handful of
+                                # desks rarely needs more; the library's 200000 costs CPU for nothing
+  max_candidates: 10000         # a bound the thesis does not give: assumed
+  direct_route_is_candidate: true  # the straight walk (no desk) is judged like any route: assumed
+
+# ---- prediction: the person's next route (thesis 3.3.2) ----
+prediction:
+  horizon_s: 10.0               # thesis 3.3.2: the prediction time
+  branch_window_s: 3.0          # thesis 3.3.2: a start within 3 s of the nearest one branches
+  desk_search_time_s: 5.0       # thesis 3.3.2: a fixed search time at a desk, no value given: assumed
+  frontier_time_s_per_m: 1.0    # thesis 3.3.2: time behind a frontier grows with its length; no
+                                # value given: assumed
+  max_candidates: 16            # a bound the thesis does not give: assumed
+
+# ---- travel: the person's travel times as the robot models them (thesis 3.2, 3.3.1) ----
+travel:
+  walking_speed_mps: 1.0        # issue F's person walks about 1 m/s (the robot never reads the
+                                # simulated person's speed_mps)
+  unknown_speed_mps: 1.0        # thesis 3.3.1: the minimum stay through the unknown; no speed given:
+                                # assumed the known-space one
+  same_frontier_min_stay_s: 5.0 # thesis 3.3.1: leaving and re-entering at the same frontier
+  fmm_order: 1                  # thesis 3.2, eq. 3.1: first-order upwind (2: second order)
+
+# ---- questions: the robot's questions (thesis 4.1.2) ----
+questions:
+  deviation_gap_threshold_s: 2.0  # thesis 4.1.2 "a certain threshold", no value given: assumed
+  open_question_when: difference-above  # thesis 4.1.2 as written (or difference-at-or-below)
+
+# ---- answers: the robot's answers to the person's questions (thesis 4.2, 4.4) ----
+answers:
+  attention_range_m: 7.6        # thesis 4.2: the outer bound of public distance
+  pointing_margin_rad: 0.3490658503988659  # thesis 4.4.1: 20 degrees either side of a viewpoint
+  cluster_max_desks: 3          # thesis 4.4.2: clusters of up to 3 nearby searched desks
+  cluster_max_gap_m: 1.5        # thesis 4.4.2 "nearby", no distance given: about one desk pitch
+
+# ---- planning: the robot's next viewpoint or frontier (thesis 3.4) ----
+planning:
+  candidate_spacing_m: 0.5      # Miake et al. (via thesis 3.4): viewpoint lattice spacing
+  min_desk_distance_m: 0.4      # viewpoints this far from the desk's edge ...
+  max_desk_distance_m: 2.0      # ... up to this; the thesis gives no values: assumed
+  yaw_step_rad: 1.0471975511965976  # Miake et al.: head yaw in 60 degree steps
+  desk_height_m: 0.72           # the scenes' desk tops (also the robot's desk-top plane)
+  travel_decay_per_s: 0.1       # Miake et al.: gain = unseen cells x exp(-0.1 x travel time)
+  # thesis 3.4: a frontier is in the person's area when this fraction of its cells lies within
+  # this radius of cells the person searched, walked or is predicted to; no values given: assumed
+  person_area_radius_m: 0.5
+  person_area_fraction: 0.5
+  leave_predicted_desks: true   # thesis 4.1.1, 3.4: desks predicted for the person are left to it

@@ -37,6 +37,30 @@ void validate(const RobotOptions& o) {
   if (o.depth_stride < 1) throw Error("robot: depth_stride must be at least 1");
   if (!(o.obstacle_min_z_m < o.obstacle_max_z_m))
     throw Error("robot: obstacle_min_z_m must lie below obstacle_max_z_m");
+  if (!reasoning::make_question_policy(o.question_policy)) {
+    std::string known;
+    for (const std::string& n : reasoning::question_policy_names())
+      known += (known.empty() ? "" : ", ") + n;
+    throw Error("robot: unknown question_policy '" + o.question_policy + "' (known: " + known +
+                ")");
+  }
+}
+
+// The policy the robot asks by: its configured one where the condition lets it ask.
+std::unique_ptr<reasoning::QuestionPolicy> question_policy(Condition condition,
+                                                           const RobotOptions& o) {
+  return robot_may_ask(condition) ? reasoning::make_question_policy(o.question_policy, o.questions)
+                                  : reasoning::make_question_policy("never");
+}
+
+// planning's robot, camera and range fields come from the robot's own options and head.
+reasoning::ActionPlanningOptions planning_options(const RobotOptions& o, const HeadOptions& head) {
+  reasoning::ActionPlanningOptions p = o.planning;
+  p.robot_speed_mps = o.speed_mps;
+  p.robot_radius_m = o.radius_m;
+  p.camera_height_m = head.mount_height_m;
+  p.max_view_range_m = o.camera_max_range_m;
+  return p;
 }
 
 }  // namespace
@@ -47,14 +71,10 @@ RobotAgent::Impl::Impl(const geometry::Pose2& start, Condition condition_in,
       condition(condition_in),
       seed(seed_in),
       log(log_in),
-      policy(robot_may_ask(condition_in) ? reasoning::make_question_policy("thesis")
-                                         : reasoning::make_question_policy("never")),
+      policy(question_policy(condition_in, options_in)),
+      planning(planning_options(options_in, head)),
       pose(start),
       pipeline(pipeline_options(options_in)) {
-  planning.robot_speed_mps = options.speed_mps;
-  planning.robot_radius_m = options.radius_m;
-  planning.camera_height_m = head.mount_height_m;
-  planning.max_view_range_m = options.camera_max_range_m;
   top_z.fill = std::numeric_limits<float>::quiet_NaN();
   // The first map: a room-sized box around the start; the grid grows as the laser reaches out.
   const Eigen::Vector2d m(6.0, 6.0);

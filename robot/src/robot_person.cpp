@@ -227,8 +227,8 @@ void RobotAgent::Impl::ensure_person_travel() {
   // cells instead of being built again (reset() equals a new FmmTravelTimes).
   if (rebuild_travel || !person_travel || !pending_person_changes.empty()) forget_kept_travel();
   if (rebuild_travel || !person_travel) {
-    person_travel =
-        std::make_unique<reasoning::FmmTravelTimes>(grid, mapping::occupancy_of(nav_states));
+    person_travel = std::make_unique<reasoning::FmmTravelTimes>(
+        grid, mapping::occupancy_of(nav_states), options.travel);
   } else if (!pending_person_changes.empty()) {
     person_travel->reset(mapping::occupancy_of(nav_states));
   }
@@ -385,9 +385,8 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
   problem.elapsed_s = to.time_s - from.time_s;
   problem.desks = desk_infos();
   problem.frontiers = frontier_infos;
-  reasoning::RouteEstimationOptions eo;
-  eo.max_nodes = 20000;  // deterministic bound; a handful of desks rarely needs more
-  const reasoning::EstimationResult r = reasoning::estimate_routes(problem, *person_travel, eo);
+  const reasoning::EstimationResult r =
+      reasoning::estimate_routes(problem, *person_travel, options.estimation);
   json fields = {{"from_s", from.time_s},          {"to_s", to.time_s},
                  {"elapsed_s", problem.elapsed_s}, {"candidates", estimation_json(r.candidates)},
                  {"nodes", r.nodes_visited},       {"reason", reason_json(r.reason)}};
@@ -446,8 +445,9 @@ void RobotAgent::Impl::predict_route(double t) {
   const KeptTravelTimes travel(*person_travel, desk_cells, frontiers, kept_travel);
   const reasoning::Place person =
       reasoning::Place::point(2, snap_to_free(person_track.last()->position_m));
-  const reasoning::PredictionResult r = reasoning::predict_routes(
-      person, t - person_track.last()->time_s, desk_infos(), frontier_infos, travel);
+  const reasoning::PredictionResult r =
+      reasoning::predict_routes(person, t - person_track.last()->time_s, desk_infos(),
+                                frontier_infos, travel, options.prediction);
   json fields = {
       {"person_m", {person_track.last()->position_m.x(), person_track.last()->position_m.y()}},
       {"unseen_s", t - person_track.last()->time_s},
@@ -714,7 +714,8 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
   // sighting, which starts a route estimation when it had been out of sight).
   m.person_detected(time_s, person_m);
   RobotReply reply;
-  reply.answer = reasoning::answer_person(m.pose.position(), person_m, question, m.history);
+  reply.answer =
+      reasoning::answer_person(m.pose.position(), person_m, question, m.history, m.options.answers);
   if (reply.answer.target) reply.indicated_points_m.push_back(*reply.answer.target);
   for (int id : reply.answer.cluster_desk_ids) {
     for (std::size_t i = 0; i < m.history.searched_desk_ids.size(); ++i)

@@ -21,6 +21,12 @@
 #include "coseek/mapping/occupancy_grid.hpp"
 #include "coseek/perception/desk.hpp"
 #include "coseek/perception/rgbd_frame.hpp"
+#include "coseek/reasoning/action_planning.hpp"
+#include "coseek/reasoning/dialogue.hpp"
+#include "coseek/reasoning/fmm_travel_times.hpp"
+#include "coseek/reasoning/person_questions.hpp"
+#include "coseek/reasoning/route_estimation.hpp"
+#include "coseek/reasoning/route_prediction.hpp"
 #include "coseek/robot/conditions.hpp"
 #include "coseek/robot/messages.hpp"
 
@@ -48,6 +54,14 @@ class RobotSensors {
     return std::nullopt;
   }
 };
+
+// The robot's route estimation bound: 20000 visit orders (a handful of desks rarely needs more)
+// instead of the library's 200000; every other field keeps its in-class default.
+[[nodiscard]] inline reasoning::RouteEstimationOptions robot_estimation_defaults() {
+  reasoning::RouteEstimationOptions o;
+  o.max_nodes = 20000;
+  return o;
+}
 
 struct RobotOptions {
   // HSR-like base (thesis 5.1).
@@ -101,6 +115,20 @@ struct RobotOptions {
   // seats, shelves' overhangs), m above the floor.
   double obstacle_min_z_m = 0.35;
   double obstacle_max_z_m = 1.5;
+
+  // ---- Reasoning (thesis chapters 3-4) ----
+  // When the robot asks (reasoning::question_policy_names(): "never", "thesis"); conditions in
+  // which the robot may not ask use "never" whatever this says.
+  std::string question_policy = "thesis";
+  // The options of the reasoning library, one config section each (visit_reasoning_sections).
+  // planning's robot_speed_mps, robot_radius_m, max_view_range_m and camera_height_m are not read
+  // from here: the robot sets them from speed_mps, radius_m, camera_max_range_m and its head.
+  reasoning::RouteEstimationOptions estimation = robot_estimation_defaults();
+  reasoning::RoutePredictionOptions prediction;
+  reasoning::FmmTravelTimeOptions travel;  // the person's travel times, as the robot models them
+  reasoning::QuestionOptions questions;
+  reasoning::PersonQuestionOptions answers;  // the robot's answers to the person's questions
+  reasoning::ActionPlanningOptions planning;
 };
 
 // Every tunable field by name (doubles, ints, bools), for the `robot:` section of the YAML config
@@ -133,6 +161,80 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("approach_timeout_s", o.approach_timeout_s);
   v("obstacle_min_z_m", o.obstacle_min_z_m);
   v("obstacle_max_z_m", o.obstacle_max_z_m);
+  // Reasoning.
+  v("question_policy", o.question_policy);
+}
+
+// ---- The reasoning sections of the config (estimation, prediction, travel, questions, answers,
+// planning): each lists the fields a researcher tunes by key. Left out: what RobotOptions sets
+// (planning's speed, radius, view range, camera height), what describes the camera rather than a
+// choice (planning's frustum and head tilts), what the robot does not use (planning's voxel
+// occlusion: it plans with the grid), switches that change no result (planning.prune, the
+// trace) and wall-clock bounds (estimation.max_wall_time_s: not deterministic). A field added
+// here also goes into config/default.yaml and gets a range in sim/src/run_config.cpp.
+template <class Visitor>
+void visit_options(reasoning::RouteEstimationOptions& o, Visitor&& v) {
+  v("desk_search_time_s", o.desk_search_time_s);
+  v("desk_match_fraction", o.desk_match_fraction);
+  v("overrun_fraction", o.overrun_fraction);
+  v("max_nodes", o.max_nodes);
+  v("max_candidates", o.max_candidates);
+  v("direct_route_is_candidate", o.direct_route_is_candidate);
+}
+
+template <class Visitor>
+void visit_options(reasoning::RoutePredictionOptions& o, Visitor&& v) {
+  v("horizon_s", o.horizon_s);
+  v("branch_window_s", o.branch_window_s);
+  v("desk_search_time_s", o.desk_search_time_s);
+  v("frontier_time_s_per_m", o.frontier_time_s_per_m);
+  v("max_candidates", o.max_candidates);
+}
+
+template <class Visitor>
+void visit_options(reasoning::FmmTravelTimeOptions& o, Visitor&& v) {
+  v("walking_speed_mps", o.walking_speed_mps);
+  v("unknown_speed_mps", o.unknown_speed_mps);
+  v("same_frontier_min_stay_s", o.same_frontier_min_stay_s);
+  v("fmm_order", o.fmm_order);
+}
+
+template <class Visitor>
+void visit_options(reasoning::QuestionOptions& o, Visitor&& v) {
+  v("deviation_gap_threshold_s", o.deviation_gap_threshold_s);
+  v("open_question_when", o.open_question_when);
+}
+
+template <class Visitor>
+void visit_options(reasoning::PersonQuestionOptions& o, Visitor&& v) {
+  v("attention_range_m", o.attention_range_m);
+  v("pointing_margin_rad", o.pointing.margin_rad);
+  v("cluster_max_desks", o.clusters.max_desks);
+  v("cluster_max_gap_m", o.clusters.max_gap_m);
+}
+
+template <class Visitor>
+void visit_options(reasoning::ActionPlanningOptions& o, Visitor&& v) {
+  v("candidate_spacing_m", o.candidate_spacing_m);
+  v("min_desk_distance_m", o.min_desk_distance_m);
+  v("max_desk_distance_m", o.max_desk_distance_m);
+  v("yaw_step_rad", o.yaw_step_rad);
+  v("desk_height_m", o.desk_height_m);
+  v("travel_decay_per_s", o.travel_decay_per_s);
+  v("person_area_radius_m", o.person_area_radius_m);
+  v("person_area_fraction", o.person_area_fraction);
+  v("leave_predicted_desks", o.leave_predicted_desks);
+}
+
+// Calls f(section, visit) for each reasoning section, visit(v) calling v(key, field) per field.
+template <class F>
+void visit_reasoning_sections(RobotOptions& o, F&& f) {
+  f("estimation", [&](auto&& v) { visit_options(o.estimation, v); });
+  f("prediction", [&](auto&& v) { visit_options(o.prediction, v); });
+  f("travel", [&](auto&& v) { visit_options(o.travel, v); });
+  f("questions", [&](auto&& v) { visit_options(o.questions, v); });
+  f("answers", [&](auto&& v) { visit_options(o.answers, v); });
+  f("planning", [&](auto&& v) { visit_options(o.planning, v); });
 }
 
 // A desk the robot finished searching (its own detection; the run maps it to the true desk).

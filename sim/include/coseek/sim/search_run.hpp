@@ -64,15 +64,32 @@ void visit_run_fields(RunOptions& o, Visitor&& v) {
   v("coverage_sample_s", o.coverage_sample_s);
 }
 
-// Reads a YAML config (sections run, dialogue, person, robot; every key optional, unknown keys
-// rejected) over `base`, then applies `overrides` ("section.key=value"). Throws coseek::Error with
-// FILE:LINE:COLUMN for bad files and naming the override for bad overrides. An empty path reads
-// no file.
+// Reads a YAML config (sections run, dialogue, person, robot and the robot's reasoning sections
+// estimation, prediction, travel, questions, answers, planning; every key optional, unknown keys
+// rejected) over `base`, then applies `overrides` ("section.key=value"). Every value is checked
+// against its type and valid range (docs/experiments_cli.md lists them), then the whole against
+// the orders some pairs keep (robot.obstacle_min_z_m below robot.obstacle_max_z_m, ...). Throws
+// coseek::Error naming the key, with FILE:LINE:COLUMN for a value from the file and the override
+// for one from `overrides`. An empty path reads no file.
 [[nodiscard]] RunOptions load_run_options(const std::filesystem::path& path,
                                           const std::vector<std::string>& overrides = {},
                                           RunOptions base = {});
+// The checks of load_run_options on options built in code: throws coseek::Error naming the first
+// key out of its range.
+void validate_run_options(const RunOptions& options);
 // The effective options as YAML (the same sections; round-trips through load_run_options).
 [[nodiscard]] std::string run_options_to_yaml(const RunOptions& options);
+
+// One option of the config: "section.key", its type ("a finite number", "an integer", "true or
+// false", "one of never, thesis"), its valid range ("> 0", "in [0, 1]"; empty for booleans and
+// names) and its value in `options` as config.yaml writes it.
+struct RunOptionInfo {
+  std::string key;
+  std::string type;
+  std::string valid;
+  std::string value;
+};
+[[nodiscard]] std::vector<RunOptionInfo> describe_run_options(const RunOptions& options = {});
 
 // thesis 5.3 and issue F. Deterministic: no wall-clock figure is in here (see RunTiming).
 struct RunMetrics {
