@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <iomanip>
 #include <limits>
 #include <map>
 #include <optional>
@@ -366,9 +367,9 @@ void check_all(const RunOptions& options, const std::map<std::string, ErrorAt>* 
   }
 }
 
-// The shortest decimal text that reads back as the same double.
-std::string number_text(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+// The shortest decimal text that reads back as the same double, as config.yaml writes it (10 is
+// "1e+01": the format of the files written so far).
+std::string yaml_number(double v) {
   for (int precision = 1; precision <= 17; ++precision) {
     std::ostringstream os;
     os.precision(precision);
@@ -378,13 +379,25 @@ std::string number_text(double v) {
   return std::to_string(v);
 }
 
+// The same for messages, with whole numbers written out (360, not 3.6e+02).
+std::string number_text(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = yaml_number(v);
+  if (s.find('e') != std::string::npos && std::abs(v) >= 1.0 && std::abs(v) < 1e15) {
+    std::ostringstream os;
+    os << std::fixed << std::setprecision(0) << v;
+    s = os.str();
+  }
+  return s;
+}
+
 template <class T>
 std::string value_text(const T& ref) {
   if constexpr (std::is_same_v<T, bool>) return ref ? "true" : "false";
   if constexpr (std::is_same_v<T, std::string>) return ref;
   if constexpr (std::is_enum_v<T>) return to_string(ref);
   if constexpr (std::is_integral_v<T>) return std::to_string(ref);
-  if constexpr (std::is_floating_point_v<T>) return number_text(static_cast<double>(ref));
+  if constexpr (std::is_floating_point_v<T>) return yaml_number(static_cast<double>(ref));
 }
 
 }  // namespace

@@ -1,7 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
 #include <string>
+
+#include <yaml-cpp/yaml.h>
 
 #include "../datasets/test_dirs.hpp"
 #include "coseek/core/error.hpp"
@@ -81,6 +86,172 @@ TEST(RunConfig, BadOverridesAreNamed) {
             "--set robot.nope=1: unknown key 'nope' in section 'robot'");
   EXPECT_EQ(error_of("", {"robot.depth_stride=1.5"}),
             "--set robot.depth_stride=1.5: robot.depth_stride must be an integer, got '1.5'");
+}
+
+// Every option of every section: its key in the shipped config, and for a number a valid range.
+TEST(RunConfig, EveryNumericOptionHasARange) {
+  const std::vector<sim::RunOptionInfo> options = sim::describe_run_options();
+  const YAML::Node shipped =
+      YAML::LoadFile((fs::path(COSEEK_SOURCE_DIR) / "config" / "default.yaml").string());
+  std::set<std::string> keys;
+  for (const sim::RunOptionInfo& o : options) {
+    EXPECT_TRUE(keys.insert(o.key).second) << o.key << " twice";
+    if (o.type == "a finite number" || o.type == "an integer") {
+      EXPECT_FALSE(o.valid.empty()) << o.key << " has no range in sim/src/run_config.cpp";
+    }
+    const std::size_t dot = o.key.find('.');
+    const std::string section = o.key.substr(0, dot), key = o.key.substr(dot + 1);
+    EXPECT_TRUE(shipped[section] && shipped[section][key]) << o.key << " not in default.yaml";
+  }
+  for (const char* key : {"estimation.desk_match_fraction", "prediction.horizon_s",
+                          "travel.same_frontier_min_stay_s", "questions.deviation_gap_threshold_s",
+                          "answers.pointing_margin_rad", "planning.travel_decay_per_s"}) {
+    EXPECT_EQ(keys.count(key), 1u) << key;
+  }
+}
+
+// docs/experiments_cli.md lists every option with its range: a row "| `section.key` | range |".
+TEST(RunConfig, DocsListEveryOptionAndItsRange) {
+  std::ifstream in(fs::path(COSEEK_SOURCE_DIR) / "docs" / "experiments_cli.md");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string doc = text.str();
+  for (const sim::RunOptionInfo& o : sim::describe_run_options()) {
+    const std::size_t row = doc.find("| `" + o.key + "` |");
+    ASSERT_NE(row, std::string::npos) << o.key << " not in docs/experiments_cli.md";
+    const std::string line = doc.substr(row, doc.find('\n', row) - row);
+    const std::string valid = o.valid.empty() ? o.type : o.valid;
+    EXPECT_NE(line.find("| " + valid + " |"), std::string::npos) << line << "\nexpected " << valid;
+  }
+}
+
+TEST(RunConfig, ReasoningOptionsRoundTrip) {
+  sim::RunOptions o;
+  o.robot.question_policy = "never";
+  o.robot.estimation.desk_match_fraction = 0.15;
+  o.robot.estimation.max_nodes = 1234;
+  o.robot.prediction.branch_window_s = 1.5;
+  o.robot.travel.fmm_order = 2;
+  o.robot.questions.open_question_when = coseek::reasoning::OpenQuestionWhen::kDifferenceAtOrBelow;
+  o.robot.answers.pointing.margin_rad = 0.25;
+  o.robot.answers.clusters.max_desks = 2;
+  o.robot.planning.leave_predicted_desks = false;
+  const std::string yaml = sim::run_options_to_yaml(o);
+  EXPECT_NE(yaml.find("question_policy: never\n"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("open_question_when: difference-at-or-below\n"), std::string::npos);
+  const sim::RunOptions back = sim::load_run_options(write_config("reasoning_roundtrip", yaml));
+  EXPECT_EQ(back.robot.question_policy, "never");
+  EXPECT_EQ(back.robot.estimation.desk_match_fraction, 0.15);
+  EXPECT_EQ(back.robot.estimation.max_nodes, 1234u);
+  EXPECT_EQ(back.robot.prediction.branch_window_s, 1.5);
+  EXPECT_EQ(back.robot.travel.fmm_order, 2);
+  EXPECT_EQ(back.robot.questions.open_question_when,
+            coseek::reasoning::OpenQuestionWhen::kDifferenceAtOrBelow);
+  EXPECT_EQ(back.robot.answers.pointing.margin_rad, 0.25);
+  EXPECT_EQ(back.robot.answers.clusters.max_desks, 2);
+  EXPECT_FALSE(back.robot.planning.leave_predicted_desks);
+  EXPECT_EQ(sim::run_options_to_yaml(back), yaml);
+  // The robot's estimation bound is its own default, not the library's.
+  EXPECT_EQ(sim::RunOptions{}.robot.estimation.max_nodes, 20000u);
+  EXPECT_EQ(coseek::reasoning::RouteEstimationOptions{}.max_nodes, 200000u);
+}
+
+// Each kind of check: open and closed bounds, fractions, counts (never wrapped), names, pairs.
+TEST(RunConfig, ValuesOutOfRangeAreRefusedNamingTheKey) {
+  EXPECT_EQ(error_of("", {"robot.speed_mps=-1"}),
+            "--set robot.speed_mps=-1: robot.speed_mps must be > 0, got -1");
+  EXPECT_EQ(error_of("", {"robot.laser_rate_hz=0"}),
+            "--set robot.laser_rate_hz=0: robot.laser_rate_hz must be > 0, got 0");
+  EXPECT_EQ(error_of("", {"person.answer_error_rate=1.5"}),
+            "--set person.answer_error_rate=1.5: person.answer_error_rate must be in [0, 1], got "
+            "1.5");
+  EXPECT_EQ(error_of("", {"estimation.desk_match_fraction=0"}),
+            "--set estimation.desk_match_fraction=0: estimation.desk_match_fraction must be in "
+            "(0, 1], got 0");
+  EXPECT_EQ(error_of("", {"dialogue.sigma_log=-0.1"}),
+            "--set dialogue.sigma_log=-0.1: dialogue.sigma_log must be >= 0, got -0.1");
+  EXPECT_EQ(error_of("", {"estimation.max_nodes=-1"}),
+            "--set estimation.max_nodes=-1: estimation.max_nodes must be >= 1, got -1");
+  EXPECT_EQ(error_of("", {"travel.fmm_order=3"}),
+            "--set travel.fmm_order=3: travel.fmm_order must be in [1, 2], got 3");
+  EXPECT_EQ(error_of("", {"robot.question_policy=cost_aware"}),
+            "--set robot.question_policy=cost_aware: robot.question_policy must be one of never, "
+            "thesis, got 'cost_aware'");
+  EXPECT_EQ(error_of("", {"questions.open_question_when=sometimes"}),
+            "--set questions.open_question_when=sometimes: questions.open_question_when must be "
+            "one of difference-above, difference-at-or-below, got 'sometimes'");
+  EXPECT_EQ(error_of("", {"planning.leave_predicted_desks=yes"}),
+            "--set planning.leave_predicted_desks=yes: planning.leave_predicted_desks must be true "
+            "or false, got 'yes'");
+  EXPECT_EQ(error_of("", {"planning.min_desk_distance_m=2.5"}),
+            "--set planning.min_desk_distance_m=2.5: planning.min_desk_distance_m (2.5) must be "
+            "below planning.max_desk_distance_m (2)");
+  // The bounds themselves: closed ends are valid, and a valid value is stored.
+  const sim::RunOptions edge = sim::load_run_options(
+      "", {"robot.searched_fraction=1", "person.answer_error_rate=0", "travel.fmm_order=2",
+           "robot.radius_m=0", "robot.question_policy=never"});
+  EXPECT_EQ(edge.robot.searched_fraction, 1.0);
+  EXPECT_EQ(edge.person.answer_error_rate, 0.0);
+  EXPECT_EQ(edge.robot.travel.fmm_order, 2);
+  EXPECT_EQ(edge.robot.radius_m, 0.0);
+  EXPECT_EQ(edge.robot.question_policy, "never");
+  // A pair fixed by a later override is valid: the order is checked once everything is in.
+  EXPECT_NO_THROW((void)sim::load_run_options(
+      "", {"planning.min_desk_distance_m=2.5", "planning.max_desk_distance_m=3"}));
+}
+
+TEST(RunConfig, FileValuesOutOfRangeNameFileLineAndColumn) {
+  const fs::path rate =
+      write_config("zero_rate", "robot:\n  speed_mps: 0.3\n  camera_rate_hz: 0\n");
+  EXPECT_EQ(error_of(rate), rate.string() + ":3:19: robot.camera_rate_hz must be > 0, got 0");
+  const fs::path policy = write_config("policy", "robot:\n  question_policy: sometimes\n");
+  EXPECT_EQ(error_of(policy), policy.string() +
+                                  ":2:20: robot.question_policy must be one of never, thesis, got "
+                                  "'sometimes'");
+  const fs::path pair = write_config("pair", "robot:\n  obstacle_max_z_m: 0.2\n");
+  EXPECT_EQ(error_of(pair), pair.string() +
+                                ":2:21: robot.obstacle_min_z_m (0.35) must be below "
+                                "robot.obstacle_max_z_m (0.2)");
+  // An override after the file: the override is named.
+  EXPECT_EQ(error_of(pair, {"robot.obstacle_max_z_m=0.3"}),
+            "--set robot.obstacle_max_z_m=0.3: robot.obstacle_min_z_m (0.35) must be below "
+            "robot.obstacle_max_z_m (0.3)");
+}
+
+// Options built in code get the same checks, naming the key.
+TEST(RunConfig, ValidateNamesTheFirstBadKey) {
+  sim::RunOptions o;
+  EXPECT_NO_THROW(sim::validate_run_options(o));
+  o.robot.prediction.horizon_s = 0.0;
+  try {
+    sim::validate_run_options(o);
+    FAIL() << "no error";
+  } catch (const coseek::Error& e) {
+    EXPECT_STREQ(e.what(), "prediction.horizon_s must be > 0, got 0");
+  }
+  o = {};
+  o.robot.question_policy = "cost_aware";
+  EXPECT_THROW(sim::validate_run_options(o), coseek::Error);
+}
+
+// The robot keeps the reasoning options it was given and refuses a policy it does not know.
+TEST(RunConfig, RobotTakesItsReasoningOptions) {
+  const sim::RunOptions o =
+      sim::load_run_options("", {"estimation.desk_match_fraction=0.1",
+                                 "answers.cluster_max_desks=2", "robot.question_policy=never"});
+  const robot::RobotAgent agent({1.0, 1.0, 0.0}, robot::Condition::kBidirectional, o.robot, 1,
+                                nullptr);
+  EXPECT_EQ(agent.options().estimation.desk_match_fraction, 0.1);
+  EXPECT_EQ(agent.options().answers.clusters.max_desks, 2);
+  EXPECT_EQ(agent.options().question_policy, "never");
+  robot::RobotOptions bad = o.robot;
+  bad.question_policy = "cost_aware";
+  try {
+    (void)robot::RobotAgent({1.0, 1.0, 0.0}, robot::Condition::kBidirectional, bad, 1, nullptr);
+    FAIL() << "no error";
+  } catch (const coseek::Error& e) {
+    EXPECT_STREQ(e.what(), "robot: unknown question_policy 'cost_aware' (known: never, thesis)");
+  }
 }
 
 TEST(Conditions, NamesRoundTrip) {
