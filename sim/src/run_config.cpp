@@ -96,6 +96,12 @@ const std::map<std::string, Range>& ranges() {
       {"person.indicated_desk_radius_m", kNonNegative},
       {"person.long_unseen_s", kNonNegative},
       {"person.explore_replan_s", kNonNegative},
+      {"person.notice_probability", kProbability},
+      {"person.memory_mean_s", kNonNegative},
+      {"person.raised_notice_probability", kProbability},
+      {"person.never_ask_probability", kProbability},
+      {"person.ask_back_spread", {0.0, 0.5, false, false}},
+      {"person.detour_max_m", kNonNegative},
       // robot
       {"robot.speed_mps", kPositive},
       {"robot.turn_rate_rad_s", kPositive},
