@@ -60,22 +60,26 @@ person:
   # helped most when the robot had been out of sight).
   long_unseen_s: 60.0
   explore_replan_s: 2.0         # least time between two exploration goals
-  # What it knows of the room (docs/person_model.md, "Walking"): false = it plans on the walls and
-  # furniture it has seen, the rest taken as open floor (a person new to the office)
-  knows_floor_plan: true
-  # Attention and memory: the chance it notices a robot search it has in view (one draw per visit)
-  # and the mean time it keeps a belief about the robot (exponential; 0 = never forgets)
-  notice_probability: 1.0
-  memory_mean_s: 0.0
-  # thesis 5.4 hypothesis, off: allowed to ask, it watches the robot more
+  # What it knows of the room (docs/person_model.md, "Walking"): it plans on the walls and
+  # furniture it has seen, the rest taken as open floor (the thesis's participants entered the VR
+  # office for the first time); true = plans on the true floor plan
+  knows_floor_plan: false
+  # Attention and memory (assumptions, docs/person_model.md): a person busy searching notices 4 in
+  # 5 of the robot searches it has in view (one draw per visit), and keeps what it believes about
+  # the robot for 3 minutes on average (exponential; a search task lasts about 2.5 min)
+  notice_probability: 0.8
+  memory_mean_s: 180.0
+  # thesis 5.4 hypothesis, off: allowed to ask, people watch the robot more
   asking_raises_attention: false
   raised_notice_probability: 1.0
-  # Traits per trial (own seeded stream): never asks of its own accord (thesis 5.4: some
-  # refrained), spread of its ask-back probability, most it walks out of its way to ask
-  never_ask_probability: 0.0
-  ask_back_spread: 0.0
-  detour_max_m: 0.0
-  rechoose_after_dialogue: false  # thesis 5.4: picks a closer target after asking
+  # Traits per trial (own seeded stream): 1 in 5 never asks of its own accord (thesis 5.4: "some
+  # participants refrained from asking questions"; assumed share), the ask-back probability
+  # varies by +-0.25 between people (assumed), and a person walks up to 0-5 m out of its way to
+  # ask (uniform; thesis 5.4: some did not ask "due to the robot's distance"; assumed bound)
+  never_ask_probability: 0.2
+  ask_back_spread: 0.25
+  detour_max_m: 5.0
+  rechoose_after_dialogue: true  # thesis 5.4: picks a target closer to where it stands after asking
 
 # ---- robot: the robot agent (sim/robot_agent.hpp) ----
 robot:

@@ -148,6 +148,7 @@ TEST(PersonModel, NoticesARobotSearchInViewWithItsAttentionProbability) {
 TEST(PersonModel, ForgetsWhatItSawAfterAnExponentialTime) {
   const Scene s = three_desks();
   PersonOptions o;
+  o.notice_probability = 1.0;
   o.memory_mean_s = 20.0;
   o.other_choice_probability = 0.0;
   double sum_s = 0.0;
@@ -237,6 +238,7 @@ TEST(PersonModel, WalksTowardARobotBeyondAttentionRangeToAsk) {
   RobotAppearance r;
   r.pose = {10.0, 1.0, geometry::kPi};  // 9.05 m away, in view
   PersonOptions o;
+  o.never_ask_probability = 0.0;
   o.detour_max_m = 100.0;
   o.view_range_m = 12.0;
   EventLog log;

@@ -58,12 +58,12 @@ struct PersonOptions {
   // ---- What it knows of the room (docs/person_model.md, "Walking") ----
   // false: it plans its walks on the walls and furniture it has seen, the rest taken as open
   // floor, and meets an obstacle when it sees it (or walks into it); true: on the true floor plan.
-  bool knows_floor_plan = true;
+  bool knows_floor_plan = false;
   // ---- Attention and memory ("Beliefs about the robot") ----
   // Chance that it notices a robot search it has in view (drawn once per visit of the robot to a
   // desk), and the mean time it keeps a belief about the robot (exponential; 0 = never forgets).
-  double notice_probability = 1.0;
-  double memory_mean_s = 0.0;
+  double notice_probability = 0.8;
+  double memory_mean_s = 180.0;
   // thesis 5.4 hypothesis, off by default: allowed to ask, it watches the robot more and notices
   // its searches with this probability instead.
   bool asking_raises_attention = false;
@@ -73,11 +73,11 @@ struct PersonOptions {
   // spread of its ask-back probability (uniform, ask_back_probability +- this), and the most it
   // walks out of its way toward a robot it sees beyond attention range to ask (uniform in
   // [0, this]).
-  double never_ask_probability = 0.0;
-  double ask_back_spread = 0.0;
-  double detour_max_m = 0.0;
+  double never_ask_probability = 0.2;
+  double ask_back_spread = 0.25;
+  double detour_max_m = 5.0;
   // thesis 5.4: after a dialogue it chooses its next target again from where it stands.
-  bool rechoose_after_dialogue = false;
+  bool rechoose_after_dialogue = true;
 };
 
 // Every tunable field by name, for the `person:` section of the YAML config and `--set`. A field
