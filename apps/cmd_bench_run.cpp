@@ -37,7 +37,7 @@ const coseek::app::CommandRegistration kBenchRun{
     "share per stage)",
     [](CLI::App& sub) -> coseek::app::RunFn {
       struct Args {
-        std::string scene = "office";
+        std::string scene = "thesis_office";
         std::vector<std::string> conditions{"none", "robot_only", "human_only", "bidirectional"};
         int seeds = 2;
         std::uint64_t first_seed = 1;
@@ -45,7 +45,7 @@ const coseek::app::CommandRegistration kBenchRun{
         std::vector<std::string> sets;
       };
       auto a = std::make_shared<Args>();
-      sub.add_option("--scene", a->scene, "scene (default office)");
+      sub.add_option("--scene", a->scene, "scene (default thesis_office)");
       sub.add_option("--conditions", a->conditions, "conditions to time (default the four)")
           ->delimiter(',');
       sub.add_option("--seeds", a->seeds, "seeds per condition (default 2)")

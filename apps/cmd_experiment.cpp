@@ -55,7 +55,7 @@ const coseek::app::CommandRegistration kExperiment{
     "summary.json, summary.md and box plots",
     [](CLI::App& sub) -> coseek::app::RunFn {
       struct Args {
-        std::string scene = "office";
+        std::string scene = "thesis_office";
         std::string conditions = "all";
         std::string out;
         std::string shard;
@@ -65,7 +65,7 @@ const coseek::app::CommandRegistration kExperiment{
         sim::ExperimentOptions options;
       };
       auto a = std::make_shared<Args>();
-      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default office)");
+      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default thesis_office)");
       sub.add_option("--trials", a->options.trials, "trials per condition (default 21)")
           ->check(CLI::Range(1, 1000000));
       sub.add_option("--conditions", a->conditions,

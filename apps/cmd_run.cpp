@@ -31,7 +31,7 @@ const coseek::app::CommandRegistration kRun{
     "communication condition",
     [](CLI::App& sub) -> coseek::app::RunFn {
       struct Args {
-        std::string scene = "office";
+        std::string scene = "thesis_office";
         std::string condition = "bidirectional";
         std::uint64_t seed = 1;
         std::string out = "out/run";
@@ -40,7 +40,7 @@ const coseek::app::CommandRegistration kRun{
         double time_cap_s = -1.0;
       };
       auto a = std::make_shared<Args>();
-      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default office)");
+      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default thesis_office)");
       sub.add_option("--condition", a->condition,
                      "communication condition: " + condition_names() + " (default bidirectional)");
       sub.add_option("--seed", a->seed, "trial seed: apples, person, noise (default 1)");

@@ -158,7 +158,7 @@ TEST(SceneCli, GenerateWritesValidScene) {
 TEST(SceneCli, ListShippedScenes) {
   const CliRun r = run("scene list");
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_EQ(r.output, "lab\noffice\nopen_plan\n");
+  EXPECT_EQ(r.output, "lab\noffice\nopen_plan\nthesis_office\n");
 }
 
 }  // namespace
