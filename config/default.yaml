@@ -99,3 +99,8 @@ robot:
   approach_timeout_s: 30.0      # gives up walking to the person (1 m/s against 0.3 m/s)
   obstacle_min_z_m: 0.35        # voxel band added to the laser plane (0.3 m): chair seats, desk tops
   obstacle_max_z_m: 1.5         # up to the HSR's height while driving
+  # Body (docs/robot_agent.md, "Body"): HSR's published dimensions, a 430 mm base diameter and
+  # 1005 mm height with the torso down (its head camera sits near the top, robot::HeadOptions).
+  # The band above ends at body_height_m; the cylinder is checked with FCL against the voxel map.
+  body_radius_m: 0.215          # HSR: 430 mm diameter (within the planner's 0.25 m inflation)
+  body_height_m: 1.0            # HSR: 1.005 m, torso down

@@ -672,7 +672,7 @@ class PersonArea {
 std::pair<double, Cell> nearest_reachable_cell(const PlanningContext& ctx,
                                                const mapping::Frontier& f) {
   const geometry::Grid2& g = ctx.map.grid();
-  const geometry::FootprintChecker* footprint = ctx.input.footprint;
+  const geometry::BodyCheck* footprint = ctx.input.footprint;
   double tf = geometry::kInfiniteTime;
   Cell at{};
   for (const Cell& c : f.cells) {

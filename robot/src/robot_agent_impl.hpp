@@ -23,6 +23,7 @@
 #include "coseek/core/stopwatch.hpp"
 #include "coseek/geometry/travel_time_field.hpp"
 #include "coseek/mapping/height_slice.hpp"
+#include "coseek/mapping/voxel_body.hpp"
 #include "coseek/perception/color_detector.hpp"
 #include "coseek/perception/desk_detector.hpp"
 #include "coseek/perception/map_pipeline.hpp"
@@ -167,6 +168,9 @@ struct RobotAgent::Impl {
   std::unique_ptr<mapping::HeightSlice> obstacle_band;  // what the laser plane misses
   geometry::Grid2 grid;                                 // current occupancy grid
   std::vector<std::uint8_t> nav_states;                 // laser states + obstacle band
+  // The body against the voxel map (FCL) for plan_action's viewpoints and frontier goals; made
+  // at the first decision (robot_navigation.cpp).
+  std::unique_ptr<mapping::VoxelBodyChecker> body_check;
   GridLayer<float> top_z;                 // highest depth point in the desk band (NaN: none)
   GridLayer<std::uint8_t> plane_in_view;  // the desk-top plane was inside a camera frustum
   mapping::LabelMap labels;

@@ -136,6 +136,16 @@ void RobotAgent::Impl::decide(double t, RobotStepResult& result) {
   input.robot_m = pose.position();
   input.speeds = &robot_speeds;  // the same inflated map of the same states as labels
   input.viewpoint_cache = &viewpoint_cache;
+  // The body against the voxel map for viewpoints and frontier goals: the inflated map blocks
+  // every cell where it collides (docs/robot_agent.md, "Body"); this keeps the goals exact.
+  if (!body_check) {
+    mapping::VoxelBodyOptions bo;
+    bo.radius_m = options.body_radius_m;
+    bo.bottom_z_m = options.obstacle_min_z_m;
+    bo.top_z_m = options.body_height_m;
+    body_check = std::make_unique<mapping::VoxelBodyChecker>(pipeline.voxel_map(), bo);
+  }
+  input.footprint = body_check.get();
   reasoning::PlannedAction next = reasoning::plan_action(input, planning);
   ++counters.decisions;
   const bool same = action && next.kind == action->kind && next.target_id == action->target_id &&

@@ -89,7 +89,9 @@ bool RobotAgent::Impl::sync_grid() {
   const geometry::Grid2& g = pipeline.occupancy().grid();
   if (g == grid) return false;
   grid = g;
-  const mapping::HeightSliceOptions band{options.obstacle_min_z_m, options.obstacle_max_z_m};
+  // Voxels above the body pass over it: the band ends at its top (docs/robot_agent.md, "Body").
+  const mapping::HeightSliceOptions band{options.obstacle_min_z_m,
+                                         std::min(options.obstacle_max_z_m, options.body_height_m)};
   if (!obstacle_band) {
     obstacle_band =
         std::make_unique<mapping::HeightSlice>(g, pipeline.voxel_map().resolution_m(), band);

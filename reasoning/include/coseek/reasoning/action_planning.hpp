@@ -119,8 +119,10 @@ struct PlanningInput {
   const mapping::LabelMap* map = nullptr;  // states, desk ids and coverage
   std::vector<mapping::Frontier> frontiers;
   Eigen::Vector2d robot_m = Eigen::Vector2d::Zero();
-  // Optional exact footprint check against the scene's boxes, on top of the inflated grid.
-  const geometry::FootprintChecker* footprint = nullptr;
+  // Optional exact body check on top of the inflated grid, for viewpoint candidates and frontier
+  // goal cells: geometry::FootprintChecker against a scene's boxes, or
+  // mapping::VoxelBodyChecker against the robot's own voxel map (what the robot agent sets).
+  const geometry::BodyCheck* footprint = nullptr;
   // Optional 3D occlusion: with a voxel map, a desk cell is in line of sight when the 3D segment
   // from the camera to the point above its desk top crosses no occupied voxel (the 2D grid is
   // then not used for line of sight); without one, the occupancy grid's cells on the segment.

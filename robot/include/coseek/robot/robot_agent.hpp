@@ -101,6 +101,12 @@ struct RobotOptions {
   // seats, shelves' overhangs), m above the floor.
   double obstacle_min_z_m = 0.35;
   double obstacle_max_z_m = 1.5;
+  // Body (HSR-like, docs/robot_agent.md "Body"): an upright cylinder of body_radius_m from
+  // obstacle_min_z_m to body_height_m, checked with FCL against the robot's voxel map for
+  // viewpoints and frontier goals; the obstacle band above stops at body_height_m (what is
+  // higher passes over the body). The head camera's height is robot::HeadOptions'.
+  double body_radius_m = 0.215;
+  double body_height_m = 1.0;
 };
 
 // Every tunable field by name (doubles, ints, bools), for the `robot:` section of the YAML config
@@ -133,6 +139,8 @@ void visit_options(RobotOptions& o, Visitor&& v) {
   v("approach_timeout_s", o.approach_timeout_s);
   v("obstacle_min_z_m", o.obstacle_min_z_m);
   v("obstacle_max_z_m", o.obstacle_max_z_m);
+  v("body_radius_m", o.body_radius_m);
+  v("body_height_m", o.body_height_m);
 }
 
 // A desk the robot finished searching (its own detection; the run maps it to the true desk).
