@@ -129,6 +129,8 @@ const std::map<std::string, Range>& ranges() {
       {"robot.approach_timeout_s", kNonNegative},
       {"robot.obstacle_min_z_m", kNonNegative},
       {"robot.obstacle_max_z_m", kPositive},
+      {"robot.body_radius_m", kPositive},
+      {"robot.body_height_m", kPositive},
       // estimation (thesis 3.3.1)
       {"estimation.desk_search_time_s", kNonNegative},
       {"estimation.desk_match_fraction", kFractionAboveZero},
