@@ -17,7 +17,11 @@ dialogue:
   # Set from a 21-trial office experiment with the first guesses (7.0, 11.0, 12.0, 10.0 s), whose
   # measured approach + talk means were 8.2, 10.8 and 11.1 s: each raised by its shortfall.
   robot_asks_mean_s: 8.0                 # 9.21 s minus the robot's typical approach (about 1 s)
-  person_asks_mean_s: 13.5               # 13.3 s; the person asks from where it stands
+  # Person-to-robot: 13.3 s including the robot's approach after the call (thesis 4.2). The
+  # thesis's typical approach is 13.3 s minus 11.9 s = 1.4 s: its person-to-robot dialogues in the
+  # bidirectional condition (11.9 s) mostly followed the robot's own question, the robot already
+  # there, and one-way participants called when they met the robot on their way (5.4).
+  person_asks_mean_s: 11.9               # 13.3 s minus the typical approach (1.4 s)
   robot_asks_bidirectional_mean_s: 18.0  # bidirectional mean 17.8 s (15.9 s robot-to-person,
   person_asks_bidirectional_mean_s: 16.0 # 11.9 s person-to-robot, 23.7 s when both ask)
   sigma_log: 0.35                        # spread; the thesis reports means only

@@ -95,7 +95,9 @@ RobotStepResult RobotAgent::step(double time_s, double dt_s, RobotSensors& senso
   // Prediction runs inside decide() and counts as reasoning: navigation gets the rest, so that
   // the stages add up.
   const double reasoning_before_s = m.timing.reasoning_s;
-  if (!m.talking) {
+  if (!m.talking && m.call) {
+    m.come_to_caller(time_s, dt_s);  // thesis 4.2: called, the robot stops what it does
+  } else if (!m.talking) {
     if (m.path_blocked()) {
       m.decide_now = true;
       m.decide_reason = DecisionTrigger::kPathBlocked;
@@ -158,6 +160,20 @@ const char* to_string(RobotActivity activity) {
   return "idle";
 }
 
+const char* to_string(CallState state) {
+  switch (state) {
+    case CallState::kNone:
+      return "none";
+    case CallState::kComing:
+      return "coming";
+    case CallState::kFacing:
+      return "facing";
+    case CallState::kGaveUp:
+      return "gave-up";
+  }
+  return "none";
+}
+
 const char* to_string(QuestionTopic topic) {
   return topic == QuestionTopic::kEstimation ? "estimation" : "prediction";
 }
@@ -186,6 +202,8 @@ const char* to_string(DecisionTrigger trigger) {
       return "person-intention";
     case DecisionTrigger::kDeskSearched:
       return "desk-searched";
+    case DecisionTrigger::kPersonCalled:
+      return "person-called";
   }
   return "periodic";
 }

@@ -31,6 +31,8 @@
 #include "coseek/reasoning/fmm_travel_times.hpp"
 #include "coseek/reasoning/person_questions.hpp"
 #include "coseek/reasoning/question_policy.hpp"
+#include "coseek/reasoning/route_estimation.hpp"
+#include "coseek/reasoning/route_prediction.hpp"
 #include "coseek/robot/head.hpp"
 #include "coseek/robot/robot_agent.hpp"
 #include "path_follower.hpp"
@@ -101,6 +103,7 @@ enum class DecisionTrigger {
   kAnswerHeard,
   kPersonIntention,
   kDeskSearched,
+  kPersonCalled,  // the call for the robot's attention is over (the person asked)
 };
 [[nodiscard]] const char* to_string(DecisionTrigger trigger);  // "start", "periodic", ...
 
@@ -137,6 +140,41 @@ struct RobotDialogue {
     return t - std::max(last_question_s, last_dialogue_end_s);
   }
 };
+
+// The person's call for the robot's attention while the robot comes (thesis 4.2, 4.3.1).
+struct PersonCall {
+  Eigen::Vector2d person_m = Eigen::Vector2d::Zero();  // where the person called from and waits
+  double called_s = 0.0;
+  CallState state = CallState::kComing;
+  double next_plan_s = 0.0;  // no path yet: planned again at the decision rate
+};
+
+// An estimated route the robot wrote into its map (a unique candidate, or the one an answer
+// selected) that passes through the unknown: when one of its frontiers vanishes, the passage is
+// estimated again inside the newly known area (thesis 3.3.1, robot_person.cpp).
+struct StoredEstimation {
+  reasoning::RouteCandidate candidate;
+  reasoning::Place origin, destination;
+  double from_s = 0.0, to_s = 0.0;  // the sightings it is about
+  std::set<int> desks_then;         // desk ids known when it was estimated
+};
+
+// thesis 3.3.1 (end): the re-estimation of a stored route one of whose passage frontiers is no
+// longer among `frontiers` (the current ones): the passage again with the desks of the newly known
+// area (those not known when the route was estimated) and the current frontiers
+// (reasoning::reestimate_after_vanished), spliced back into the route.
+struct Reestimation {
+  int vanished_frontier = 0;
+  std::vector<reasoning::DeskInfo> area_desks;
+  std::optional<reasoning::ReestimationProblem> problem;
+  std::optional<reasoning::EstimationResult> sub;  // none: no stay to estimate
+  std::vector<reasoning::RouteCandidate> spliced;  // the stored route with its passage replaced
+};
+// nullopt while every frontier the route passes through still exists (robot_person.cpp).
+[[nodiscard]] std::optional<Reestimation> reestimate_stored(
+    const StoredEstimation& stored, const std::vector<reasoning::DeskInfo>& desks,
+    const std::vector<reasoning::FrontierInfo>& frontiers,
+    const reasoning::TravelTimeOracle& travel, const reasoning::RouteEstimationOptions& options);
 
 struct RobotAgent::Impl {
   Impl(const geometry::Pose2& start, Condition condition, const RobotOptions& options,
@@ -261,6 +299,23 @@ struct RobotAgent::Impl {
   void aim(double t, double dt);
   [[nodiscard]] bool path_blocked() const;
   void reached_goal(double t);
+
+  // ---- the person's call (thesis 4.2, 4.3.1, 4.3.3) ----
+  std::optional<PersonCall> call;
+  void come_to_caller(double t, double dt);  // robot_navigation.cpp
+
+  // ---- vanished frontiers (thesis 3.3.1 and 3.3.2, their ends; robot_person.cpp) ----
+  std::vector<StoredEstimation> stored_estimations;
+  // The unique prediction last written (or the one an answer selected), from reflected_from_s.
+  std::optional<reasoning::PredictionCandidate> reflected_prediction;
+  void store_estimation(const StoredEstimation& stored);
+  void reestimate_vanished(double t);
+  [[nodiscard]] bool restart_vanished_prediction(double t, const reasoning::Place& person,
+                                                 const reasoning::TravelTimeOracle& travel);
+  void settle_estimation(double t, const char* type, const reasoning::Place& origin,
+                         const reasoning::Place& destination, double from_s, double to_s,
+                         const std::vector<reasoning::RouteCandidate>& candidates,
+                         nlohmann::json fields);
 };
 
 }  // namespace coseek::robot

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "coseek/geometry/angles.hpp"
 #include "robot_agent_impl.hpp"
@@ -226,6 +228,89 @@ void RobotAgent::Impl::aim(double t, double dt) {
   const double step = options.head_rate_rad_s * dt;
   pan_rad += clamp_step(want_pan - pan_rad, step);
   tilt_rad += clamp_step(want_tilt - tilt_rad, step);
+}
+
+// thesis 4.2, 4.3.3: called by the person, the robot drives to it (the person waits where it
+// called) until within 0.8 x ask_distance_m (the margin of the question approach), then turns the
+// base to face it; after approach_timeout_s without getting there it gives up.
+void RobotAgent::Impl::come_to_caller(double t, double dt) {
+  PersonCall& c = *call;
+  if (c.state != CallState::kComing) return;  // there, or given up: waits for the question
+  const double waited_s = t - c.called_s;
+  const double distance = (c.person_m - pose.position()).norm();
+  if (waited_s > options.approach_timeout_s) {
+    route.clear();
+    c.state = CallState::kGaveUp;
+    event(t, "call-given-up",
+          {{"person_m", {c.person_m.x(), c.person_m.y()}},
+           {"distance_m", distance},
+           {"reason",
+            {{"rule", "approach-timeout"},
+             {"thesis", "4.3.1"},
+             {"detail", "the robot did not get to the person in time: it is asked from here"},
+             {"value", waited_s},
+             {"threshold", options.approach_timeout_s}}}});
+    return;
+  }
+  if (distance > 0.8 * options.ask_distance_m) {
+    if (!route.active() && t + 1e-9 >= c.next_plan_s) {
+      // The person's body is an obstacle on the robot's inflated map: the goal is the cell within
+      // 0.8 x ask_distance_m of the person that the robot reaches first (a field from the robot),
+      // else the passable cell nearest to the person (a path to it may open as the map grows).
+      std::optional<Cell> goal;
+      if (grid.size() != 0) {
+        geometry::FieldSources from;
+        from.points.push_back(pose.position());
+        geometry::TravelTimeOptions fo;
+        fo.crop_to_passable = true;
+        const geometry::TravelTimeField field(robot_speeds, from, fo);
+        const Cell pc = grid.cell_of(c.person_m);
+        const double reach = 0.8 * options.ask_distance_m / grid.resolution;
+        const int r = static_cast<int>(std::ceil(options.ask_distance_m / grid.resolution));
+        double best_time = std::numeric_limits<double>::infinity();
+        double best_near = std::numeric_limits<double>::infinity();
+        std::optional<Cell> nearest;
+        for (int dy = -r; dy <= r; ++dy) {
+          for (int dx = -r; dx <= r; ++dx) {
+            const Cell cell{pc.x + dx, pc.y + dy};
+            const double d = std::hypot(dx, dy);
+            if (d > r || !robot_speeds.passable(cell)) continue;
+            if (d < best_near) best_near = d, nearest = cell;
+            const double time_s = field.time_at(cell);
+            if (d <= reach && time_s < best_time) best_time = time_s, goal = cell;
+          }
+        }
+        if (!goal) goal = nearest;
+      }
+      if (goal) plan_path_to(grid.center_of(*goal));
+      c.next_plan_s = t + 1.0 / options.decision_rate_hz;
+    }
+    if (route.active()) {
+      // A blocked path is planned again at once (the map changed under it).
+      if (route.drive(pose, distance_m, options.speed_mps * dt, options.turn_rate_rad_s * dt, grid,
+                      robot_speeds)) {
+        route.clear();
+        c.next_plan_s = t;
+        ++counters.replans;
+      }
+      if ((pose.position() - path_taken.back()).norm() >= 0.1)
+        path_taken.push_back(pose.position());
+      if (route.finished()) route.clear();
+    }
+    // Still too far (a path that ends short of the person is tried again at the decision rate).
+    if ((c.person_m - pose.position()).norm() > options.ask_distance_m || route.active()) return;
+  }
+  route.clear();
+  const Eigen::Vector2d to = c.person_m - pose.position();
+  const double err = geometry::angle_difference(std::atan2(to.y(), to.x()), pose.yaw);
+  pose.yaw = geometry::wrap_angle(pose.yaw + clamp_step(err, options.turn_rate_rad_s * dt));
+  if (std::abs(err) > options.turn_rate_rad_s * dt) return;
+  c.state = CallState::kFacing;
+  event(t, "caller-reached",
+        {{"person_m", {c.person_m.x(), c.person_m.y()}},
+         {"distance_m", (c.person_m - pose.position()).norm()},
+         {"yaw_rad", pose.yaw},
+         {"approach_s", waited_s}});
 }
 
 }  // namespace coseek::robot

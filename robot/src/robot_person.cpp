@@ -271,7 +271,8 @@ void RobotAgent::Impl::forget_kept_travel() {
 
 void RobotAgent::Impl::person_detected(double t, const Eigen::Vector2d& p) {
   ++counters.person_sightings;
-  const std::optional<PersonSighting> before = person_track.add(t, p, talking);
+  // A person waiting for the robot it called stands still to talk, not to search.
+  const std::optional<PersonSighting> before = person_track.add(t, p, talking || call.has_value());
   if (!before) {
     event(t, "person-seen", {{"position_m", {p.x(), p.y()}}, {"first", true}});
     observe_person_searching(t, p);
@@ -391,38 +392,177 @@ void RobotAgent::Impl::estimate_route(double t, const PersonSighting& from,
   json fields = {{"from_s", from.time_s},          {"to_s", to.time_s},
                  {"elapsed_s", problem.elapsed_s}, {"candidates", estimation_json(r.candidates)},
                  {"nodes", r.nodes_visited},       {"reason", reason_json(r.reason)}};
-  if (r.candidates.size() == 1) {
-    const auto u = reasoning::reflect_estimation(labels, problem.origin, problem.destination,
-                                                 r.candidates, *person_travel);
+  settle_estimation(t, "estimation", problem.origin, problem.destination, from.time_s, to.time_s,
+                    r.candidates, std::move(fields));
+}
+
+// The outcome of an estimation (thesis 3.3.1, 4.1.1), logged as `type`: a unique candidate is
+// written into the map and its desks held searched by the person (and kept when it passes
+// through the unknown, for a vanished frontier); with several, the desks on all of them are held
+// and the question policy may ask.
+void RobotAgent::Impl::settle_estimation(double t, const char* type, const reasoning::Place& origin,
+                                         const reasoning::Place& destination, double from_s,
+                                         double to_s,
+                                         const std::vector<reasoning::RouteCandidate>& candidates,
+                                         json fields) {
+  if (candidates.size() == 1) {
+    const auto u =
+        reasoning::reflect_estimation(labels, origin, destination, candidates, *person_travel);
     fields["written"] = u.written;
     fields["reflect"] = reason_json(u.reason);
-    event(t, "estimation", fields);
-    hold_desk_stops(r.candidates[0].stops());
+    event(t, type, fields);
+    hold_desk_stops(candidates[0].stops());
+    store_estimation({candidates[0], origin, destination, from_s, to_s, {}});
     return;
   }
-  if (r.candidates.empty()) {
-    event(t, "estimation", fields);
+  if (candidates.empty()) {
+    event(t, type, fields);
     return;
   }
   // Every candidate fits the elapsed time (thesis 3.3.1): a desk on all of them was searched
   // whichever is true. Only those are marked; the rest stays open (4.1.1: writing every candidate
   // would take too much from the robot) until an answer selects one.
-  const std::vector<int> common = desks_on_every_route(r.candidates);
+  const std::vector<int> common = desks_on_every_route(candidates);
   fields["common_desks"] = common;
   for (const int id : common) hold_person_desk(id);
   mark_person_desks();
-  const reasoning::QuestionDecision q = policy->on_estimation(r.candidates);
+  const reasoning::QuestionDecision q = policy->on_estimation(candidates);
   fields["question_decision"] = reason_json(q.reason);
-  event(t, "estimation", fields);
+  event(t, type, fields);
   if (!q.question) return;
   PendingQuestion pq;
-  pq.question = {*q.question, from.time_s, to.time_s};
+  pq.question = {*q.question, from_s, to_s};
   pq.about = QuestionTopic::kEstimation;
-  pq.estimation = r.candidates;
-  pq.origin = problem.origin;
-  pq.destination = problem.destination;
+  pq.estimation = candidates;
+  pq.origin = origin;
+  pq.destination = destination;
   pq.reason = reason_json(q.reason);
   offer_question(t, std::move(pq));
+}
+
+// Keeps a written route that passes through the unknown, with the desks known now (those found
+// later lie in the area that was unknown then).
+void RobotAgent::Impl::store_estimation(const StoredEstimation& stored) {
+  if (!stored.candidate.through_unknown() || stored.candidate.stay_time_s <= 0.0) return;
+  StoredEstimation s = stored;
+  for (const perception::Desk& d : desks) s.desks_then.insert(d.id);
+  stored_estimations.push_back(std::move(s));
+}
+
+std::optional<Reestimation> reestimate_stored(const StoredEstimation& stored,
+                                              const std::vector<reasoning::DeskInfo>& desks,
+                                              const std::vector<reasoning::FrontierInfo>& frontiers,
+                                              const reasoning::TravelTimeOracle& travel,
+                                              const reasoning::RouteEstimationOptions& options) {
+  std::set<int> live;
+  for (const reasoning::FrontierInfo& f : frontiers)
+    if (f.exists) live.insert(f.id);
+  std::optional<int> vanished;
+  for (const reasoning::RouteStep& step : stored.candidate.steps) {
+    if (!step.is_passage()) continue;
+    if (!live.count(step.at.id)) {
+      vanished = step.at.id;
+    } else if (!live.count(step.exit->id)) {
+      vanished = step.exit->id;
+    }
+    if (vanished) break;
+  }
+  if (!vanished) return std::nullopt;
+  Reestimation r;
+  r.vanished_frontier = *vanished;
+  for (const reasoning::DeskInfo& d : desks)
+    if (!stored.desks_then.count(d.id)) r.area_desks.push_back(d);
+  r.problem = reasoning::reestimation_problem(stored.candidate, *vanished, r.area_desks, frontiers);
+  r.sub = reasoning::reestimate_after_vanished(stored.candidate, *vanished, r.area_desks, frontiers,
+                                               travel, options);
+  if (r.problem && r.sub)
+    r.spliced = reasoning::splice_reestimation(stored.candidate, *r.problem, *r.sub, travel);
+  return r;
+}
+
+// thesis 3.3.1 (end): a frontier a stored route passed through vanished (the map grew over it):
+// the passage is estimated again within the newly known area, with its stay time as the elapsed
+// time and the vanished frontier as the destination, and the route with the passage replaced is
+// settled as an estimation is. Runs before a prediction, on the frontiers ensure_person_travel()
+// has just taken.
+void RobotAgent::Impl::reestimate_vanished(double t) {
+  if (stored_estimations.empty() || !person_travel) return;
+  for (std::size_t i = 0; i < stored_estimations.size();) {
+    const auto t0 = Clock::now();
+    reasoning::RouteEstimationOptions eo;
+    eo.max_nodes = 20000;  // as estimate_route
+    const std::optional<Reestimation> r =
+        reestimate_stored(stored_estimations[i], desk_infos(), frontier_infos, *person_travel, eo);
+    if (!r) {
+      ++i;
+      continue;
+    }
+    const StoredEstimation st = std::move(stored_estimations[i]);
+    stored_estimations.erase(stored_estimations.begin() + static_cast<std::ptrdiff_t>(i));
+    ++counters.estimations;
+    json area_ids = json::array();
+    for (const reasoning::DeskInfo& d : r->area_desks) area_ids.push_back(d.id);
+    json fields = {{"from_s", st.from_s},
+                   {"to_s", st.to_s},
+                   {"vanished_frontier", r->vanished_frontier},
+                   {"stored", estimation_json({st.candidate})},
+                   {"area_desks", area_ids},
+                   {"candidates", estimation_json(r->spliced)}};
+    if (r->problem) {
+      fields["elapsed_s"] = r->problem->problem.elapsed_s;
+      fields["sub_origin"] = reasoning::to_string(r->problem->problem.origin);
+      fields["sub_destination"] = reasoning::to_string(r->problem->problem.destination);
+    }
+    if (!r->sub) {
+      event(t, "re-estimation", fields);
+      timing.reasoning_s += seconds_since(t0);
+      continue;
+    }
+    fields["sub_candidates"] = estimation_json(r->sub->candidates);
+    fields["nodes"] = r->sub->nodes_visited;
+    fields["reason"] = reason_json(r->sub->reason);
+    refresh_labels();
+    settle_estimation(t, "re-estimation", st.origin, st.destination, st.from_s, st.to_s, r->spliced,
+                      std::move(fields));
+    timing.reasoning_s += seconds_since(t0);
+  }
+}
+
+// thesis 3.3.2 (end): while the person is unseen, a written prediction whose first stop was a
+// frontier that vanished restarts at the desk or frontier nearest to that frontier, reached from
+// the last sighting (reasoning::restart_after_vanished); the restarted route is written instead.
+// False when there is nothing to restart (the normal prediction runs).
+bool RobotAgent::Impl::restart_vanished_prediction(double t, const reasoning::Place& person,
+                                                   const reasoning::TravelTimeOracle& travel) {
+  if (!reflected_prediction || reflected_prediction->stops.empty()) return false;
+  const reasoning::Place& first = reflected_prediction->stops.front();
+  if (first.kind != reasoning::Place::Kind::kFrontier) return false;
+  for (const mapping::Frontier& f : frontiers)
+    if (f.id == first.id) return false;
+  const double unseen_s = t - person_track.last()->time_s;
+  const reasoning::PredictionResult r = reasoning::restart_after_vanished(
+      *reflected_prediction, person, unseen_s, desk_infos(), frontier_infos, travel);
+  json fields = {
+      {"person_m", {person_track.last()->position_m.x(), person_track.last()->position_m.y()}},
+      {"unseen_s", unseen_s},
+      {"vanished_frontier", first.id},
+      {"stored", prediction_json({*reflected_prediction})},
+      {"horizon_s", r.horizon_s},
+      {"candidates", prediction_json(r.candidates)},
+      {"reason", reason_json(r.reason)}};
+  reflected_prediction.reset();
+  if (r.candidates.empty()) {
+    event(t, "prediction-restart", fields);
+    return false;
+  }
+  labels.clear_coverage(mapping::kPredictedForPerson);
+  const auto u = reasoning::reflect_prediction(labels, person, r.candidates, *person_travel);
+  fields["written"] = u.written;
+  event(t, "prediction-restart", fields);
+  reflected_prediction = r.candidates[0];
+  reflected_stops = r.candidates[0].stops;
+  reflected_from_s = person_track.last()->time_s;
+  return true;
 }
 
 void RobotAgent::Impl::predict_route(double t) {
@@ -446,6 +586,13 @@ void RobotAgent::Impl::predict_route(double t) {
   const KeptTravelTimes travel(*person_travel, desk_cells, frontiers, kept_travel);
   const reasoning::Place person =
       reasoning::Place::point(2, snap_to_free(person_track.last()->position_m));
+  timing.reasoning_s += seconds_since(t0);
+  reestimate_vanished(t);  // times itself
+  const auto t1 = Clock::now();
+  if (!in_view && restart_vanished_prediction(t, person, travel)) {
+    timing.reasoning_s += seconds_since(t1);
+    return;
+  }
   const reasoning::PredictionResult r = reasoning::predict_routes(
       person, t - person_track.last()->time_s, desk_infos(), frontier_infos, travel);
   json fields = {
@@ -468,6 +615,7 @@ void RobotAgent::Impl::predict_route(double t) {
       fields["written"] = u.written;
       reflected_stops = stops;
       reflected_from_s = person_track.last()->time_s;
+      reflected_prediction = r.candidates[0];
     }
     event(t, "prediction", fields);
   } else if (r.candidates.size() > 1 && !in_view) {
@@ -506,7 +654,7 @@ void RobotAgent::Impl::predict_route(double t) {
   } else {
     event(t, "prediction", fields);
   }
-  timing.reasoning_s += seconds_since(t0);
+  timing.reasoning_s += seconds_since(t1);
 }
 
 void RobotAgent::Impl::offer_question(double t, PendingQuestion q) {
@@ -616,7 +764,9 @@ std::optional<RobotQuestion> RobotAgent::want_to_ask(double time_s) {
     m.decide_now = true;
     m.decide_reason = DecisionTrigger::kQuestionPlanned;
   }
-  if (!m.dialogue.pending || !robot_may_ask(m.condition) || m.talking) return std::nullopt;
+  // While the person's call is on, the person asks first.
+  if (!m.dialogue.pending || !robot_may_ask(m.condition) || m.talking || m.call)
+    return std::nullopt;
   if (time_s - m.dialogue.pending->created_s > m.options.approach_timeout_s) {
     m.event(time_s, "question-dropped",
             {{"question", question_json(m.dialogue.pending->question)},
@@ -682,11 +832,21 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
             m.labels, q.origin, q.destination, {q.estimation[*sel.selected]}, *m.person_travel);
         fields["written"] = u.written;
         m.hold_desk_stops(q.estimation[*sel.selected].stops());
+        m.store_estimation({q.estimation[*sel.selected],
+                            q.origin,
+                            q.destination,
+                            question.about_from_s,
+                            question.about_to_s,
+                            {}});
       } else {
         m.labels.clear_coverage(mapping::kPredictedForPerson);
         const auto u = reasoning::reflect_prediction(
             m.labels, q.origin, {q.prediction[*sel.selected]}, *m.person_travel);
         fields["written"] = u.written;
+        // The selected route is what the map shows now (thesis 3.3.2: a restart keeps it).
+        m.reflected_prediction = q.prediction[*sel.selected];
+        m.reflected_stops = q.prediction[*sel.selected].stops;
+        if (m.person_track.last()) m.reflected_from_s = m.person_track.last()->time_s;
       }
     }
   }
@@ -702,6 +862,35 @@ void RobotAgent::hear(const RobotQuestion& question, const reasoning::Answer& an
   m.timing.reasoning_s += seconds_since(t0);
 }
 
+void RobotAgent::called(const Eigen::Vector2d& person_m, double time_s) {
+  Impl& m = *impl_;
+  if (!person_may_ask(m.condition) || m.call || m.talking) return;
+  const auto t0 = Clock::now();
+  // thesis 4.2, 4.3.1: the robot answers and stops what it does to come to the person.
+  m.call = PersonCall{person_m, time_s, CallState::kComing, time_s};
+  m.route.clear();
+  m.face_yaw_rad.reset();
+  m.at_goal = false;
+  m.activity = RobotActivity::kApproachingPerson;
+  m.event(time_s, "call-answered",
+          {{"text", "Is there anything I can help?"},
+           {"person_m", {person_m.x(), person_m.y()}},
+           {"distance_m", (person_m - m.pose.position()).norm()},
+           {"reason",
+            {{"rule", "person-called"},
+             {"thesis", "4.3.1"},
+             {"detail", "the person called the robot's attention: it comes to face the person"},
+             {"threshold", m.options.ask_distance_m}}}});
+  // thesis 4.3.3: the robot turns to the voice: the person is seen where it called (a sighting,
+  // which starts a route estimation when it had been out of sight).
+  m.person_detected(time_s, person_m);
+  m.timing.reasoning_s += seconds_since(t0);
+}
+
+CallState RobotAgent::call_state() const {
+  return impl_->call ? impl_->call->state : CallState::kNone;
+}
+
 RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
                               const Eigen::Vector2d& person_m, double time_s) {
   Impl& m = *impl_;
@@ -710,9 +899,18 @@ RobotReply RobotAgent::answer(const reasoning::PersonQuestion& question,
     m.history.next_viewpoint = m.action->position_m;
   else
     m.history.next_viewpoint.reset();
-  // thesis 4.3.3: the robot turns to the person who called it: the person is seen there (a
-  // sighting, which starts a route estimation when it had been out of sight).
-  m.person_detected(time_s, person_m);
+  if (m.call) {
+    // The person waited for the robot it called (seen at the call, standing since): a sighting
+    // that starts no estimation. The call is over; the robot decides anew after the dialogue.
+    m.call.reset();
+    m.person_track.add(time_s, person_m, /*talking=*/true);
+    m.decide_now = true;
+    m.decide_reason = DecisionTrigger::kPersonCalled;
+  } else {
+    // thesis 4.3.3: the robot turns to the person who asks: the person is seen there (a
+    // sighting, which starts a route estimation when it had been out of sight).
+    m.person_detected(time_s, person_m);
+  }
   RobotReply reply;
   reply.answer = reasoning::answer_person(m.pose.position(), person_m, question, m.history);
   if (reply.answer.target) reply.indicated_points_m.push_back(*reply.answer.target);

@@ -169,6 +169,13 @@ struct DialogueState {
   RobotReply reply;
 };
 
+// The person's call for the robot's attention while the robot comes (thesis 4.2): the question
+// it called to ask is asked once the robot faces it.
+struct PersonCall {
+  reasoning::PersonQuestion question;
+  double called_s = 0.0;
+};
+
 // One search run: the world, the person, the robot and the dialogue on one fixed time step, and
 // the truth-side bookkeeping of searches, finds and distances (thesis 5.3). run() is the loop;
 // each step of it is one member function.
@@ -202,7 +209,11 @@ class SearchRun {
   // ---- dialogue ----
   void end_dialogue(double t);
   void start_robot_question(double t, const RobotQuestion& q, double approach_s);
-  void start_person_question(double t, const reasoning::PersonQuestion& q);
+  // `approach_s`: the robot's approach after the person's call (0: asked at once, the ask-back).
+  void start_person_question(double t, const reasoning::PersonQuestion& q, double approach_s = 0.0,
+                             bool robot_came = true);
+  void call_robot(double t, const reasoning::PersonQuestion& q);
+  void advance_call(double t);
   void begin_talk(const DialogueState& d);
   double draw_talk_s(bool robot_asks);
 
@@ -225,6 +236,7 @@ class SearchRun {
   std::size_t found_count_ = 0;
   std::map<int, int> searches_of_desk_;  // true desk id -> searches so far (either agent)
   std::optional<DialogueState> dialogue_;
+  std::optional<PersonCall> call_;  // the person called; the robot is coming
   double dialogue_total_s_ = 0.0;
   double interaction_total_s_ = 0.0;
   int interactions_ = 0;
@@ -390,26 +402,52 @@ void SearchRun::record_robot_detections(double t, const robot::RobotStepResult& 
 }
 
 void SearchRun::start_dialogues(double t, const RobotAppearance& appearance) {
-  if (robot_->activity() == robot::RobotActivity::kApproachingPerson) {
+  if (call_) advance_call(t);
+  if (robot_->activity() == robot::RobotActivity::kApproachingPerson && !call_) {
     if (approach_started_s_ < 0.0) approach_started_s_ = t;
   } else if (!dialogue_) {
     approach_started_s_ = -1.0;
   }
-  if (!dialogue_ && robot::robot_may_ask(options_.condition)) {
+  if (!dialogue_ && !call_ && robot::robot_may_ask(options_.condition)) {
     if (const auto q = robot_->want_to_ask(t)) {
       start_robot_question(t, *q, approach_started_s_ >= 0.0 ? t - approach_started_s_ : 0.0);
       approach_started_s_ = -1.0;
     }
   }
-  if (!dialogue_ && robot::person_may_ask(options_.condition)) {
+  if (!dialogue_ && !call_ && robot::person_may_ask(options_.condition)) {
     RobotAppearance app = appearance;
     app.pose = robot_->pose();
     const bool in_range = (robot_->pose().position() - person_.pose().position()).norm() <=
                           options_.person.attention_range_m;
     if (in_range) {
-      if (const auto q = person_.want_to_ask(t, app, false)) start_person_question(t, *q);
+      if (const auto q = person_.want_to_ask(t, app, false)) call_robot(t, *q);
     }
   }
+}
+
+// thesis 4.2, 4.3.1: within attention range the person calls the robot's attention and waits
+// where it stands (as while talking); the robot answers and comes to face it.
+void SearchRun::call_robot(double t, const reasoning::PersonQuestion& q) {
+  const Eigen::Vector2d p = person_.pose().position();
+  log_.add(r3(t), "world", "person-calls",
+           json{{"question", reasoning::text_of(q)},
+                {"position", {r3(p.x()), r3(p.y())}},
+                {"distance_m", r3((robot_->pose().position() - p).norm())}}
+               .dump());
+  call_ = PersonCall{q, t};
+  person_.set_talking(true);
+  robot_->called(p, t);
+}
+
+// The robot faces the caller (or gave up coming): the person asks the question it called for;
+// after a give-up it asks from where it stands (the dialogue as without an approach).
+void SearchRun::advance_call(double t) {
+  const robot::CallState state = robot_->call_state();
+  if (state != robot::CallState::kFacing && state != robot::CallState::kGaveUp) return;
+  const PersonCall c = *call_;
+  call_.reset();
+  approach_started_s_ = -1.0;
+  start_person_question(t, c.question, t - c.called_s, state == robot::CallState::kFacing);
 }
 
 // Distances as the world sees the agents move.
@@ -567,10 +605,12 @@ void SearchRun::start_robot_question(double t, const RobotQuestion& q, double ap
   begin_talk(d);
 }
 
-void SearchRun::start_person_question(double t, const reasoning::PersonQuestion& q) {
+void SearchRun::start_person_question(double t, const reasoning::PersonQuestion& q,
+                                      double approach_s, bool robot_came) {
   DialogueState d;
   d.robot_asks = false;
   d.start_s = t;
+  d.approach_s = approach_s;
   d.person_question = q;
   d.reply = robot_->answer(q, person_.pose().position(), t);
   d.end_s = t + draw_talk_s(false);
@@ -585,6 +625,8 @@ void SearchRun::start_person_question(double t, const reasoning::PersonQuestion&
   for (const Eigen::Vector2d& p : d.reply.indicated_points_m) pts.push_back({r3(p.x()), r3(p.y())});
   j["indicated_points"] = pts;
   j["talk_s"] = r3(d.end_s - d.start_s);
+  j["approach_s"] = r3(approach_s);
+  if (!robot_came) j["robot_came"] = false;
   log_.add(r3(t), "world", "person-asks", j.dump());
   begin_talk(d);
 }

@@ -1,13 +1,17 @@
-// The robot's parts with invariants of their own (robot/src): the person tracker's stays at desks
-// and the path follower, each against a hand-worked or analytic answer.
+// The robot's parts with invariants of their own (robot/src): the person tracker's stays at desks,
+// the path follower and the re-estimation of a stored route whose frontier vanished, each against
+// a hand-worked or analytic answer or the reasoning function it must call with the right inputs.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "coseek/geometry/travel_time_field.hpp"
+#include "coseek/reasoning/route_estimation.hpp"
 #include "path_follower.hpp"
 #include "person_tracker.hpp"
+#include "robot_agent_impl.hpp"
 
 namespace coseek::robot {
 namespace {
@@ -148,6 +152,90 @@ TEST(PathFollower, NoPathToAnEnclosedGoal) {
   EXPECT_FALSE(f.plan(room.grid, closed, {0.55, 0.55}, {3.45, 0.55}));
   EXPECT_TRUE(f.empty());
   EXPECT_FALSE(f.active());
+}
+
+// A stored route through the unknown: from a point at the origin, out at frontier 1 (5, 0) and
+// back there, to the same point 30 s later; straight lines at 1 m/s (travel 10 s, stay 20 s).
+// Desk 1 was known then; desks 3 and 4 were found since, behind frontier 1.
+struct VanishedCase {
+  reasoning::StraightLineTravelTimes travel{1.0};
+  reasoning::FrontierInfo f1{1, {5.0, 0.0}, 1.0}, f2{2, {9.0, 0.0}, 1.0};
+  std::vector<reasoning::DeskInfo> desks{
+      {1, {1.0, 1.0}, false}, {3, {6.0, 2.0}, false}, {4, {7.0, -1.0}, false}};
+  StoredEstimation stored;
+  reasoning::RouteEstimationOptions options;
+
+  VanishedCase() {
+    stored.origin = reasoning::Place::point(0, {0.0, 0.0});
+    stored.destination = reasoning::Place::point(1, {0.0, 0.0});
+    const reasoning::Place f = reasoning::Place::frontier(f1);
+    stored.candidate.steps = {reasoning::RouteStep::passage(f, f)};
+    stored.candidate.travel_time_s = 10.0;
+    stored.candidate.stay_time_s = 20.0;
+    stored.candidate.min_stay_s = 5.0;
+    stored.candidate.deviation_s = 20.0;
+    stored.from_s = 10.0;
+    stored.to_s = 40.0;
+    stored.desks_then = {1};
+  }
+};
+
+std::vector<std::string> stops_text(const reasoning::RouteCandidate& c) {
+  std::vector<std::string> out;
+  for (const auto& p : c.stops()) out.push_back(reasoning::to_string(p));
+  return out;
+}
+
+TEST(ReestimateStored, NothingWhileTheRoutesFrontiersExist) {
+  VanishedCase v;
+  EXPECT_FALSE(reestimate_stored(v.stored, v.desks, {v.f1, v.f2}, v.travel, v.options));
+  // A desk-only route has no frontier to vanish.
+  StoredEstimation desk_only = v.stored;
+  desk_only.candidate.steps = {reasoning::RouteStep::desk(reasoning::Place::desk(v.desks[0]))};
+  EXPECT_FALSE(reestimate_stored(desk_only, v.desks, {v.f2}, v.travel, v.options));
+}
+
+TEST(ReestimateStored, IsReestimateAfterVanishedOverTheNewAreasDesksAndTheCurrentFrontiers) {
+  VanishedCase v;
+  const std::vector<reasoning::FrontierInfo> now{v.f2};  // frontier 1 vanished
+  const auto r = reestimate_stored(v.stored, v.desks, now, v.travel, v.options);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->vanished_frontier, 1);
+  // The new area's desks: those not known when the route was estimated.
+  ASSERT_EQ(r->area_desks.size(), 2u);
+  EXPECT_EQ(r->area_desks[0].id, 3);
+  EXPECT_EQ(r->area_desks[1].id, 4);
+  // thesis 3.3.1: the stay is the elapsed time, from the vanished frontier back to it.
+  ASSERT_TRUE(r->problem.has_value());
+  EXPECT_EQ(r->problem->problem.elapsed_s, 20.0);
+  EXPECT_TRUE(r->problem->problem.origin.same_as(reasoning::Place::frontier(v.f1)));
+  EXPECT_TRUE(r->problem->problem.destination.same_as(reasoning::Place::frontier(v.f1)));
+  // The sub-estimation is reestimate_after_vanished's for those inputs, candidate by candidate.
+  const std::vector<reasoning::DeskInfo> area{v.desks[1], v.desks[2]};
+  const auto want =
+      reasoning::reestimate_after_vanished(v.stored.candidate, 1, area, now, v.travel, v.options);
+  ASSERT_TRUE(want.has_value());
+  ASSERT_TRUE(r->sub.has_value());
+  ASSERT_EQ(r->sub->candidates.size(), want->candidates.size());
+  ASSERT_FALSE(want->candidates.empty());
+  for (std::size_t k = 0; k < want->candidates.size(); ++k) {
+    EXPECT_EQ(stops_text(r->sub->candidates[k]), stops_text(want->candidates[k])) << k;
+    EXPECT_EQ(r->sub->candidates[k].travel_time_s, want->candidates[k].travel_time_s) << k;
+  }
+  // The best one by hand: frontier 1 -> desk 3 -> desk 4 -> frontier 1 (or the reverse), with
+  // sqrt(5) + sqrt(10) + sqrt(5) m walked and two 5 s searches: 17.63 s against the 20 s stay.
+  const double best = 2.0 * std::sqrt(5.0) + std::sqrt(10.0) + 10.0;
+  EXPECT_NEAR(want->candidates[0].travel_time_s, best, 1e-9);
+  // Spliced back: the stored route with the passage replaced, travel added, against 30 s.
+  const auto spliced =
+      reasoning::splice_reestimation(v.stored.candidate, *r->problem, *want, v.travel);
+  ASSERT_EQ(r->spliced.size(), spliced.size());
+  for (std::size_t k = 0; k < spliced.size(); ++k) {
+    EXPECT_EQ(stops_text(r->spliced[k]), stops_text(spliced[k])) << k;
+    EXPECT_EQ(r->spliced[k].deviation_s, spliced[k].deviation_s) << k;
+  }
+  EXPECT_NEAR(r->spliced[0].travel_time_s, 10.0 + best, 1e-9);
+  EXPECT_NEAR(r->spliced[0].deviation_s, 30.0 - 10.0 - best, 1e-9);
 }
 
 }  // namespace

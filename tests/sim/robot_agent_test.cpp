@@ -402,7 +402,11 @@ TEST(RobotAgent, EstimationQuestionWaitsOutTheCooldown) {
   ASSERT_GE(e["candidates"].size(), 2u) << e.dump();
   const double first_end_s = asked.front().first;
   ASSERT_LT(e["t"].get<double>() - first_end_s, o.ask_cooldown_s) << "not inside the cooldown";
-  EXPECT_EQ(events_of(log, "question-deferred").size(), 1u);
+  // Deferred once when it was estimated (a later re-estimation of the selected route, its
+  // frontier vanished, may ask about the stretch again).
+  int deferred_then = 0;
+  for (const auto& d : events_of(log, "question-deferred")) deferred_then += d["t"] == e["t"];
+  EXPECT_EQ(deferred_then, 1);
   const std::pair<double, RobotQuestion>* about = nullptr;
   for (const auto& q : asked)
     if (q.second.about_from_s == e["from_s"].get<double>() &&
@@ -770,6 +774,173 @@ TEST(RobotAgent, PredictsFromTheLastSightingWhileThePersonIsUnseen) {
     if (q["about"] == "prediction") {
       EXPECT_LT(q["t"].get<double>(), 1.5) << q.dump();
     }
+  }
+}
+
+// thesis 4.2, 4.3.1, 4.3.3: the person calls from where it stands (3.5, 3.8), 2.8 m from the
+// robot's start, after 2 s of mapping; the person stands there all along.
+struct CallRun {
+  Scene scene = room();
+  EventLog log;
+  std::unique_ptr<RobotAgent> robot;
+  std::vector<double> distances_m;  // robot to person, each step after the call
+  std::vector<robot::RobotActivity> activities;
+  double called_s = 2.0;
+  double end_s = 0.0;
+};
+constexpr double kCallerX = 3.5, kCallerY = 3.8;
+
+std::unique_ptr<CallRun> call_run(robot::Condition condition, RobotOptions options,
+                                  const Eigen::Vector2d& caller = {kCallerX, kCallerY}) {
+  auto r = std::make_unique<CallRun>();
+  RenderSensors sensors(r->scene, 6);
+  sensors.person_at = [caller](double) -> std::optional<Eigen::Vector2d> { return caller; };
+  r->robot = std::make_unique<RobotAgent>(r->scene.robot_start, condition, options, 6, &r->log);
+  for (int k = 0; k < 600; ++k) {
+    const double t = 0.1 * k;
+    r->end_s = t;
+    if (std::abs(t - r->called_s) < 1e-9) r->robot->called(caller, t);
+    (void)r->robot->step(t, 0.1, sensors);
+    if (t >= r->called_s) {
+      r->distances_m.push_back((r->robot->pose().position() - caller).norm());
+      r->activities.push_back(r->robot->activity());
+    }
+    const robot::CallState st = r->robot->call_state();
+    if (st == robot::CallState::kFacing || st == robot::CallState::kGaveUp) break;
+  }
+  return r;
+}
+
+TEST(RobotAgent, ComesWhenCalledAndFacesThePerson) {
+  const auto r = call_run(robot::Condition::kHumanOnly, RobotOptions{});
+  RobotAgent& robot = *r->robot;
+  ASSERT_EQ(robot.call_state(), robot::CallState::kFacing) << r->log.text();
+  const auto answered = events_of(r->log, "call-answered");
+  ASSERT_EQ(answered.size(), 1u);
+  EXPECT_EQ(answered[0]["text"], "Is there anything I can help?");
+  EXPECT_NEAR(answered[0]["t"].get<double>(), r->called_s, 1e-9);
+  // It came: the distance shrank from 2.8 m to within the conversational distance, never growing
+  // by more than the path's bends allow, and it was approaching the person all along.
+  ASSERT_GE(r->distances_m.size(), 2u);
+  const double start_m =
+      std::hypot(kCallerX - r->scene.robot_start.x, kCallerY - r->scene.robot_start.y);
+  EXPECT_LE(r->distances_m.back(), robot.options().ask_distance_m);
+  EXPECT_LT(r->distances_m.back(), start_m - 0.5);
+  for (const double d : r->distances_m) EXPECT_LE(d, start_m + 0.05);
+  for (const auto a : r->activities) EXPECT_EQ(a, robot::RobotActivity::kApproachingPerson);
+  // Facing the person: the base's yaw is the bearing to it.
+  const Eigen::Vector2d to = Eigen::Vector2d(kCallerX, kCallerY) - robot.pose().position();
+  EXPECT_LT(std::abs(geometry::angle_difference(std::atan2(to.y(), to.x()), robot.pose().yaw)),
+            0.02);
+  const auto reached = events_of(r->log, "caller-reached");
+  ASSERT_EQ(reached.size(), 1u);
+  EXPECT_NEAR(reached[0]["approach_s"].get<double>(), r->end_s - r->called_s, 1e-9);
+  // The person's question ends the call; the robot stood still meanwhile.
+  const geometry::Pose2 before = robot.pose();
+  RenderSensors sensors(r->scene, 6);
+  (void)robot.step(r->end_s + 0.1, 0.1, sensors);
+  EXPECT_EQ(robot.pose().x, before.x);
+  EXPECT_EQ(robot.pose().yaw, before.yaw);
+  (void)robot.answer(reasoning::WhereHaveYouSearched{}, {kCallerX, kCallerY}, r->end_s + 0.2);
+  EXPECT_EQ(robot.call_state(), robot::CallState::kNone);
+  // The waiting person was no search: no stay near a desk from the call on.
+  for (const auto& e : events_of(r->log, "person-seen-searching"))
+    EXPECT_LT(e["stay_to_s"].get<double>(), r->called_s) << e.dump();
+}
+
+TEST(RobotAgent, CallIgnoredWhereThePersonMayNotAsk) {
+  for (const auto c : {robot::Condition::kNone, robot::Condition::kRobotOnly}) {
+    const auto r = call_run(c, RobotOptions{});
+    EXPECT_EQ(r->robot->call_state(), robot::CallState::kNone);
+    EXPECT_TRUE(events_of(r->log, "call-answered").empty()) << robot::to_string(c);
+    EXPECT_TRUE(events_of(r->log, "caller-reached").empty()) << robot::to_string(c);
+    // In robot_only the robot walks to the person to ask its own questions; in none never.
+    if (c == robot::Condition::kNone)
+      for (const auto a : r->activities) EXPECT_NE(a, robot::RobotActivity::kApproachingPerson);
+  }
+}
+
+TEST(RobotAgent, GivesUpComingAfterTheApproachTimeout) {
+  // The person calls from the other room (7.5, 4.3): more than 2 s away at 0.3 m/s.
+  RobotOptions o;
+  o.approach_timeout_s = 2.0;
+  const auto r = call_run(robot::Condition::kBidirectional, o, {7.5, 4.3});
+  ASSERT_EQ(r->robot->call_state(), robot::CallState::kGaveUp) << r->log.text();
+  const auto gave_up = events_of(r->log, "call-given-up");
+  ASSERT_EQ(gave_up.size(), 1u);
+  EXPECT_GT(gave_up[0]["t"].get<double>() - r->called_s, o.approach_timeout_s);
+  EXPECT_LE(gave_up[0]["t"].get<double>() - r->called_s, o.approach_timeout_s + 0.1 + 1e-9);
+  EXPECT_GT(r->distances_m.back(), r->robot->options().ask_distance_m);
+  EXPECT_TRUE(events_of(r->log, "caller-reached").empty());
+}
+
+TEST(RobotAgent, ReestimatesARouteWhoseFrontierVanished) {
+  // thesis 3.3.1 (end): the person is in view for the first second and back after 14 s; the robot
+  // asks about the stretch and the answer selects a route through the unknown ("Did you search
+  // here?" Yes about a candidate through a frontier, else No; open questions pointing +x, toward
+  // the door). The closed two-room scene is explored to the end, so every frontier vanishes: the
+  // kept route is estimated again, and its result settled.
+  const Scene s = room();
+  RenderSensors sensors(s, 5);
+  sensors.person_ahead = [](double t) { return t < 1.0 || (t >= 15.0 && t < 16.0); };
+  EventLog log;
+  RobotOptions o;
+  o.ask_cooldown_s = 5.0;
+  RobotAgent robot(s.robot_start, robot::Condition::kRobotOnly, o, 5, &log);
+  for (int k = 0; k < 3000; ++k) {
+    const double t = 0.1 * k;
+    (void)robot.step(t, 0.1, sensors);
+    if (auto q = robot.want_to_ask(t)) {
+      reasoning::Answer a = reasoning::PointedDirection{0.0};
+      if (const auto* h = std::get_if<reasoning::DidYouSearchHere>(&q->question)) {
+        const auto asked = events_of(log, "question").back();
+        bool through = false;
+        for (const auto& stop : asked["candidates"][h->candidate]["stops"])
+          through = through || stop.get<std::string>().rfind("frontier", 0) == 0;
+        a = through ? reasoning::Answer{reasoning::Yes{}} : reasoning::Answer{reasoning::No{}};
+      }
+      robot.hear(*q, a, t);
+    }
+    if (!events_of(log, "re-estimation").empty()) break;
+  }
+  // The route the answer selected, with a passage.
+  std::optional<nlohmann::json> selected;
+  for (const auto& a : events_of(log, "answer"))
+    if (a.contains("selected_stops") &&
+        a["question"]["about_from_s"] != a["question"]["about_to_s"])
+      selected = a;
+  ASSERT_TRUE(selected.has_value()) << "no estimation answer selected a route";
+  const auto re = events_of(log, "re-estimation");
+  ASSERT_EQ(re.size(), 1u) << "no frontier of the kept route vanished";
+  const auto& e = re[0];
+  RecordProperty("re_estimation", e.dump());
+  EXPECT_EQ(e["from_s"], selected->at("question")["about_from_s"]);
+  EXPECT_EQ(e["to_s"], selected->at("question")["about_to_s"]);
+  EXPECT_EQ(e["stored"][0]["stops"], selected->at("selected_stops"));
+  // The vanished frontier is one the route went through, and no current one.
+  const std::string vanished = "frontier " + std::to_string(e["vanished_frontier"].get<int>());
+  bool on_route = false;
+  for (const auto& stop : e["stored"][0]["stops"]) on_route = on_route || stop == vanished;
+  EXPECT_TRUE(on_route) << e.dump();
+  // thesis 3.3.1: the stay is the elapsed time; each spliced route is the stored one's travel
+  // plus its sub-route's, against the stretch's elapsed time.
+  ASSERT_TRUE(e.contains("elapsed_s")) << e.dump();
+  EXPECT_NEAR(e["elapsed_s"].get<double>(), e["stored"][0]["stay_time_s"].get<double>(), 1e-9);
+  EXPECT_EQ(e["sub_destination"], vanished);
+  ASSERT_EQ(e["candidates"].size(), e["sub_candidates"].size());
+  const double elapsed =
+      e["stored"][0]["travel_time_s"].get<double>() + e["stored"][0]["stay_time_s"].get<double>();
+  for (std::size_t k = 0; k < e["candidates"].size(); ++k) {
+    const double travel = e["stored"][0]["travel_time_s"].get<double>() +
+                          e["sub_candidates"][k]["travel_time_s"].get<double>();
+    EXPECT_NEAR(e["candidates"][k]["travel_time_s"].get<double>(), travel, 1e-9);
+    EXPECT_NEAR(e["candidates"][k]["deviation_s"].get<double>(), std::abs(elapsed - travel), 1e-9);
+  }
+  // Settled as an estimation is: one route written, or the desks on all of them held.
+  if (e["candidates"].size() == 1) {
+    EXPECT_TRUE(e.contains("written")) << e.dump();
+  } else if (e["candidates"].size() > 1) {
+    EXPECT_TRUE(e.contains("common_desks")) << e.dump();
   }
 }
 

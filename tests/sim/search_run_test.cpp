@@ -16,6 +16,7 @@
 
 #include "../datasets/test_dirs.hpp"
 #include "../support/run_coseek.hpp"
+#include "coseek/geometry/angles.hpp"
 #include "coseek/sim/scene.hpp"
 #include "coseek/sim/scene_generator.hpp"
 #include "coseek/sim/search_run.hpp"
@@ -136,6 +137,87 @@ TEST(SearchRun, SameSeedSameBytes) {
   EXPECT_EQ(sim::metrics_to_json(a.metrics), sim::metrics_to_json(b.metrics));
   EXPECT_EQ(a.events.text(), b.events.text());
   EXPECT_GT(a.events.size(), 3u);
+}
+
+// thesis 4.2, 4.3.1: the person within attention range calls the robot, waits where it stands,
+// and asks once the robot has come within the conversational distance and faces it (or, after a
+// give-up, from where it stands). The interaction time counts the approach.
+TEST(SearchRun, PersonCallsAndAsksOnceTheRobotFacesIt) {
+  const sim::Scene scene = sim::load_scene(sim::resolve_scene("office"));
+  int came = 0, calls = 0;
+  for (const robot::Condition c :
+       {robot::Condition::kHumanOnly, robot::Condition::kBidirectional}) {
+    sim::RunOptions o;
+    o.condition = c;
+    o.seed = 2;
+    o.time_cap_s = 300.0;
+    const sim::RunResult r = sim::run_search(scene, o);
+    const auto row_after = [&](double t) -> const sim::TrajectoryRow& {
+      for (const sim::TrajectoryRow& row : r.trajectory)
+        if (row.time_s > t + 1e-6) return row;
+      return r.trajectory.back();
+    };
+    std::optional<json> call;
+    double interaction_s = 0.0;
+    int dialogues = 0;
+    for (const std::string& l : lines_of(r.events.text())) {
+      const json e = json::parse(l);
+      const double t = e["t"].get<double>();
+      if (e["type"] == "person-calls") {
+        ASSERT_FALSE(call.has_value()) << "a second call while one is on: " << l;
+        ++calls;
+        EXPECT_LE(e["distance_m"].get<double>(), o.person.attention_range_m + 1e-3) << l;
+        call = e;
+      }
+      if (e["type"] == "call-answered") {
+        ASSERT_TRUE(call.has_value()) << l;
+        EXPECT_NEAR(t, call->at("t").get<double>(), 1e-3) << l;
+      }
+      if (e["type"] == "dialogue-end") {
+        interaction_s += e["talk_s"].get<double>() + e["approach_s"].get<double>();
+        ++dialogues;
+      }
+      if (e["type"] != "person-asks" || !call) {
+        if (e["type"] == "person-asks") EXPECT_EQ(e["approach_s"].get<double>(), 0.0) << l;
+        continue;
+      }
+      const double called_s = call->at("t").get<double>();
+      EXPECT_NEAR(e["approach_s"].get<double>(), t - called_s, 2e-3) << l;
+      EXPECT_GT(t, called_s) << l;
+      // The person waited where it called.
+      const sim::TrajectoryRow& at_call = row_after(called_s);
+      const sim::TrajectoryRow& asked = row_after(t);
+      EXPECT_EQ(asked.person.x, at_call.person.x) << l;
+      EXPECT_EQ(asked.person.y, at_call.person.y) << l;
+      if (!e.contains("robot_came")) {
+        ++came;
+        const Eigen::Vector2d to = asked.person.position() - asked.robot.position();
+        EXPECT_LE(to.norm(), o.robot.ask_distance_m + 1e-9) << l;
+        EXPECT_LT(std::abs(coseek::geometry::angle_difference(std::atan2(to.y(), to.x()),
+                                                              asked.robot.yaw)),
+                  0.02)
+            << l;
+      } else {
+        EXPECT_GT(e["approach_s"].get<double>(), o.robot.approach_timeout_s) << l;
+      }
+      call.reset();
+    }
+    ASSERT_GT(dialogues, 0);
+    EXPECT_NEAR(r.metrics.interaction_time_mean_s, interaction_s / dialogues, 2e-3);
+  }
+  EXPECT_GT(calls, 0);
+  EXPECT_GT(came, 0);
+  // Where the person may not ask, it never calls.
+  const sim::Scene small = sim::parse_scene(kSmallScene, "small.yaml");
+  for (const robot::Condition c : {robot::Condition::kNone, robot::Condition::kRobotOnly}) {
+    sim::RunOptions o;
+    o.condition = c;
+    o.seed = 3;
+    o.time_cap_s = 120.0;
+    const std::string events = sim::run_search(small, o).events.text();
+    EXPECT_EQ(events.find("person-calls"), std::string::npos);
+    EXPECT_EQ(events.find("call-answered"), std::string::npos);
+  }
 }
 
 TEST(SearchRun, BadArgumentsExitTwo) {

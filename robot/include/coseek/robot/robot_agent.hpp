@@ -190,6 +190,13 @@ enum class RobotActivity {
 // "idle", "exploring-frontier", "going-to-desk", "viewing-desk", "approaching-person", "talking".
 [[nodiscard]] const char* to_string(RobotActivity activity);
 
+// Where the robot stands with the person's call for its attention (thesis 4.2, 4.3.1): none,
+// coming to the person, there and facing it (the person may ask), or given up after
+// approach_timeout_s (the person asks from where it stands).
+enum class CallState { kNone, kComing, kFacing, kGaveUp };
+// "none", "coming", "facing", "gave-up".
+[[nodiscard]] const char* to_string(CallState state);
+
 class RobotAgent {
  public:
   // Only the start pose comes from the scene; `seed` is the robot's stream; `log` may be null.
@@ -214,6 +221,15 @@ class RobotAgent {
   // The person's question (thesis 4.3.3), from the person's true position (it stands in view).
   [[nodiscard]] RobotReply answer(const reasoning::PersonQuestion& question,
                                   const Eigen::Vector2d& person_m, double time_s);
+  // ---- The person's call (thesis 4.2, 4.3.1, 4.3.3) ----
+  // The person called the robot's attention from `person_m` (where it waits; the call tells the
+  // robot where it comes from). The robot answers "Is there anything I can help?", stops what it
+  // does and drives to within ask_distance_m of the person, then turns to face it. Ignored where
+  // the condition does not let the person ask, and while a call is already on.
+  void called(const Eigen::Vector2d& person_m, double time_s);
+  [[nodiscard]] CallState call_state() const;
+  // The robot's answer() to the person's question ends the call.
+
   // An apple was found (by either agent): the robot stops counting it.
   void told_target_found(const Eigen::Vector3d& position, double time_s);
 

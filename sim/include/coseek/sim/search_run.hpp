@@ -26,7 +26,7 @@ namespace coseek::sim {
 // one-way conditions; 15.9 s and 11.9 s in the bidirectional one). docs/experiments.md says how.
 struct DialogueTimingOptions {
   double robot_asks_mean_s = 8.0;
-  double person_asks_mean_s = 13.5;
+  double person_asks_mean_s = 11.9;
   double robot_asks_bidirectional_mean_s = 18.0;
   double person_asks_bidirectional_mean_s = 16.0;
   double sigma_log = 0.35;  // spread of the log-normal
