@@ -492,7 +492,8 @@ struct Admitted {
 
 // thesis 3.4 (Miake et al.): a lattice position is a candidate between min_desk_distance_m and
 // max_desk_distance_m of the desk surface; it is scored where the footprint fits, the robot can
-// reach it and, with pruning, its bound (every unseen cell in range visible) beats `best_gain`.
+// reach it and, with pruning, its bound (every unseen cell in range visible) beats `best_gain`
+// (the exact body check, PlanningInput::footprint, only for candidates that pass the rest).
 // Counts each outcome in `st`.
 std::optional<Admitted> admit_candidate(const PlanningContext& ctx, const Eigen::Vector2d& p,
                                         const std::vector<Eigen::Vector2d>& surface,
@@ -507,8 +508,7 @@ std::optional<Admitted> admit_candidate(const PlanningContext& ctx, const Eigen:
   if (dmin < o.min_desk_distance_m || dmin > o.max_desk_distance_m) return std::nullopt;
   ++st.candidate_positions;
   const auto cell = g.cell_in_grid(p);
-  if (!cell || !ctx.speeds.passable(*cell) ||
-      (ctx.input.footprint != nullptr && ctx.input.footprint->collides(p))) {
+  if (!cell || !ctx.speeds.passable(*cell)) {
     ++st.rejected_footprint;
     return std::nullopt;
   }
@@ -522,6 +522,12 @@ std::optional<Admitted> admit_candidate(const PlanningContext& ctx, const Eigen:
   // so skipping never changes the choice.
   if (o.prune && static_cast<double>(in_range_count(g, p, cells, o)) * decay <= best_gain) {
     ++st.pruned;
+    return std::nullopt;
+  }
+  // The exact body check last: it costs the most, and a candidate that is unreachable or cannot
+  // beat the best is left whether the body fits there or not.
+  if (ctx.input.footprint != nullptr && ctx.input.footprint->collides(p)) {
+    ++st.rejected_footprint;
     return std::nullopt;
   }
   ++st.evaluated;
@@ -675,12 +681,27 @@ std::pair<double, Cell> nearest_reachable_cell(const PlanningContext& ctx,
   const geometry::BodyCheck* footprint = ctx.input.footprint;
   double tf = geometry::kInfiniteTime;
   Cell at{};
-  for (const Cell& c : f.cells) {
-    const double tc = ctx.field.time_at(c);
-    if (tc < tf && (footprint == nullptr || !footprint->collides(g.center_of(c)))) {
-      tf = tc;
-      at = c;
+  if (footprint == nullptr) {
+    for (const Cell& c : f.cells) {
+      const double tc = ctx.field.time_at(c);
+      if (tc < tf) {
+        tf = tc;
+        at = c;
+      }
     }
+    return {tf, at};
+  }
+  // The body check only in order of (time, position in the frontier) until one fits: the same
+  // cell as checking every cell, with usually one check.
+  std::vector<std::pair<double, std::size_t>> order;
+  order.reserve(f.cells.size());
+  for (std::size_t k = 0; k < f.cells.size(); ++k) {
+    const double tc = ctx.field.time_at(f.cells[k]);
+    if (tc < geometry::kInfiniteTime) order.emplace_back(tc, k);
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [tc, k] : order) {
+    if (!footprint->collides(g.center_of(f.cells[k]))) return {tc, f.cells[k]};
   }
   return {tf, at};
 }

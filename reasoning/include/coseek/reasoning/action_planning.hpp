@@ -68,7 +68,8 @@ enum class ActionKind { kObjectExploration, kFrontierExploration, kNone };
 struct PlanningStats {
   std::size_t desks_with_unseen_surface = 0;
   std::size_t candidate_positions = 0;  // lattice positions generated
-  std::size_t rejected_footprint = 0;   // in collision (inflated grid or footprint checker)
+  std::size_t rejected_footprint = 0;   // in collision (inflated grid; the footprint checker
+                                        // only for reachable candidates that are not pruned)
   std::size_t unreachable = 0;
   std::size_t pruned = 0;     // skipped by the bound
   std::size_t evaluated = 0;  // positions whose poses were scored
