@@ -87,7 +87,10 @@ person:
 
 # ---- robot: the robot agent (sim/robot_agent.hpp) ----
 robot:
-  speed_mps: 0.3                # thesis 5.1 / issue F: HSR-like base, about 0.3 m/s
+  # Calibrated on thesis_office's none condition within HSR's range (0.2 m/s, the lab's viewpoint
+  # planner, to 0.83 m/s, its top speed): 0.2 gave too few duplicates, 0.4 and more too many
+  # (docs/thesis_office.md)
+  speed_mps: 0.3
   turn_rate_rad_s: 0.8          # HSR-like yaw rate (sim::MotionOptions)
   head_rate_rad_s: 1.5          # pan/tilt speed limit (sim::MotionOptions)
   radius_m: 0.25                # issue F: 0.25 m footprint; the planning grid is inflated by it
