@@ -92,11 +92,13 @@ TEST(RunConfigCli, ConfigYamlRepeatsTheRun) {
 // deviation_gap_threshold_s (4.1.2), whose comparison picks the question.
 TEST(RunConfigCli, ReasoningThresholdsReachTheRobot) {
   const fs::path out = scratch_dir("run_config_cli_reach") / "run";
-  const CliRun r = run_coseek(kRun +
-                              " --set estimation.desk_match_fraction=0.1"
-                              " --set prediction.branch_window_s=1.5"
-                              " --set questions.deviation_gap_threshold_s=0.5 --out " +
-                              out.string());
+  // Seed 5: a run whose estimations ask (seed 1 of kRun has no estimation question).
+  const CliRun r = run_coseek(
+      "-q run --scene office --condition bidirectional --seed 5"
+      " --set estimation.desk_match_fraction=0.1"
+      " --set prediction.branch_window_s=1.5"
+      " --set questions.deviation_gap_threshold_s=0.5 --out " +
+      out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::vector<json> estimations = events_of(out, "estimation");
   ASSERT_FALSE(estimations.empty());

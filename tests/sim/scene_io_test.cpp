@@ -222,7 +222,7 @@ TEST(SceneIo, LoadSceneReportsMissingFile) {
 
 TEST(ShippedScenes, AllValidateAndPassReachability) {
   const std::vector<std::string> names = shipped_scene_names();
-  EXPECT_EQ(names, (std::vector<std::string>{"lab", "office", "open_plan"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"lab", "office", "open_plan", "thesis_office"}));
   for (const std::string& name : names) {
     SCOPED_TRACE(name);
     const Scene s = load_scene(resolve_scene(name));
@@ -259,7 +259,7 @@ TEST(ResolveScene, NamesPathsAndUnknown) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
               "unknown scene 'ofice': neither a file nor a shipped scene (shipped: lab, office, "
-              "open_plan)");
+              "open_plan, thesis_office)");
   }
   EXPECT_THROW((void)resolve_scene("no/such/file.yaml"), Error);
 }

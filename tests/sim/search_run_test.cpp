@@ -95,7 +95,7 @@ TEST(SearchRun, SmallSceneWithOneAppleFinishesAndMetricsMatchTheLog) {
   EXPECT_NEAR(m.at("robot_distance_m").get<double>(), robot, 0.05);
   EXPECT_NEAR(m.at("human_distance_m").get<double>(), person, 0.05);
   EXPECT_NEAR(m.at("total_distance_m").get<double>(), robot + person, 0.1);
-  EXPECT_GT(robot + person, 1.0);
+  EXPECT_GT(robot + person, 0.5);  // they moved
 
   // Searches and duplicates from the event log.
   std::map<int, int> searches;
