@@ -13,6 +13,7 @@
 #include "coseek/core/random.hpp"
 #include "coseek/mapping/voxel_map.hpp"
 #include "coseek/reasoning/action_planning.hpp"
+#include "voxel_boxes.hpp"
 
 namespace coseek::reasoning {
 namespace {
@@ -20,40 +21,12 @@ namespace {
 namespace fs = std::filesystem;
 using geometry::Cell;
 
-constexpr double kVoxel = 0.05;
-constexpr int kKeyOffset = 32768;  // OcTree key of index 0 (16-level tree)
+using namespace coseek::reasoning::testing;  // NOLINT: the voxel boxes
 
-// Voxel-aligned box: index ranges [lo, hi) at kVoxel.
-struct VoxelBox {
-  Eigen::Vector3i lo, hi;
-  [[nodiscard]] Eigen::Vector3d min_m() const { return lo.cast<double>() * kVoxel; }
-  [[nodiscard]] Eigen::Vector3d max_m() const { return hi.cast<double>() * kVoxel; }
-};
-
-VoxelBox box_m(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  return {(lo / kVoxel).array().round().cast<int>(), (hi / kVoxel).array().round().cast<int>()};
-}
-
-// A voxel map with the given boxes occupied and the given boxes free (written as .bt, read back
-// by the map's own loader).
+// A voxel map of boxes (voxel_boxes.hpp) in this test's folder.
 mapping::VoxelMap voxel_map(const std::vector<VoxelBox>& occupied,
                             const std::vector<VoxelBox>& free = {}) {
-  octomap::OcTree tree(kVoxel);
-  auto fill = [&](const VoxelBox& b, bool occ) {
-    for (int k = b.lo.z(); k < b.hi.z(); ++k)
-      for (int j = b.lo.y(); j < b.hi.y(); ++j)
-        for (int i = b.lo.x(); i < b.hi.x(); ++i)
-          tree.updateNode(octomap::OcTreeKey(i + kKeyOffset, j + kKeyOffset, k + kKeyOffset), occ);
-  };
-  for (const auto& b : free) fill(b, false);
-  for (const auto& b : occupied) fill(b, true);
-  const char* root = std::getenv("COSEEK_TEST_TMP");
-  const fs::path dir = fs::path(root ? root : "/tmp") / "action_planning_voxel";
-  fs::create_directories(dir);
-  static int n = 0;
-  const fs::path path = dir / ("map" + std::to_string(n++) + ".bt");
-  tree.writeBinary(path.string());
-  return mapping::VoxelMap::load(path);
+  return testing::voxel_map("action_planning_voxel", occupied, free);
 }
 
 // The test office of action_planning_test.cpp: 10 m x 10 m at 0.1 m, walls round it, one desk

@@ -66,20 +66,13 @@ TEST(PersonModel, WithoutTheFloorPlanItPlansOnWhatItHasSeen) {
   PersonOptions o;
   o.view_range_m = 3.0;  // it has to walk to see the far corners
   o.fov_deg = 350.0;     // and sees all round: the nearest unseen cells lie behind the wall
-  const ScenePrimitives prims = build_primitives(s, {});
-  const geometry::Grid2 fine =
-      geometry::Grid2::covering(s.min_corner() - Eigen::Vector2d::Constant(1),
-                                s.max_corner() + Eigen::Vector2d::Constant(1), 0.02);
-  const std::vector<std::uint8_t> hit =
-      rasterize_obstacles(prims, fine, 0.02, 1.9, o.body_radius_m - o.nav_resolution_m);
+  const ObstacleRaster obstacles = obstacle_raster(s, o);
 
   o.knows_floor_plan = false;
   const Walk unknown = walk(s, o, 120.0);
   EXPECT_EQ(unknown.searched, std::vector<int>({1}));
   for (const Eigen::Vector2d& p : unknown.positions) {
-    const auto c = fine.cell_in_grid(p);
-    ASSERT_TRUE(c);
-    ASSERT_FALSE(hit[fine.index(*c)]) << "(" << p.x() << ", " << p.y() << ")";
+    ASSERT_FALSE(obstacles.inside(p)) << "(" << p.x() << ", " << p.y() << ")";
   }
 
   o.knows_floor_plan = true;

@@ -9,6 +9,7 @@
 
 #include "coseek/core/event_log.hpp"
 #include "coseek/sim/person.hpp"
+#include "coseek/sim/primitives.hpp"
 #include "coseek/sim/scene.hpp"
 
 namespace coseek::sim::testing {
@@ -78,6 +79,26 @@ inline std::set<int> seen_desks(const EventLog& log) {
   std::set<int> out;
   for (const Json& j : events(log, "person-saw-desk")) out.insert(j["desk"].get<int>());
   return out;
+}
+
+// Where the person must never stand: every obstacle of the scene grown by its body radius less a
+// cell of its walking raster, on a fine (0.02 m) raster.
+struct ObstacleRaster {
+  geometry::Grid2 grid;
+  std::vector<std::uint8_t> hit;
+  [[nodiscard]] bool inside(const Eigen::Vector2d& p) const {
+    const auto c = grid.cell_in_grid(p);
+    return !c || hit[grid.index(*c)] != 0;
+  }
+};
+
+inline ObstacleRaster obstacle_raster(const Scene& s, const PersonOptions& o) {
+  ObstacleRaster r;
+  r.grid = geometry::Grid2::covering(s.min_corner() - Eigen::Vector2d::Constant(1),
+                                     s.max_corner() + Eigen::Vector2d::Constant(1), 0.02);
+  r.hit = rasterize_obstacles(build_primitives(s, {}), r.grid, 0.02, 1.9,
+                              o.body_radius_m - o.nav_resolution_m);
+  return r;
 }
 
 }  // namespace coseek::sim::testing

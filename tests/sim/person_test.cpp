@@ -124,12 +124,7 @@ TEST(SimulatedPerson, NeverWalksThroughWallsOnTheOffice) {
     const Scene s = shipped("office");
     PersonOptions o;
     o.knows_floor_plan = knows_floor_plan;
-    const ScenePrimitives prims = build_primitives(s, {});
-    const geometry::Grid2 fine =
-        geometry::Grid2::covering(s.min_corner() - Eigen::Vector2d::Constant(1),
-                                  s.max_corner() + Eigen::Vector2d::Constant(1), 0.02);
-    const std::vector<std::uint8_t> hit =
-        rasterize_obstacles(prims, fine, 0.02, 1.9, o.body_radius_m - o.nav_resolution_m);
+    const ObstacleRaster obstacles = obstacle_raster(s, o);
     // No apple on any desk (a desk id that does not exist): the person searches everything.
     Target none;
     none.desk_id = 9999;
@@ -143,9 +138,7 @@ TEST(SimulatedPerson, NeverWalksThroughWallsOnTheOffice) {
       const double step = (now - last).norm();
       EXPECT_LE(step, o.speed_mps * 0.1 + 1e-9);
       walked += step;
-      const auto c = fine.cell_in_grid(now);
-      ASSERT_TRUE(c);
-      ASSERT_FALSE(hit[fine.index(*c)])
+      ASSERT_FALSE(obstacles.inside(now))
           << "at t=" << t << " (" << now.x() << ", " << now.y() << ")";
       last = now;
     }
