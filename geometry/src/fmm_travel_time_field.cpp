@@ -430,7 +430,7 @@ void TravelTimeField::initialise() {
         frozen_max_s_ = std::max(frozen_max_s_, v);
       }
     }
-    current_bucket_ = static_cast<std::int64_t>(frozen_max_s_ / bucket_s_);
+    current_bucket_ = bucket_of(frozen_max_s_);
     band_cells_ = 0;
     for (std::size_t k = 0; k < n; ++k) {
       if (t[k] > max_s && t[k] < kInf) {
@@ -484,7 +484,7 @@ void TravelTimeField::initialise() {
   frozen_max_s_ = r.frozen_max_s;
   // The heap's current bucket where a heap-ordered march would have left it: later updates push
   // times up to about frozen_max_s_, which then go straight into the current heap.
-  current_bucket_ = static_cast<std::int64_t>(frozen_max_s_ / bucket_s_);
+  current_bucket_ = bucket_of(frozen_max_s_);
 }
 
 void TravelTimeField::collect_sources() {
@@ -588,6 +588,7 @@ void TravelTimeField::heap_reset_bucket_width() {
   for (std::size_t k = 1; k < palette_.size(); ++k) min_slow = std::min(min_slow, palette_[k]);
   if (!std::isfinite(min_slow)) min_slow = grid_.resolution;
   bucket_s_ = min_slow / 256.0;
+  buckets_per_s_ = 1.0 / bucket_s_;
   if (buckets_.empty() && current_.empty() && !HeapStoragePool<HeapEntry>::destroyed()) {
     HeapStoragePool<HeapEntry>::of_thread().take(kBuckets, &buckets_, &current_);
   }
@@ -595,7 +596,7 @@ void TravelTimeField::heap_reset_bucket_width() {
 }
 
 void TravelTimeField::heap_push(std::int32_t i, double t) {
-  const std::int64_t b = static_cast<std::int64_t>(t / bucket_s_);
+  const std::int64_t b = bucket_of(t);
   if (b <= current_bucket_) {
     current_.push_back({t, i});
     std::push_heap(current_.begin(), current_.end(), LaterFirst{});

@@ -244,6 +244,11 @@ class TravelTimeField {
   // bucket_s_ on a ring of kBuckets; the current bucket is a binary min-heap, later ones plain
   // lists heapified when reached; times beyond the ring wait in overflow_.
   void heap_push(std::int32_t i, double t);
+  // A time's bucket: monotone in t, as the queue needs (any such map pops in the same order); a
+  // product, not a division, on the march's hot path.
+  [[nodiscard]] std::int64_t bucket_of(double t) const {
+    return static_cast<std::int64_t>(t * buckets_per_s_);
+  }
   [[nodiscard]] bool heap_top(HeapEntry* top);  // false when empty
   void heap_pop_top();
   void heap_reset_bucket_width();
@@ -255,6 +260,7 @@ class TravelTimeField {
   std::int64_t overflow_min_bucket_ = std::numeric_limits<std::int64_t>::max();
   std::size_t ring_entries_ = 0;  // entries in buckets_ (not current_, not overflow_)
   double bucket_s_ = 0.0;
+  double buckets_per_s_ = 0.0;             // 1 / bucket_s_
   std::vector<std::int32_t> targets_;      // padded indices of stop_at_cells
   std::vector<std::uint8_t> target_flag_;  // 1 at targets (empty when there are none)
   std::size_t targets_left_ = 0;
