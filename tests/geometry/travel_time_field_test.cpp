@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <queue>
+#include <set>
 
 #include "coseek/core/random.hpp"
 #include "coseek/geometry/grid_ray.hpp"
@@ -215,6 +216,87 @@ TEST(TravelTimeField, BucketedMarchEqualsHeapMarch) {
     ++cases;
   }
   EXPECT_GE(cases, 20);
+}
+
+// The heap-ordered march (sources on occupied cells, as a desk's outline, or a time bound) is the
+// Fast March that freezes cells in (time, cell) order: a plain ordered-set march doing the same
+// upwind arithmetic gives the same times bit for bit, whatever the queue's buckets.
+TEST(TravelTimeField, HeapMarchFreezesInTimeThenCellOrder) {
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+    Rng rng(derive_seed(seed, "fmm-heap-order"));
+    const int w = 30 + static_cast<int>(uniform01(rng) * 90);
+    const int h = 30 + static_cast<int>(uniform01(rng) * 90);
+    const Grid2 g = make_grid(w, h, seed % 2 == 0 ? 0.05 : 0.1);
+    std::vector<Occupancy> occ(g.size(), Occupancy::kFree);
+    for (auto& o : occ) {
+      if (uniform01(rng) < 0.05 * static_cast<double>(seed % 5)) o = Occupancy::kOccupied;
+    }
+    // Half the seeds: a desk, its outline occupied and the sources; else points.
+    FieldSources src;
+    const bool desk = seed % 4 < 2;
+    if (desk) {
+      const int x0 = w / 3, y0 = h / 3, x1 = x0 + 6, y1 = y0 + 4;
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) {
+          if (x != x0 && x != x1 && y != y0 && y != y1) continue;
+          occ[g.index({x, y})] = Occupancy::kOccupied;
+          src.cells.push_back({x, y});
+        }
+      }
+    }
+    SpeedOptions so;
+    so.nominal_speed_mps = seed % 3 == 0 ? 2.5 : 1.0;
+    const SpeedMap sm(g, occ, so);
+    for (const Cell& c : {Cell{w / 2, h / 2}, Cell{w - 1, 0}}) {
+      if (!desk && sm.passable(c)) {
+        src.points.push_back(g.center_of(c) +
+                             0.4 * g.resolution * Eigen::Vector2d(uniform01(rng), -uniform01(rng)));
+      }
+    }
+    if (src.points.empty() && src.cells.empty()) continue;
+    TravelTimeOptions o;
+    if (!desk) o.max_time_s = 1e300;  // passable sources: bounded, so heap-ordered
+    const TravelTimeField field(sm, src, o);
+    // The reference: first-order update from the 4-neighbours' current times, cells frozen in
+    // (time, row-major index) order; occupied cells never updated.
+    const double slow = g.resolution / so.nominal_speed_mps;
+    const double two_h2 = 2.0 * slow * slow;
+    std::vector<double> t(g.size(), kInfiniteTime);
+    std::set<std::pair<double, std::size_t>> band;
+    const auto lower = [&](std::size_t i, double v) {
+      if (!(v < t[i])) return;
+      band.erase({t[i], i});
+      t[i] = v;
+      band.insert({v, i});
+    };
+    for (const Cell& c : src.cells) lower(g.index(c), 0.0);
+    for (const Eigen::Vector2d& p : src.points) {
+      const Cell c = g.cell_of(p);
+      lower(g.index(c), (p - g.center_of(c)).norm() / g.resolution * slow);
+    }
+    const auto at = [&](int x, int y) {
+      return g.contains({x, y}) ? t[g.index({x, y})] : kInfiniteTime;
+    };
+    while (!band.empty()) {
+      const auto [ti, i] = *band.begin();
+      band.erase(band.begin());
+      const Cell c = g.cell_at(i);
+      for (const Cell& d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
+        const Cell n{c.x + d.x, c.y + d.y};
+        if (!sm.passable(n) || t[g.index(n)] <= ti) continue;
+        const double ax = std::min(at(n.x - 1, n.y), at(n.x + 1, n.y));
+        const double ay = std::min(at(n.x, n.y - 1), at(n.x, n.y + 1));
+        const double a = std::min(ax, ay), b = std::max(ax, ay);
+        const double dd = b - a;
+        const double two_sided = 0.5 * (a + b + std::sqrt(std::max(two_h2 - dd * dd, 0.0)));
+        lower(g.index(n), dd < slow ? two_sided : a + slow);
+      }
+    }
+    const std::vector<double> got = field.times();
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      ASSERT_EQ(got[i], t[i]) << "seed " << seed << " cell " << i;
+    }
+  }
 }
 
 TEST(TravelTimeField, CellSourcesAndSpeedScale) {
