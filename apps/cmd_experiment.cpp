@@ -65,7 +65,8 @@ const coseek::app::CommandRegistration kExperiment{
         sim::ExperimentOptions options;
       };
       auto a = std::make_shared<Args>();
-      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default thesis_office)");
+      sub.add_option("--scene", a->scene,
+                     "scene file or shipped scene name (default thesis_office)");
       sub.add_option("--trials", a->options.trials, "trials per condition (default 21)")
           ->check(CLI::Range(1, 1000000));
       sub.add_option("--conditions", a->conditions,

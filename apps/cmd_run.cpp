@@ -40,7 +40,8 @@ const coseek::app::CommandRegistration kRun{
         double time_cap_s = -1.0;
       };
       auto a = std::make_shared<Args>();
-      sub.add_option("--scene", a->scene, "scene file or shipped scene name (default thesis_office)");
+      sub.add_option("--scene", a->scene,
+                     "scene file or shipped scene name (default thesis_office)");
       sub.add_option("--condition", a->condition,
                      "communication condition: " + condition_names() + " (default bidirectional)");
       sub.add_option("--seed", a->seed, "trial seed: apples, person, noise (default 1)");
