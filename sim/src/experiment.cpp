@@ -761,6 +761,8 @@ TrialTable parse_trials_csv(const std::string& text, const std::string& file_nam
   return table;
 }
 
+namespace {
+
 // Each condition's change against None in percent, paired by trial, with its 95 % interval, the
 // thesis's change beside it.
 void change_table(std::ostringstream& md, const TrialTable& table,
@@ -793,6 +795,31 @@ void change_table(std::ostringstream& md, const TrialTable& table,
         "its 95 % interval (Student t, df = n - 1). An interval that excludes 0 is a change at "
         "the 5 % level (two-sided).\n\n";
 }
+
+// The robot's searches of the desk it chose to look at against incidental ones (its camera
+// covered the desk while it looked at another, drove or approached the person).
+void robot_split_table(std::ostringstream& md, const TrialTable& table,
+                       const std::vector<robot::Condition>& present) {
+  const char* robot_split[] = {"desk_searches_robot", "desk_searches_robot_chosen",
+                               "duplicate_searches_robot", "duplicate_searches_robot_chosen"};
+  bool has_split = true;
+  for (const char* name : robot_split)
+    has_split = has_split && metric_index(table, name) != table.metrics.size();
+  if (!has_split) return;
+  md << "## The robot's searches: chosen and incidental\n\n";
+  md << "| Communication | Robot searches | of them chosen | Robot duplicates | of them chosen "
+        "|\n|---|---|---|---|---|\n";
+  for (robot::Condition c : present) {
+    md << "| " << display_name(c) << " |";
+    for (const char* name : robot_split)
+      md << " " << fixed(summarize(column(table, c, metric_index(table, name))).mean, 2) << " |";
+    md << "\n";
+  }
+  md << "\nMeans per trial. Chosen: the desk was the robot's object-exploration target; the "
+        "rest are incidental.\n\n";
+}
+
+}  // namespace
 
 std::string summary_to_json(const TrialTable& table,
                             const std::vector<robot::Condition>& conditions) {
@@ -926,26 +953,7 @@ std::string summary_to_markdown(const TrialTable& table,
   md << "\nThesis: 21 participants in VR, one search task per condition each (thesis 5.4).\n\n";
   change_table(md, table, present);
 
-  // The robot's searches of the desk it chose to look at against incidental ones (its camera
-  // covered the desk while it looked at another, drove or approached the person).
-  const char* robot_split[] = {"desk_searches_robot", "desk_searches_robot_chosen",
-                               "duplicate_searches_robot", "duplicate_searches_robot_chosen"};
-  bool has_split = true;
-  for (const char* name : robot_split)
-    has_split = has_split && metric_index(table, name) != table.metrics.size();
-  if (has_split) {
-    md << "## The robot's searches: chosen and incidental\n\n";
-    md << "| Communication | Robot searches | of them chosen | Robot duplicates | of them chosen "
-          "|\n|---|---|---|---|---|\n";
-    for (robot::Condition c : present) {
-      md << "| " << display_name(c) << " |";
-      for (const char* name : robot_split)
-        md << " " << fixed(summarize(column(table, c, metric_index(table, name))).mean, 2) << " |";
-      md << "\n";
-    }
-    md << "\nMeans per trial. Chosen: the desk was the robot's object-exploration target; the "
-          "rest are incidental.\n\n";
-  }
+  robot_split_table(md, table, present);
 
   // Tables 5.2-5.4 layout, then the paired tests.
   const bool has_reference =

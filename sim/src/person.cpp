@@ -147,9 +147,7 @@ struct SimulatedPerson::Impl {
   std::optional<int> asked_desk;
   int notice_desk = -1;  // the desk of the robot's visit it has drawn noticing for
   bool noticed = false;  // ... and whether it noticed
-  double approach_start_s = kNever;
   double last_approach_s = kNever;
-  Eigen::Vector2d approach_from = Eigen::Vector2d::Zero();
   double approach_walked_m = 0.0;
 
   std::vector<std::pair<double, Eigen::Vector2d>> history;  // position every second
@@ -686,9 +684,7 @@ struct SimulatedPerson::Impl {
     if (!c || !std::isfinite(field.time_at(*c))) return;
     mode = Mode::kApproachRobot;
     goal_desk = -1;
-    approach_start_s = t;
     approach_walked_m = 0.0;
-    approach_from = pose.position();
     start_path(field, r);
     emit(t, "person-approach-robot",
          Json{{"distance_m", round_mm(dist)},
